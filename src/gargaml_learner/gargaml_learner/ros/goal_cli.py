@@ -1,0 +1,71 @@
+"""`gargaml goal X Y Z`: set a simulator's goal by hand.
+
+Publishes one geometry_msgs/PointStamped on `<namespace>/goal` (the same as
+`ros2 topic pub --once /fetch_sim/goal geometry_msgs/msg/PointStamped ...` on a
+ROS install) and waits for the simulator's next observation to confirm that
+the goal was taken, or reports that it was refused.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("goal", help="set the simulator's goal by hand (metres, world frame)")
+    parser.add_argument("x", type=float)
+    parser.add_argument("y", type=float)
+    parser.add_argument("z", type=float)
+    parser.add_argument("--namespace", default="/fetch_sim", help="simulator node namespace (default /fetch_sim)")
+    parser.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for confirmation")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    goal = (args.x, args.y, args.z)
+    if not all(math.isfinite(v) for v in goal):
+        print(f"error: goal {goal} is not finite")
+        return 2
+
+    import rclpy
+    from geometry_msgs.msg import PointStamped
+    from gargaml_msgs.msg import Observation
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
+
+    rclpy.init()
+    node = rclpy.create_node("gargaml_goal")
+    ns = args.namespace.rstrip("/")
+    seen: list[Observation] = []
+    node.create_subscription(Observation, f"{ns}/observation", seen.append, 10)
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+    pub = node.create_publisher(PointStamped, f"{ns}/goal", qos)
+    try:
+        deadline = time.monotonic() + args.timeout
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if pub.get_subscription_count() == 0:
+            print(f"error: no simulator subscribes to {ns}/goal (is `gargaml sim` running in this ROS_DOMAIN_ID?)")
+            return 1
+        msg = PointStamped()
+        msg.header.stamp = node.get_clock().now().to_msg()
+        msg.header.frame_id = "world"
+        msg.point.x, msg.point.y, msg.point.z = goal
+        seen.clear()
+        pub.publish(msg)
+        while time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            for obs in seen:
+                if all(abs(a - b) < 1e-4 for a, b in zip(obs.desired_goal, goal)):
+                    print(f"goal set: {goal} (task {obs.task}, distance {_distance(obs):.3f} m)")
+                    return 0
+        print(f"goal published to {ns}/goal but no observation confirmed it within {args.timeout:.0f} s: "
+              "the simulator refused it (outside the workspace?) or is not stepping; see its log")
+        return 1
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _distance(obs) -> float:
+    return math.dist(obs.achieved_goal, obs.desired_goal)
