@@ -12,6 +12,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Transition.msg"
   "msg/EpisodeResult.msg"
   "msg/TrainingStatus.msg"
+  "msg/GripperCommandArray.msg"
+  "msg/ObservationArray.msg"
+  "msg/SimStatus.msg"
   "srv/SetTask.srv"
   "srv/Reset.srv"
   DEPENDENCIES std_msgs builtin_interfaces
