@@ -1,0 +1,274 @@
+"""FetchEnv and FetchVecEnv: the simulator interface of docs/ARCHITECTURE.md."""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InvalidActionError
+from .tasks import (
+    DISTANCE_THRESHOLD,
+    MAX_EPISODE_STEPS,
+    REWARD_TYPES,
+    Task,
+    check_goal_split,
+    check_task,
+    goal_reward,
+)
+
+ACTION_SIZE = 4
+GOAL_SIZE = 3
+
+
+def _check_reward_type(reward_type: str) -> str:
+    if reward_type not in REWARD_TYPES:
+        raise ValueError(f"unknown reward_type {reward_type!r}; valid: {', '.join(REWARD_TYPES)}")
+    return reward_type
+
+
+def validate_action(action, batch: int | None = None) -> np.ndarray:
+    """A finite float64 copy of `action` clipped to [-1, 1]; else InvalidActionError."""
+    try:
+        a = np.array(action, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidActionError(f"action is not a numeric array: {exc}") from None
+    shape = (ACTION_SIZE,) if batch is None else (batch, ACTION_SIZE)
+    if a.shape != shape:
+        raise InvalidActionError(f"action must have shape {shape}, got {a.shape}")
+    if not np.isfinite(a).all():
+        raise InvalidActionError("action contains NaN or inf")
+    np.clip(a, -1.0, 1.0, out=a)
+    return a
+
+
+class FetchEnv:
+    """One Fetch task simulation (no ROS).
+
+    reset(seed=None) -> obs dict; step(action) -> (obs dict, reward, success).
+    Episodes never auto-reset; `max_episode_steps` = 50 is for the caller.
+
+    Options beyond the contract: `resample_solved` (default True): at reset the
+    goal is resampled while the start already satisfies it (see docs/SIMULATOR.md).
+    """
+
+    goal_size = GOAL_SIZE
+    action_size = ACTION_SIZE
+    max_episode_steps = MAX_EPISODE_STEPS
+    distance_threshold = DISTANCE_THRESHOLD
+
+    def __init__(self, task: str = "FetchReach", goal_split: str = "all",
+                 reward_type: str = "binary", seed: int | None = None,
+                 resample_solved: bool = True):
+        self.reward_type = _check_reward_type(reward_type)
+        self.resample_solved = bool(resample_solved)
+        self._rng = np.random.default_rng(seed)
+        self._build(task, goal_split)
+
+    # ------------------------------------------------------------ internals
+    def _build(self, task: str, goal_split: str) -> None:
+        self._task = Task(check_task(task), check_goal_split(goal_split), self.resample_solved)
+        self.physics = self._task.make_physics()
+        self.dt = self.physics.dt
+        self.observation_size = self._task.observation_size
+        self.goal = np.zeros(GOAL_SIZE)
+        self.episode_step = 0
+        self._ready = False
+        self.physics.compute_obs()
+
+    def _obs(self) -> dict:
+        p = self.physics
+        return {
+            "observation": p.obs.copy(),
+            "achieved_goal": p.achieved_goal().copy(),
+            "desired_goal": self.goal.copy(),
+        }
+
+    # ----------------------------------------------------------- properties
+    @property
+    def task(self) -> str:
+        return self._task.name
+
+    @property
+    def goal_split(self) -> str:
+        return self._task.goal_split
+
+    @property
+    def initial_gripper_xpos(self) -> np.ndarray:
+        return self._task.initial_gripper_xpos.copy()
+
+    @property
+    def goal_centre(self) -> np.ndarray:
+        """x-y centre O of the goal zones."""
+        return self._task.goal_centre.copy()
+
+    @property
+    def workspace(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) corners of the box `set_goal` accepts."""
+        return self._task.workspace_low.copy(), self._task.workspace_high.copy()
+
+    @property
+    def model(self):
+        return self.physics.model
+
+    @property
+    def data(self):
+        return self.physics.data
+
+    # ------------------------------------------------------------------ API
+    def seed(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None, *, object_xy=None, goal=None) -> dict:
+        """New episode. `seed` reseeds the generator (gymnasium semantics).
+        `object_xy` / `goal` force the object position / goal (test hooks; the
+        goal still has to lie in the workspace)."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        if goal is not None:
+            goal = self._task.check_goal(goal)
+        self.goal = self._task.reset(self.physics, self._rng, object_xy=object_xy, goal=goal)
+        self.episode_step = 0
+        self._ready = True
+        self.physics.compute_obs()
+        return self._obs()
+
+    def step(self, action):
+        a = validate_action(action)
+        if not self._ready:
+            self.reset()
+        p = self.physics
+        p.apply_action(a)
+        p.step()
+        p.compute_obs()
+        self.episode_step += 1
+        obs = self._obs()
+        reward = float(goal_reward(obs["achieved_goal"], self.goal, self.reward_type))
+        success = bool(np.linalg.norm(obs["achieved_goal"] - self.goal) <= DISTANCE_THRESHOLD)
+        return obs, reward, success
+
+    def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
+        """Switch task (and optionally goal split / seed); resets and returns the obs."""
+        check_task(task)
+        split = self.goal_split if goal_split is None else check_goal_split(goal_split)
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self._build(task, split)
+        return self.reset()
+
+    def set_goal(self, xyz) -> dict:
+        """Replace the desired goal of the current episode (workspace-checked)."""
+        self.goal = self._task.check_goal(xyz)
+        return self._obs()
+
+    def compute_reward(self, achieved_goal, desired_goal):
+        return goal_reward(achieved_goal, desired_goal, self.reward_type)
+
+    def is_success(self, achieved_goal, desired_goal):
+        from .tasks import goal_success
+        return goal_success(achieved_goal, desired_goal)
+
+    def get_state(self) -> dict:
+        """Snapshot: physics integration state, goal, episode step (for tests)."""
+        return {"physics": self.physics.get_state(), "goal": self.goal.copy(),
+                "episode_step": self.episode_step, "obs": self.physics.obs.copy()}
+
+    def close(self) -> None:
+        pass
+
+
+class FetchVecEnv:
+    """N independent FetchEnv simulations (one shared MjModel per task, N MjData),
+    stepped in a loop. Instance i is seeded `seed + i`. No auto-reset."""
+
+    goal_size = GOAL_SIZE
+    action_size = ACTION_SIZE
+    max_episode_steps = MAX_EPISODE_STEPS
+
+    def __init__(self, num_envs: int, task: str = "FetchReach", goal_split: str = "all",
+                 reward_type: str = "binary", seed: int | None = None,
+                 resample_solved: bool = True):
+        if int(num_envs) < 1:
+            raise ValueError("num_envs must be >= 1")
+        self.num_envs = int(num_envs)
+        self.reward_type = _check_reward_type(reward_type)
+        self.envs = [
+            FetchEnv(task, goal_split, reward_type, None if seed is None else seed + i,
+                     resample_solved=resample_solved)
+            for i in range(self.num_envs)
+        ]
+        self._alloc()
+
+    def _alloc(self) -> None:
+        e = self.envs[0]
+        n = self.num_envs
+        self.observation_size = e.observation_size
+        self.dt = e.dt
+        self._o = np.zeros((n, e.observation_size))
+        self._ag = np.zeros((n, GOAL_SIZE))
+        self._g = np.zeros((n, GOAL_SIZE))
+
+    @property
+    def task(self) -> str:
+        return self.envs[0].task
+
+    @property
+    def goal_split(self) -> str:
+        return self.envs[0].goal_split
+
+    @property
+    def episode_step(self) -> np.ndarray:
+        return np.array([e.episode_step for e in self.envs])
+
+    def _gather(self) -> dict:
+        for i, e in enumerate(self.envs):
+            p = e.physics
+            self._o[i] = p.obs
+            self._ag[i] = p.achieved_goal()
+            self._g[i] = e.goal
+        return {"observation": self._o.copy(), "achieved_goal": self._ag.copy(),
+                "desired_goal": self._g.copy()}
+
+    def reset(self, seed: int | None = None) -> dict:
+        for i, e in enumerate(self.envs):
+            e.reset(None if seed is None else seed + i)
+        return self._gather()
+
+    def step(self, actions):
+        a = validate_action(actions, batch=self.num_envs)
+        for i, e in enumerate(self.envs):
+            p = e.physics
+            if not e._ready:
+                e.reset()
+            p.apply_action(a[i])
+            p.step()
+            p.compute_obs()
+            e.episode_step += 1
+        obs = self._gather()
+        rewards = goal_reward(obs["achieved_goal"], obs["desired_goal"], self.reward_type)
+        successes = np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"], axis=-1) <= DISTANCE_THRESHOLD
+        return obs, rewards, successes
+
+    def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
+        check_task(task)
+        if goal_split is not None:
+            check_goal_split(goal_split)
+        for i, e in enumerate(self.envs):
+            e.set_task(task, goal_split, None if seed is None else seed + i)
+        self._alloc()
+        return self._gather()
+
+    def set_goal(self, xyz) -> dict:
+        """Goal [3] for every instance, or [N, 3] one per instance."""
+        g = np.asarray(xyz, dtype=np.float64)
+        goals = np.broadcast_to(g, (self.num_envs, GOAL_SIZE)) if g.shape == (GOAL_SIZE,) else g
+        if goals.shape != (self.num_envs, GOAL_SIZE):
+            from .errors import GoalOutOfWorkspaceError
+            raise GoalOutOfWorkspaceError(f"goals must have shape (3,) or ({self.num_envs}, 3), got {g.shape}")
+        checked = [e._task.check_goal(gi) for e, gi in zip(self.envs, goals)]
+        for e, gi in zip(self.envs, checked):
+            e.goal = gi
+        return self._gather()
+
+    def compute_reward(self, achieved_goal, desired_goal):
+        return goal_reward(achieved_goal, desired_goal, self.reward_type)
+
+    def close(self) -> None:
+        pass
