@@ -1,0 +1,106 @@
+"""Scripted (hand-written) controllers for the Fetch tasks.
+
+Stateless: each maps an observation dict to an action in [-1, 1]^4, so they
+work on any FetchEnv (and, row by row, on FetchVecEnv batches via `batch`).
+
+- reach: proportional move of the gripper to the goal.
+- push: go above a point behind the object (on the far side from the goal),
+  lower to pushing height, push along the object-to-goal line with a lateral
+  correction, back off and re-approach when misaligned.
+- pick_and_place: open, move above the object, lower, close, carry to the goal.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+ACTION_SCALE = 0.05  # metres per unit action
+
+
+def _to_action(delta, gain: float = 1.0, grip: float = 0.0) -> np.ndarray:
+    a = np.empty(4)
+    a[:3] = np.clip(np.asarray(delta) * (gain / ACTION_SCALE), -1.0, 1.0)
+    a[3] = grip
+    return a
+
+
+def reach(obs: dict) -> np.ndarray:
+    """Move the gripper straight to the goal."""
+    grip = obs["observation"][:3]
+    return _to_action(obs["desired_goal"] - grip, gain=1.0)
+
+
+def push(obs: dict) -> np.ndarray:
+    o = obs["observation"]
+    grip, obj, goal = o[:3], o[3:6], obs["desired_goal"]
+    to_goal = goal[:2] - obj[:2]
+    dist = float(np.linalg.norm(to_goal))
+    if dist < 0.01:
+        return np.zeros(4)
+    u = to_goal / dist
+    rel = grip[:2] - obj[:2]
+    along = float(rel @ u)                 # < 0: gripper behind the object
+    lateral = rel - along * u
+    lat = float(np.linalg.norm(lateral))
+    push_z = obj[2] - 0.005
+    safe_z = obj[2] + 0.07
+    behind = obj[:2] - u * 0.055
+    if along < -0.035 and lat < 0.015 and grip[2] < obj[2] + 0.02:
+        # aligned and low: push towards the goal, correcting the lateral offset
+        speed = min(dist, 0.04)
+        target_xy = grip[:2] + u * speed - lateral
+        return _to_action([target_xy[0] - grip[0], target_xy[1] - grip[1], push_z - grip[2]])
+    xy_err = behind - grip[:2]
+    if np.linalg.norm(xy_err) < 0.012:
+        return _to_action([xy_err[0], xy_err[1], push_z - grip[2]])   # lower
+    near_object = np.linalg.norm(rel) < 0.08
+    if grip[2] < safe_z - 0.01 and (near_object or along > -0.03):
+        return _to_action([0.0, 0.0, safe_z + 0.01 - grip[2]])       # lift clear first
+    return _to_action([xy_err[0], xy_err[1], safe_z - grip[2]])       # travel above
+
+
+def pick_and_place(obs: dict) -> np.ndarray:
+    o = obs["observation"]
+    grip, obj, goal = o[:3], o[3:6], obs["desired_goal"]
+    fingers = o[9] + o[10]
+    rel = obj - grip
+    xy = float(np.linalg.norm(rel[:2]))
+    held = xy < 0.02 and abs(rel[2]) < 0.02 and fingers < 0.06
+    if held:
+        return _to_action(goal - obj, grip=-1.0)                     # carry, closed
+    if xy > 0.01:
+        z = max(obj[2] + 0.06, grip[2]) if xy > 0.03 else obj[2] + 0.06
+        return _to_action([rel[0], rel[1], z - grip[2]], grip=1.0)  # above, open
+    if rel[2] < -0.005:
+        return _to_action([rel[0], rel[1], rel[2]], grip=1.0)        # lower, open
+    return _to_action([rel[0], rel[1], rel[2]], grip=-1.0)          # close
+
+
+POLICIES = {"FetchReach": reach, "FetchPush": push, "FetchPickAndPlace": pick_and_place}
+
+
+def policy_for(task: str):
+    """The scripted controller of `task` (KeyError for FetchSlide: none)."""
+    if task not in POLICIES:
+        raise KeyError(f"no scripted controller for {task}; available: {', '.join(POLICIES)}")
+    return POLICIES[task]
+
+
+def batch(policy, obs: dict) -> np.ndarray:
+    """Apply a single-env policy row by row to a FetchVecEnv observation dict."""
+    n = obs["observation"].shape[0]
+    return np.stack([policy({k: v[i] for k, v in obs.items()}) for i in range(n)])
+
+
+def run_episode(env, policy=None, seed=None, max_steps=None) -> dict:
+    """One episode on a FetchEnv; returns dict(success (at the last step), steps,
+    ever_success, final_distance)."""
+    policy = policy or policy_for(env.task)
+    obs = env.reset(seed=seed)
+    steps = max_steps or env.max_episode_steps
+    ever = False
+    success = False
+    for _ in range(steps):
+        obs, _, success = env.step(policy(obs))
+        ever = ever or success
+    d = float(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
+    return {"success": bool(success), "ever_success": ever, "steps": steps, "final_distance": d}
