@@ -12,6 +12,7 @@ from .tasks import (
     check_goal_split,
     check_task,
     goal_reward,
+    goal_success,
 )
 
 ACTION_SIZE = 4
@@ -141,7 +142,7 @@ class FetchEnv:
         self.episode_step += 1
         obs = self._obs()
         reward = float(goal_reward(obs["achieved_goal"], self.goal, self.reward_type))
-        success = bool(np.linalg.norm(obs["achieved_goal"] - self.goal) <= DISTANCE_THRESHOLD)
+        success = bool(goal_success(obs["achieved_goal"], self.goal))
         return obs, reward, success
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
@@ -162,7 +163,6 @@ class FetchEnv:
         return goal_reward(achieved_goal, desired_goal, self.reward_type)
 
     def is_success(self, achieved_goal, desired_goal):
-        from .tasks import goal_success
         return goal_success(achieved_goal, desired_goal)
 
     def get_state(self) -> dict:
@@ -243,7 +243,7 @@ class FetchVecEnv:
             e.episode_step += 1
         obs = self._gather()
         rewards = goal_reward(obs["achieved_goal"], obs["desired_goal"], self.reward_type)
-        successes = np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"], axis=-1) <= DISTANCE_THRESHOLD
+        successes = goal_success(obs["achieved_goal"], obs["desired_goal"])
         return obs, rewards, successes
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
