@@ -1,0 +1,421 @@
+"""ROS 2 node around the ROS-free Fetch simulator (`ros2 run fetch_sim_node sim`).
+
+A thin adapter: parameters are declared up front, callbacks only convert
+messages and call into `SimHost` (host.py), and every callback catches its
+exceptions so bad input never kills the node. Topic and service names are
+relative, so `--ros-args -r __ns:=/sim1` moves the whole interface (default
+namespace `/fetch_sim`). See docs/ROS_INTERFACE.md for the protocol.
+
+    python -m fetch_sim_node.node --ros-args -r __ns:=/sim1 -p task:=FetchPush -p num_envs:=4
+"""
+from __future__ import annotations
+
+import functools
+import signal
+import sys
+import time
+import traceback
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PointStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import Image
+
+from gargaml_msgs.msg import GripperCommand, GripperCommandArray, Observation, ObservationArray, SimStatus
+from gargaml_msgs.srv import Reset, SetTask
+
+from .host import MODES, CommandRejected, SimHost
+from .ros_convert import fill_observation, fill_observation_array
+from .sim import GOAL_SPLITS, TASKS
+
+NODE_NAME = "sim"
+DEFAULT_NAMESPACE = "/fetch_sim"
+GOAL_FRAMES = ("", "world", "map")
+
+# parameter -> (default, description)
+PARAMETERS = {
+    "task": ("FetchReach", f"one of {', '.join(TASKS)}"),
+    "seed": (-1, "base seed (instance i gets seed + i); < 0: unseeded"),
+    "goal_split": ("all", f"one of {', '.join(GOAL_SPLITS)}"),
+    "reward_type": ("binary", "binary (0/1) or negative (-1/0)"),
+    "mode": ("lockstep", "lockstep: one step per command; realtime: 25 Hz timer with the latest command"),
+    "num_envs": (1, "environment instances hosted by this node"),
+    "auto_reset": (False, "realtime mode: reset an instance when its episode reaches max_episode_steps"),
+    "publish_images": (False, "publish sensor_msgs/Image of instance 0 (needs an offscreen OpenGL: MUJOCO_GL=egl|osmesa)"),
+    "image_rate_hz": (5.0, "image publishing rate"),
+    "image_width": (320, "image width, pixels"),
+    "image_height": (240, "image height, pixels"),
+}
+
+RELIABLE_10 = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+LATCHED_1 = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _guarded(func):
+    """Catch and count every exception of a callback (the node must survive)."""
+    @functools.wraps(func)
+    def wrapper(self, *args):
+        try:
+            return func(self, *args)
+        except Exception as exc:  # noqa: BLE001 - a callback must never raise
+            self.host.counters.callback_errors += 1
+            self._warn(f"{func.__name__} failed: {exc!r}\n{traceback.format_exc(limit=4)}", error=True)
+            self._status_dirty = True
+            return None
+    return wrapper
+
+
+class FetchSimNode(Node):
+    """Hosts `num_envs` Fetch instances; see the module docstring."""
+
+    def __init__(self, parameter_overrides: dict | None = None, namespace: str | None = None, **kwargs):
+        overrides = [Parameter(k, value=v) for k, v in (parameter_overrides or {}).items()]
+        super().__init__(NODE_NAME, namespace=namespace or DEFAULT_NAMESPACE,
+                         parameter_overrides=overrides, **kwargs)
+        for name, (default, description) in PARAMETERS.items():
+            self.declare_parameter(name, default, _descriptor(description))
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        if p["mode"] not in MODES:
+            raise ValueError(f"parameter mode must be one of {', '.join(MODES)}, got {p['mode']!r}")
+        self.mode = p["mode"]
+        self.auto_reset = bool(p["auto_reset"])
+        seed = int(p["seed"])
+        self.host = SimHost(int(p["num_envs"]), task=p["task"], goal_split=p["goal_split"],
+                            reward_type=p["reward_type"], seed=seed if seed >= 0 else None)
+        n = self.host.num_envs
+        self.held = np.zeros((n, 4))          # realtime: latest command per instance
+        self.held_seq = np.zeros(n, dtype=np.int64)
+        self._last_warning = ""
+        self._status_dirty = True
+        self._last_status = 0.0
+
+        self.obs_pub = self.create_publisher(Observation, "observation", max(10, 2 * n))
+        self.batch_pub = self.create_publisher(ObservationArray, "observation_batch", RELIABLE_10)
+        self.status_pub = self.create_publisher(SimStatus, "status", LATCHED_1)
+        self.create_subscription(GripperCommand, "command", self.on_command, RELIABLE_10)
+        self.create_subscription(GripperCommandArray, "command_batch", self.on_command_batch, RELIABLE_10)
+        self.create_subscription(PointStamped, "goal", self.on_goal, RELIABLE_10)
+        self.create_service(SetTask, "set_task", self.on_set_task)
+        self.create_service(Reset, "reset", self.on_reset)
+        self.create_timer(0.2, self.on_status_timer)
+        if self.mode == "realtime":
+            self.create_timer(self.host.envs[0].dt, self.on_realtime_tick)
+
+        self.renderer = None
+        self.image_pub = None
+        if p["publish_images"]:
+            self._start_images(int(p["image_width"]), int(p["image_height"]), float(p["image_rate_hz"]))
+        self.get_logger().info(
+            f"{n} x {self.host.task} ({self.host.goal_split}, {self.host.reward_type} reward), "
+            f"mode {self.mode}, seed {seed if seed >= 0 else 'none'}, namespace {self.get_namespace()}")
+
+    # ------------------------------------------------------------ helpers
+    def _warn(self, text: str, error: bool = False) -> None:
+        self._last_warning = text.splitlines()[0][:300]
+        log = self.get_logger()
+        (log.error if error else log.warning)(text, throttle_duration_sec=1.0)
+
+    def _stamp(self, header) -> None:
+        header.stamp = self.get_clock().now().to_msg()
+        header.frame_id = "world"
+
+    def publish_observations(self, idx, command_seq: int | None = None, accepted: bool = True,
+                             message: str = "", per_env: bool = True) -> None:
+        """The batch (a lockstep reply when command_seq is given) and, when someone
+        listens, one Observation per addressed instance."""
+        batch = ObservationArray()
+        self._stamp(batch.header)
+        batch.command_seq = int(command_seq or 0)
+        batch.accepted = accepted
+        batch.message = message
+        fill_observation_array(batch, self.host, idx)
+        self.batch_pub.publish(batch)
+        if per_env and self.obs_pub.get_subscription_count() > 0:
+            for i in idx:
+                msg = Observation()
+                msg.header = batch.header
+                fill_observation(msg, self.host, int(i))
+                self.obs_pub.publish(msg)
+
+    def _rejected(self, text: str) -> None:
+        self._status_dirty = True
+        self._warn(f"rejected command ({self.host.counters.commands_rejected} so far): {text}")
+
+    # ------------------------------------------------------------ commands
+    @_guarded
+    def on_command(self, msg: GripperCommand) -> None:
+        """One instance's command: lockstep steps it now, realtime holds it."""
+        action = (msg.dx, msg.dy, msg.dz, msg.gripper)
+        try:
+            idx = self.host.check_indices([msg.env_index])
+            if self.mode == "lockstep":
+                self.host.step(idx, action, seq=msg.seq)
+                self.publish_observations(idx, per_env=False)
+                out = Observation()
+                self._stamp(out.header)
+                self.obs_pub.publish(fill_observation(out, self.host, int(idx[0])))
+            else:
+                self.held[idx] = self.host.check_actions(action, 1)
+                self.held_seq[idx] = msg.seq
+        except CommandRejected as exc:
+            self.host.reject()
+            self._rejected(str(exc))
+
+    @_guarded
+    def on_command_batch(self, msg: GripperCommandArray) -> None:
+        """Batched lockstep protocol: exactly one ObservationArray reply per message."""
+        op = msg.op
+        try:
+            if op == GripperCommandArray.STEP:
+                if self.mode == "lockstep":
+                    idx = self.host.step(msg.env_indices, msg.actions, seq=msg.seq)
+                else:
+                    idx = self.host.check_indices(msg.env_indices)
+                    self.held[idx] = self.host.check_actions(msg.actions, len(idx))
+                    self.held_seq[idx] = msg.seq
+                    return   # the next tick publishes
+            elif op == GripperCommandArray.RESET:
+                idx = self.host.reset(msg.env_indices, seed=msg.seed if msg.seed >= 0 else None)
+            elif op == GripperCommandArray.QUERY:
+                idx = self.host.check_indices(msg.env_indices)
+            else:
+                raise CommandRejected(f"unknown op {op} (STEP=0, RESET=1, QUERY=2)")
+        except CommandRejected as exc:
+            self.host.reject()
+            self._rejected(str(exc))
+            self.publish_observations(np.arange(self.host.num_envs), msg.seq, accepted=False,
+                                      message=str(exc), per_env=False)
+            return
+        self.publish_observations(idx, msg.seq)
+
+    @_guarded
+    def on_realtime_tick(self) -> None:
+        self.host.step(None, self.held)
+        self.host.command_seq[:] = self.held_seq
+        idx = np.arange(self.host.num_envs)
+        if self.auto_reset:
+            done = np.flatnonzero(self.host.step_count >= self.host.max_episode_steps)
+            self.publish_observations(idx)
+            if len(done):
+                self.host.reset(done)
+                self.held[done] = 0.0
+                self.publish_observations(done)
+            return
+        self.publish_observations(idx)
+
+    # ------------------------------------------------------------ goals
+    @_guarded
+    def on_goal(self, msg: PointStamped) -> None:
+        """A hand-published goal, applied to every instance of the node."""
+        xyz = (msg.point.x, msg.point.y, msg.point.z)
+        if msg.header.frame_id not in GOAL_FRAMES:
+            self.host.counters.goals_refused += 1
+            self._status_dirty = True
+            self._warn(f"goal refused: frame_id {msg.header.frame_id!r} is not one of "
+                       f"{', '.join(repr(f) for f in GOAL_FRAMES)} (goals are in the world frame)")
+            return
+        try:
+            idx = self.host.set_goal(xyz)
+        except ValueError as exc:
+            self._status_dirty = True
+            self._warn(f"goal refused: {exc}")
+            return
+        self.get_logger().info(f"goal set to ({xyz[0]:.3f}, {xyz[1]:.3f}, {xyz[2]:.3f}) on {len(idx)} instance(s)")
+        self.publish_observations(idx)
+
+    # ------------------------------------------------------------ services
+    def on_set_task(self, request: SetTask.Request, response: SetTask.Response) -> SetTask.Response:
+        try:
+            self.host.set_task(request.task, goal_split=request.goal_split or None,
+                               seed=request.seed if request.seed >= 0 else None)
+            response.success = True
+            response.message = f"{self.host.task} ({self.host.goal_split})"
+            self.held[:] = 0.0
+            self.get_logger().info(f"task set: {response.message}")
+            self.publish_observations(np.arange(self.host.num_envs))
+        except ValueError as exc:
+            response.success = False
+            response.message = str(exc)
+            self._warn(f"set_task refused: {exc}")
+        except Exception as exc:  # noqa: BLE001
+            self.host.counters.callback_errors += 1
+            response.success = False
+            response.message = f"internal error: {exc!r}"
+            self._warn(f"set_task failed: {exc!r}\n{traceback.format_exc(limit=4)}", error=True)
+        self._status_dirty = True
+        response.observation_size = self.host.observation_size
+        response.goal_size = 3
+        response.action_size = 4
+        response.num_envs = self.host.num_envs
+        return response
+
+    def on_reset(self, request: Reset.Request, response: Reset.Response) -> Reset.Response:
+        try:
+            indices = None if request.env_index < 0 else [request.env_index]
+            idx = self.host.reset(indices, seed=request.seed if request.seed >= 0 else None)
+            if self.mode == "realtime":
+                self.held[idx] = 0.0
+            stamp = self.get_clock().now().to_msg()
+            for i in idx:
+                msg = Observation()
+                msg.header.stamp = stamp
+                msg.header.frame_id = "world"
+                response.observations.append(fill_observation(msg, self.host, int(i)))
+            response.success = True
+            response.message = f"reset {len(idx)} instance(s)"
+            self.publish_observations(idx)
+        except Exception as exc:  # noqa: BLE001 - includes CommandRejected (bad index)
+            response.success = False
+            response.message = str(exc)
+            self._warn(f"reset refused: {exc}")
+        return response
+
+    # ------------------------------------------------------------ status
+    def status_message(self) -> SimStatus:
+        c = self.host.counters
+        msg = SimStatus()
+        self._stamp(msg.header)
+        msg.task = self.host.task
+        msg.goal_split = self.host.goal_split
+        msg.mode = self.mode
+        msg.num_envs = self.host.num_envs
+        msg.env_steps = c.env_steps
+        msg.resets = c.resets
+        msg.commands_rejected = c.commands_rejected
+        msg.commands_clipped = c.commands_clipped
+        msg.goals_refused = c.goals_refused
+        msg.callback_errors = c.callback_errors
+        msg.images_enabled = self.renderer is not None
+        msg.last_warning = self._last_warning
+        return msg
+
+    def on_status_timer(self) -> None:
+        try:
+            now = time.monotonic()
+            if self._status_dirty or now - self._last_status >= 1.0:
+                self.status_pub.publish(self.status_message())
+                self._status_dirty = False
+                self._last_status = now
+        except Exception as exc:  # noqa: BLE001
+            self.get_logger().error(f"status timer failed: {exc!r}", throttle_duration_sec=5.0)
+
+    # ------------------------------------------------------------ images
+    def _start_images(self, width: int, height: int, rate_hz: float) -> None:
+        """Offscreen rendering of instance 0; off with a clear error if impossible."""
+        try:
+            import mujoco
+            env = self.host.envs[0]
+            self.renderer = mujoco.Renderer(env.model, height, width)
+            self.renderer.update_scene(env.data)
+            self.renderer.render()
+        except Exception as exc:  # noqa: BLE001 - no OpenGL here: keep the node, drop the feature
+            self.renderer = None
+            import os
+            self.get_logger().error(
+                "publish_images is on but offscreen rendering is impossible here "
+                f"(MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')}: {exc!r}); images stay OFF. "
+                "Install EGL (libegl1) or OSMesa (libosmesa6) and set MUJOCO_GL=egl or osmesa.")
+            return
+        self.image_pub = self.create_publisher(Image, "image", qos_profile_sensor_data)
+        self.create_timer(1.0 / max(rate_hz, 0.1), self.on_image_timer)
+        self.get_logger().info(f"publishing {width}x{height} images at {rate_hz:g} Hz on {self.image_pub.topic_name}")
+
+    @_guarded
+    def on_image_timer(self) -> None:
+        env = self.host.envs[0]
+        self.renderer.update_scene(env.data)
+        pixels = self.renderer.render()
+        msg = Image()
+        self._stamp(msg.header)
+        msg.height, msg.width = int(pixels.shape[0]), int(pixels.shape[1])
+        msg.encoding = "rgb8"
+        msg.is_bigendian = 0
+        msg.step = msg.width * 3
+        msg.data = pixels.tobytes()
+        self.image_pub.publish(msg)
+
+    def destroy_node(self) -> None:
+        if self.renderer is not None:
+            try:
+                self.renderer.close()
+            except Exception:  # noqa: BLE001
+                pass
+            self.renderer = None
+        super().destroy_node()
+
+
+def _descriptor(description: str):
+    from rcl_interfaces.msg import ParameterDescriptor
+    return ParameterDescriptor(description=description)
+
+
+# ---------------------------------------------------------------- running
+def make_executor(kind: str = "events", context=None):
+    """`events` (rclpy.experimental.EventsExecutor, the fastest here) or `single`."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind == "single":
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f"unknown executor {kind!r}; valid: events, single")
+
+
+def run(parameter_overrides: dict | None = None, namespace: str | None = None,
+        args: list[str] | None = None, executor: str = "events") -> int:
+    """Run the node until SIGINT/SIGTERM; returns the exit code (0 on a signal).
+
+    The executor's spin() is not used: EventsExecutor.spin() busy-loops and
+    ignores signals in these wheels, so the loop is `spin_once(0.1)` with our
+    own signal handlers setting a flag."""
+    from rclpy.signals import SignalHandlerOptions
+    stop = {"signal": None}
+
+    def on_signal(signum, _frame):
+        stop["signal"] = signum
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    ex = None
+    try:
+        try:
+            node = FetchSimNode(parameter_overrides, namespace)
+        except ValueError as exc:
+            print(f"fetch_sim_node: {exc}", file=sys.stderr)
+            return 2
+        ex = make_executor(executor)
+        ex.add_node(node)
+        while stop["signal"] is None and rclpy.ok():
+            ex.spin_once(timeout_sec=0.1)
+        if stop["signal"] is not None:
+            node.get_logger().info(f"signal {signal.Signals(stop['signal']).name}: shutting down")
+        return 0
+    finally:
+        if ex is not None:
+            ex.shutdown(timeout_sec=1.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`ros2 run fetch_sim_node sim [--executor events|single] [--ros-args ...]`."""
+    import argparse
+    from rclpy.utilities import remove_ros_args
+    argv = sys.argv if argv is None else argv
+    parser = argparse.ArgumentParser(prog="fetch_sim_node sim", description=__doc__.splitlines()[0])
+    parser.add_argument("--executor", choices=("events", "single"), default="events")
+    opts = parser.parse_args(remove_ros_args(argv)[1:])
+    return run(args=argv, executor=opts.executor)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

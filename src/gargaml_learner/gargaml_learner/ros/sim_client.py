@@ -1,0 +1,473 @@
+"""Learner-side client of one or more simulator nodes, with the FetchVecEnv API.
+
+    from gargaml_learner.ros.sim_client import RosSimClient, start_sim_process, stop_sim_process
+    procs = [start_sim_process("/sim0", task="FetchPush", num_envs=4, seed=0),
+             start_sim_process("/sim1", task="FetchPush", num_envs=4, seed=4)]
+    with RosSimClient(["/sim0", "/sim1"]) as env:        # env.num_envs == 8
+        obs = env.reset()
+        obs, rewards, successes = env.step(actions)      # actions [8, 4]
+
+Lockstep protocol (docs/ROS_INTERFACE.md): one `GripperCommandArray` per node
+on `<ns>/command_batch` (seq, op STEP/RESET/QUERY, all of the node's actions),
+answered by exactly one `ObservationArray` on `<ns>/observation_batch` echoing
+the seq. All nodes are sent their command before any reply is awaited, so
+several nodes step in parallel. The waiting spins a private executor on a
+private rclpy context (no `spin_until_future_complete`), so the client never
+touches the process's default context or signal handlers.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from typing import Iterable
+
+import numpy as np
+
+from fetch_sim_node.sim import (
+    GoalOutOfWorkspaceError,
+    InvalidActionError,
+    SimError,
+    UnknownGoalSplitError,
+    UnknownTaskError,
+    goal_reward,
+)
+
+ACTION_SIZE = 4
+GOAL_SIZE = 3
+
+
+class SimulatorTimeout(TimeoutError):
+    """A simulator node did not answer in time (the message names its namespace)."""
+
+
+class SimulatorError(RuntimeError):
+    """A simulator node answered with an error or inconsistent data."""
+
+
+def _norm_ns(ns: str) -> str:
+    ns = "/" + ns.strip("/")
+    return ns
+
+
+class _Link:
+    """The client's view of one simulator node."""
+
+    def __init__(self, ns: str):
+        self.ns = ns
+        self.pub = None
+        self.set_task_client = None
+        self.reset_client = None
+        self.expect = -1          # seq awaited
+        self.reply = None         # the ObservationArray answering `expect`
+        self.meta = None          # the last reply (task, sizes, ...)
+        self.offset = 0           # first global env index
+        self.num_envs = 0
+
+
+class RosSimClient:
+    """FetchVecEnv-compatible lockstep client of simulator nodes.
+
+    namespaces: one namespace or a list; the client's N envs are the union of
+        the nodes' instances, in namespace order (node k's instance i is global
+        index offset_k + i).
+    timeout: seconds to wait for any reply before `SimulatorTimeout`.
+    connect_timeout: seconds to wait for the nodes at construction.
+    executor: "events" (rclpy.experimental.EventsExecutor) or "single".
+    spin: "inline" (the calling thread spins the executor while it waits) or
+        "thread" (a background thread spins; the caller waits on an Event).
+    """
+
+    goal_size = GOAL_SIZE
+    action_size = ACTION_SIZE
+
+    def __init__(self, namespaces: str | Iterable[str] = "/fetch_sim", *, timeout: float = 10.0,
+                 connect_timeout: float = 30.0, executor: str = "events", spin: str = "inline",
+                 node_name: str | None = None):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.signals import SignalHandlerOptions
+
+        from gargaml_msgs.msg import GripperCommandArray, ObservationArray
+        from gargaml_msgs.srv import Reset, SetTask
+
+        from fetch_sim_node.node import RELIABLE_10, make_executor
+
+        if isinstance(namespaces, str):
+            namespaces = [namespaces]
+        names = [_norm_ns(ns) for ns in namespaces]
+        if not names:
+            raise ValueError("at least one simulator namespace is needed")
+        if len(set(names)) != len(names):
+            raise ValueError(f"duplicate simulator namespaces: {names}")
+        if spin not in ("inline", "thread"):
+            raise ValueError(f"spin must be 'inline' or 'thread', got {spin!r}")
+        self.timeout = float(timeout)
+        self._spin_mode = spin
+        self._GripperCommandArray = GripperCommandArray
+        self._seq = 0
+        self._closed = False
+        self._lock = threading.Lock()
+        self._event = threading.Event()
+        self._pending = 0
+
+        self._context = Context()
+        rclpy.init(context=self._context, signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            self._node = rclpy.create_node(node_name or f"sim_client_{os.getpid()}", context=self._context)
+            self.links = [_Link(ns) for ns in names]
+            for k, link in enumerate(self.links):
+                link.pub = self._node.create_publisher(GripperCommandArray, f"{link.ns}/command_batch", RELIABLE_10)
+                self._node.create_subscription(ObservationArray, f"{link.ns}/observation_batch",
+                                               self._make_callback(link), RELIABLE_10)
+                link.set_task_client = self._node.create_client(SetTask, f"{link.ns}/set_task")
+                link.reset_client = self._node.create_client(Reset, f"{link.ns}/reset")
+            self._executor = make_executor(executor, context=self._context)
+            self._executor.add_node(self._node)
+            self._thread = None
+            if spin == "thread":
+                self._thread = threading.Thread(target=self._spin_forever, name="sim_client_spin", daemon=True)
+                self._thread.start()
+            self._connect(connect_timeout)
+        except BaseException:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------ plumbing
+    def _make_callback(self, link: _Link):
+        def on_reply(msg):
+            if msg.command_seq == link.expect and link.reply is None:
+                link.reply = msg
+                with self._lock:
+                    self._pending -= 1
+                    if self._pending <= 0:
+                        self._event.set()
+        return on_reply
+
+    def _spin_forever(self) -> None:
+        while not self._closed:
+            try:
+                self._executor.spin_once(timeout_sec=0.1)
+            except Exception:  # noqa: BLE001 - context shut down while closing
+                if self._closed:
+                    return
+                raise
+
+    def _wait(self, done, timeout: float, what) -> None:
+        """Spin (or wait for the spin thread) until done() or raise SimulatorTimeout."""
+        deadline = time.monotonic() + timeout
+        if self._spin_mode == "inline":
+            spin_once = self._executor.spin_once
+            while not done():
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise SimulatorTimeout(what() if callable(what) else what)
+                spin_once(timeout_sec=min(remaining, 0.25))
+        else:
+            while not done():
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise SimulatorTimeout(what() if callable(what) else what)
+                self._event.wait(min(remaining, 0.25))
+
+    def _send(self, links, make_msg) -> list:
+        """Publish one command per link (make_msg(link, seq)) and wait for all replies."""
+        self._event.clear()
+        with self._lock:
+            self._pending = len(links)
+        for link in links:
+            self._seq += 1
+            link.expect = self._seq
+            link.reply = None
+            msg = make_msg(link)
+            msg.seq = self._seq
+            link.pub.publish(msg)
+        self._wait(lambda: all(link.reply is not None for link in links), self.timeout,
+                   lambda: "simulator not responding: no reply within "
+                           f"{self.timeout:g} s from {', '.join(l.ns for l in links if l.reply is None)} "
+                           "(is the node running, in lockstep mode, in this ROS_DOMAIN_ID?)")
+        replies = []
+        for link in links:
+            reply = link.reply
+            link.meta = reply
+            if not reply.accepted:
+                raise InvalidActionError(f"simulator {link.ns} rejected the command: {reply.message}")
+            replies.append(reply)
+        return replies
+
+    def _connect(self, timeout: float) -> None:
+        """QUERY every node until it answers (proves both directions are matched)."""
+        deadline = time.monotonic() + timeout
+        G = self._GripperCommandArray
+        for link in self.links:
+            self._seq += 1
+            link.expect = self._seq
+            link.reply = None
+            with self._lock:
+                self._pending = 1
+            self._event.clear()
+            msg = G()
+            msg.seq = self._seq
+            msg.op = G.QUERY
+            while link.reply is None:
+                if time.monotonic() > deadline:
+                    raise SimulatorTimeout(
+                        f"simulator not responding: no node answered on {link.ns}/command_batch within "
+                        f"{timeout:g} s (start one with `gargaml sim --namespace {link.ns}` or "
+                        "start_sim_process; same ROS_DOMAIN_ID?)")
+                if link.pub.get_subscription_count() > 0:
+                    link.pub.publish(msg)
+                try:
+                    self._wait(lambda: link.reply is not None, 0.2, "")
+                except SimulatorTimeout:
+                    pass
+            link.meta = link.reply
+        self._refresh_layout()
+
+    def _refresh_layout(self) -> None:
+        offset = 0
+        for link in self.links:
+            link.offset = offset
+            link.num_envs = int(link.meta.num_envs)
+            offset += link.num_envs
+        first = self.links[0].meta
+        for link in self.links[1:]:
+            m = link.meta
+            if (m.task, m.observation_size, m.reward_type) != (first.task, first.observation_size, first.reward_type):
+                raise SimulatorError(
+                    f"simulator nodes disagree: {self.links[0].ns} runs {first.task}/{first.reward_type} "
+                    f"(obs {first.observation_size}), {link.ns} runs {m.task}/{m.reward_type} "
+                    f"(obs {m.observation_size}); call set_task() to align them")
+        self._num_envs = offset
+
+    @staticmethod
+    def _gather(replies) -> tuple[dict, np.ndarray, np.ndarray]:
+        from fetch_sim_node.ros_convert import observation_array_to_numpy
+        parts = [observation_array_to_numpy(r) for r in replies]
+        if len(parts) == 1:
+            p = parts[0]
+            obs = {k: p[k].copy() for k in ("observation", "achieved_goal", "desired_goal")}
+            return obs, p["reward"].copy(), p["success"]
+        obs = {k: np.concatenate([p[k] for p in parts]) for k in ("observation", "achieved_goal", "desired_goal")}
+        return obs, np.concatenate([p["reward"] for p in parts]), np.concatenate([p["success"] for p in parts])
+
+    # ------------------------------------------------------------ FetchVecEnv API
+    @property
+    def num_envs(self) -> int:
+        return self._num_envs
+
+    @property
+    def namespaces(self) -> list[str]:
+        return [link.ns for link in self.links]
+
+    @property
+    def task(self) -> str:
+        return self.links[0].meta.task
+
+    @property
+    def goal_split(self) -> str:
+        return self.links[0].meta.goal_split
+
+    @property
+    def reward_type(self) -> str:
+        return self.links[0].meta.reward_type
+
+    @property
+    def observation_size(self) -> int:
+        return int(self.links[0].meta.observation_size)
+
+    @property
+    def max_episode_steps(self) -> int:
+        return int(self.links[0].meta.max_episode_steps)
+
+    @property
+    def episode_step(self) -> np.ndarray:
+        return np.concatenate([np.frombuffer(l.meta.step, dtype=np.uint32) for l in self.links]).astype(np.int64)
+
+    def compute_reward(self, achieved_goal, desired_goal):
+        return goal_reward(achieved_goal, desired_goal, self.reward_type)
+
+    def reset(self, seed: int | None = None) -> dict:
+        """Reset every instance (global instance i seeded seed + i); obs dict of [N, ...]."""
+        G = self._GripperCommandArray
+
+        def make(link):
+            msg = G()
+            msg.op = G.RESET
+            msg.seed = -1 if seed is None else int(seed) + link.offset
+            return msg
+        obs, _, _ = self._gather(self._send(self.links, make))
+        return obs
+
+    def step(self, actions):
+        """Step every instance once: actions [N, 4] -> (obs dict [N, ...], rewards [N], successes [N])."""
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self._num_envs, ACTION_SIZE):
+            raise InvalidActionError(f"actions must have shape ({self._num_envs}, {ACTION_SIZE}), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise InvalidActionError("actions contain NaN or inf")
+        G = self._GripperCommandArray
+        from fetch_sim_node.ros_convert import f64
+
+        def make(link):
+            msg = G()
+            msg.op = G.STEP
+            msg.actions = f64(a[link.offset:link.offset + link.num_envs])
+            return msg
+        return self._gather(self._send(self.links, make))
+
+    def query(self) -> dict:
+        """The current observations without stepping (obs dict plus step/episode/is_first)."""
+        G = self._GripperCommandArray
+
+        def make(link):
+            msg = G()
+            msg.op = G.QUERY
+            return msg
+        replies = self._send(self.links, make)
+        from fetch_sim_node.ros_convert import observation_array_to_numpy
+        parts = [observation_array_to_numpy(r) for r in replies]
+        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+    def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
+        """Switch every node to `task` (all instances reset); returns the obs dict.
+        Unknown task / split: UnknownTaskError / UnknownGoalSplitError listing the valid values."""
+        from gargaml_msgs.srv import SetTask
+        futures = []
+        for link in self.links:
+            if not link.set_task_client.service_is_ready():
+                self._wait(link.set_task_client.service_is_ready, self.timeout,
+                           f"simulator not responding: service {link.ns}/set_task not available "
+                           f"within {self.timeout:g} s")
+            req = SetTask.Request()
+            req.task = task
+            req.goal_split = goal_split or ""
+            req.seed = -1 if seed is None else int(seed) + link.offset
+            futures.append((link, link.set_task_client.call_async(req)))
+        self._event.clear()
+        if self._spin_mode == "thread":
+            for _, fut in futures:
+                fut.add_done_callback(lambda _f: self._event.set())
+        self._wait(lambda: all(f.done() for _, f in futures), max(self.timeout, 30.0),
+                   lambda: "simulator not responding: no set_task answer from "
+                           f"{', '.join(l.ns for l, f in futures if not f.done())}")
+        for link, fut in futures:
+            res = fut.result()
+            if not res.success:
+                text = f"simulator {link.ns}: {res.message}"
+                low = res.message.lower()
+                if "task" in low and "unknown" in low:
+                    raise UnknownTaskError(text)
+                if "split" in low:
+                    raise UnknownGoalSplitError(text)
+                raise SimError(text)
+        return self.query_obs()
+
+    def query_obs(self) -> dict:
+        q = self.query()
+        self._refresh_layout()
+        return {k: q[k] for k in ("observation", "achieved_goal", "desired_goal")}
+
+    def set_goal(self, xyz) -> None:
+        """Set the goal of every instance by publishing on `<ns>/goal` (refusals are logged by
+        the node; check with query())."""
+        from geometry_msgs.msg import PointStamped
+        if not hasattr(self, "_goal_pubs"):
+            from fetch_sim_node.node import RELIABLE_10
+            self._goal_pubs = [self._node.create_publisher(PointStamped, f"{l.ns}/goal", RELIABLE_10)
+                               for l in self.links]
+        g = np.asarray(xyz, dtype=np.float64).reshape(-1)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise GoalOutOfWorkspaceError(f"goal must be 3 finite values, got {g.tolist()}")
+        for pub in self._goal_pubs:
+            msg = PointStamped()
+            msg.header.frame_id = "world"
+            msg.point.x, msg.point.y, msg.point.z = (float(v) for v in g)
+            pub.publish(msg)
+
+    # ------------------------------------------------------------ lifetime
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        if getattr(self, "_thread", None) is not None:
+            self._thread.join(timeout=2.0)
+        ex = getattr(self, "_executor", None)
+        if ex is not None:
+            try:
+                ex.shutdown(timeout_sec=1.0)
+            except Exception:  # noqa: BLE001
+                pass
+        node = getattr(self, "_node", None)
+        if node is not None:
+            try:
+                node.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        try:
+            self._context.try_shutdown()
+        except Exception:  # noqa: BLE001
+            pass
+
+    def __enter__(self) -> "RosSimClient":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001
+            pass
+
+
+# ---------------------------------------------------------------- child processes
+def _param_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def sim_command(namespace: str = "/fetch_sim", executor: str = "events", **params) -> list[str]:
+    """The argv that starts a simulator node: python -m fetch_sim_node.node --ros-args ..."""
+    argv = [sys.executable, "-m", "fetch_sim_node.node", "--executor", executor,
+            "--ros-args", "-r", f"__ns:={_norm_ns(namespace)}"]
+    for key, value in params.items():
+        if value is None:
+            continue
+        argv += ["-p", f"{key}:={_param_text(value)}"]
+    return argv
+
+
+def start_sim_process(namespace: str = "/fetch_sim", *, executor: str = "events", env: dict | None = None,
+                      stdout=None, stderr=None, **params) -> subprocess.Popen:
+    """Start a simulator node as a child process in its own process group.
+
+    params are node parameters (task, seed, goal_split, reward_type, mode,
+    num_envs, ...). Stop it with stop_sim_process (SIGINT, then SIGKILL)."""
+    full_env = dict(os.environ if env is None else env)
+    full_env.setdefault("OMP_NUM_THREADS", "1")
+    return subprocess.Popen(sim_command(namespace, executor, **params), env=full_env,
+                            stdout=stdout, stderr=stderr, start_new_session=True)
+
+
+def stop_sim_process(proc: subprocess.Popen, timeout: float = 5.0) -> int:
+    """SIGINT the node's process group, SIGKILL it after `timeout` s; returns the exit code."""
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGINT)
+        except ProcessLookupError:
+            pass
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            proc.wait()
+    return proc.returncode
