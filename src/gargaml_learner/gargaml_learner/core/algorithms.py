@@ -1,0 +1,161 @@
+"""The learning algorithms, selectable by name: ``sac_her``, ``mtl``, ``gargaml``.
+
+All share :class:`OffPolicyAlgorithm` (normaliser, SAC agent, episode buffers
+with HER, sampling). Each implements ``train_epoch(trainer)``, using the
+trainer only to collect episodes (``trainer.collect``); the trainer owns the
+environment, evaluation, logging and checkpoints.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Callable
+
+import numpy as np
+import torch
+
+from .buffer import EpisodeReplayBuffer, RewardFn
+from .config import Config
+from .normalizer import GoalObsNormalizer
+from .sac import SAC
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .trainer import Episodes, Trainer
+
+
+class OffPolicyAlgorithm:
+    """Shared SAC + HER machinery. Subclasses define buffers and ``train_epoch``."""
+
+    name = "base"
+
+    def __init__(self, cfg: Config, obs_dim: int, goal_dim: int, action_dim: int, reward_fn: RewardFn,
+                 rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self.obs_dim, self.goal_dim, self.action_dim = obs_dim, goal_dim, action_dim
+        self.reward_fn = reward_fn
+        self.rng = rng
+        self.normalizer = GoalObsNormalizer(obs_dim, goal_dim, cfg.norm_eps, cfg.norm_clip, cfg.clip_obs,
+                                            cfg.normalize)
+        clip_return = None
+        if cfg.clip_return:
+            clip_return = (1.0 if cfg.reward_type == "binary" else -1.0) / (1.0 - cfg.gamma)
+        self.sac = SAC(obs_dim, goal_dim, action_dim, self.normalizer, tuple(cfg.hidden_sizes), cfg.actor_lr,
+                       cfg.critic_lr, cfg.alpha_lr, cfg.gamma, cfg.tau, cfg.init_alpha, cfg.learn_alpha,
+                       cfg.target_entropy, clip_return, cfg.log_std_min, cfg.log_std_max, cfg.device)
+        self.buffers: dict[str, EpisodeReplayBuffer] = {}
+        self.grad_updates = 0
+
+    # --- buffers ---
+    def make_buffer(self) -> EpisodeReplayBuffer:
+        c = self.cfg
+        return EpisodeReplayBuffer(c.buffer_size, c.max_episode_steps, self.obs_dim, self.goal_dim,
+                                   self.action_dim, self.reward_fn, c.k_her, c.her, self.rng)
+
+    def buffer_for(self, task: str) -> EpisodeReplayBuffer:
+        """The buffer that episodes of ``task`` go to (offline fill uses this too)."""
+        raise NotImplementedError
+
+    def store(self, buffer: EpisodeReplayBuffer, episodes: "Episodes") -> None:
+        """Add episodes to a buffer and to the normaliser statistics."""
+        buffer.add_episodes(episodes.obs, episodes.ag, episodes.goal, episodes.actions, episodes.task,
+                            episodes.lengths)
+        self.normalizer.update(episodes.obs, np.concatenate([episodes.ag, episodes.goal[:, None]], axis=1))
+
+    def sample(self, buffer: EpisodeReplayBuffer, batch_size: int | None = None) -> dict[str, torch.Tensor]:
+        return buffer.sample(batch_size or self.cfg.batch_size).to_torch(self.cfg.device)
+
+    # --- acting ---
+    def policy(self, actor: torch.nn.Module | None = None, deterministic: bool = False
+               ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """(obs [N, obs_dim], goal [N, goal_dim]) -> actions [N, A] with ``actor`` (default: the agent's)."""
+        actor = self.sac.actor if actor is None else actor
+
+        @torch.no_grad()
+        def act(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+            x = self.normalizer.inputs(torch.as_tensor(obs, dtype=torch.float32),
+                                       torch.as_tensor(goal, dtype=torch.float32))
+            return actor.act(x, deterministic).numpy().astype(np.float64)
+        return act
+
+    def sac_updates(self, buffer: EpisodeReplayBuffer, n: int) -> list[dict[str, torch.Tensor]]:
+        """``n`` SAC gradient steps on HER batches from ``buffer``."""
+        stats = [self.sac.update(self.sample(buffer)) for _ in range(n)]
+        self.grad_updates += n
+        return stats
+
+    def train_epoch(self, trainer: "Trainer") -> dict[str, float]:
+        raise NotImplementedError
+
+    # --- persistence ---
+    def state_dict(self, include_buffers: bool = True) -> dict:
+        state = {"sac": self.sac.state_dict(), "normalizer": self.normalizer.state_dict(),
+                 "grad_updates": self.grad_updates, "obs_dim": self.obs_dim}
+        if include_buffers:
+            state["buffers"] = {k: b.state_dict() for k, b in self.buffers.items()}
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        self.sac.load_state_dict(state["sac"])
+        self.normalizer.load_state_dict(state["normalizer"])
+        self.grad_updates = int(state["grad_updates"])
+        for k, b in state.get("buffers", {}).items():
+            self.buffer_for_key(k).load_state_dict(b)
+
+    def buffer_for_key(self, key: str) -> EpisodeReplayBuffer:
+        if key not in self.buffers:
+            self.buffers[key] = self.make_buffer()
+        return self.buffers[key]
+
+    def load_initialisation(self, state: dict) -> None:
+        """Fine-tuning start: networks, temperature and normaliser of another run (no optimiser state)."""
+        self.sac.load_state_dict(state["sac"], weights_only=True)
+        self.normalizer.load_state_dict(state["normalizer"])
+
+
+def mean_stats(stats: list[dict[str, torch.Tensor]]) -> dict[str, float]:
+    """Average a list of per-update metric dicts (one sync at the end)."""
+    if not stats:
+        return {}
+    return {k: float(torch.stack([s[k] for s in stats]).mean()) for k in stats[0]}
+
+
+class SacHer(OffPolicyAlgorithm):
+    """SAC + GCP + HER on one task and one buffer (paper appendix B)."""
+
+    name = "sac_her"
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.buffers["main"] = self.make_buffer()
+
+    def buffer_for(self, task: str) -> EpisodeReplayBuffer:
+        return self.buffers["main"]
+
+    def epoch_task(self) -> str:
+        return self.cfg.task
+
+    def train_epoch(self, trainer: "Trainer") -> dict[str, float]:
+        task, stats, successes = self.epoch_task(), [], []
+        buffer = self.buffer_for(task)
+        for _ in range(self.cfg.cycles):
+            episodes = trainer.collect(task, self.cfg.train_goal_split, self.cfg.episodes_per_cycle,
+                                       self.policy(), phase="train")
+            self.store(buffer, episodes)
+            successes.append(episodes.success)
+            stats += self.sac_updates(buffer, self.cfg.gradient_updates)
+        return {"task": task, "train_success": float(np.concatenate(successes).mean()), **mean_stats(stats)}
+
+
+class MTL(SacHer):
+    """SAC + HER MTL (paper 4.3): one buffer shared by all train tasks, a task drawn uniformly per epoch."""
+
+    name = "mtl"
+
+    def epoch_task(self) -> str:
+        return str(self.rng.choice(self.cfg.train_tasks))
+
+
+def make_algorithm(cfg: Config, obs_dim: int, goal_dim: int, action_dim: int, reward_fn: RewardFn,
+                   rng: np.random.Generator) -> OffPolicyAlgorithm:
+    """Instantiate ``cfg.algorithm``."""
+    from .gargaml import Gargaml
+    registry: dict[str, type[OffPolicyAlgorithm]] = {"sac_her": SacHer, "mtl": MTL, "gargaml": Gargaml}
+    return registry[cfg.algorithm](cfg, obs_dim, goal_dim, action_dim, reward_fn, rng)

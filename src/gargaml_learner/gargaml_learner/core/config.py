@@ -1,0 +1,220 @@
+"""Every hyper-parameter in one dataclass; YAML presets; ``key=value`` overrides.
+
+    cfg = load_config("fast", ["epochs=5", "tau=0.05", "train_tasks=[FetchReach, FetchPush]"])
+
+Presets live in ``core/presets/<name>.yaml`` (package data); a path to a YAML
+file works too. Override values are parsed with YAML typing (``1e-3`` -> float,
+``[a, b]`` -> list, ``null`` -> None, ``true`` -> bool). Unknown keys raise
+:class:`ConfigError` listing the valid ones.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable
+
+import yaml
+
+PRESET_DIR = Path(__file__).resolve().parent / "presets"
+ALGORITHMS = ("sac_her", "mtl", "gargaml")
+
+
+class ConfigError(ValueError):
+    """Bad preset name, unknown key or invalid value."""
+
+
+@dataclass
+class Config:
+    """All hyper-parameters of a run (defaults = paper appendix B, SAC+HER)."""
+
+    # --- algorithm and tasks ---
+    algorithm: str = "sac_her"            # sac_her | mtl | gargaml
+    task: str = "FetchReach"              # sac_her task (also the fine-tuning task)
+    train_tasks: list = field(default_factory=lambda: ["FetchReach", "FetchPush", "FetchPickAndPlace"])
+    train_goal_split: str = "all"         # goal split for training episodes
+    eval_task: str | None = None          # None: `task` (sac_her) / first train task (mtl, gargaml)
+    eval_goal_split: str = "test"         # paper protocol: evaluate on the test zone D
+    reward_type: str = "binary"           # binary (0/1, paper) | negative (-1/0)
+    # --- schedule (paper: epochs of 2 cycles; episodes, then gradient updates) ---
+    epochs: int = 200
+    cycles: int = 2
+    episodes_per_epoch: int = 50          # split evenly over cycles
+    gradient_updates: int = 40            # per cycle (sac_her 40, mtl 20)
+    num_envs: int = 1                     # parallel env instances (episodes collected N at a time)
+    max_episode_steps: int = 50
+    eval_episodes: int = 10
+    # --- SAC ---
+    hidden_sizes: list = field(default_factory=lambda: [256, 256])
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-3
+    alpha_lr: float = 1e-3
+    gamma: float = 0.98
+    tau: float = 0.001
+    batch_size: int = 256
+    buffer_size: int = 1_000_000          # transitions (per buffer)
+    init_alpha: float = 1.0
+    learn_alpha: bool = True
+    target_entropy: float | None = None   # None: -|A|
+    clip_return: bool = True              # clip TD targets to the reachable return range (not in paper)
+    log_std_min: float = -5.0
+    log_std_max: float = 2.0
+    # --- HER ---
+    her: bool = True
+    k_her: int = 4                        # 'future' strategy, relabel prob 1 - 1/(1+k)
+    # --- observation/goal normaliser (HER baselines; not in the paper) ---
+    normalize: bool = True
+    norm_clip: float = 5.0
+    norm_eps: float = 0.01
+    clip_obs: float = 200.0
+    # --- GARGAML ---
+    inner_updates: int = 10               # inner SGD steps of the task-specific copies
+    inner_critic_lr: float = 1e-3         # inner step size of the critic copies (plain SGD, differentiable)
+    inner_actor_lr: float = 1e-3          # inner Adam step size of the actor copies
+    meta_lr: float = 5e-3                 # Adam step size of the meta-update of the critics' initial params
+    meta_batch_size: int = 128
+    meta_tasks: int | None = None         # tasks sampled per cycle (None: all train tasks)
+    meta_episodes: int | None = None      # post-adaptation episodes per task per cycle (None: num_envs)
+    second_order: bool = False            # differentiate through the inner steps (else first-order MAML)
+    meta_grad_clip: float = 10.0          # max global norm of the meta-gradient
+    vmap_tasks: bool = True               # vmap the critic inner loop over tasks
+    # --- run / bookkeeping ---
+    seed: int = 123
+    init_checkpoint: str | None = None    # fine-tuning: start from this checkpoint's networks (None: scratch)
+    checkpoint_every: int = 1             # epochs between checkpoints (0: only at the end)
+    checkpoint_buffer: bool = True        # include replay buffers in checkpoints (exact resume)
+    torch_threads: int = 1
+    device: str = "cpu"
+    progress: bool = True                 # tqdm bar
+
+    # ----------------------------------------------------------------------------------
+    def validate(self) -> "Config":
+        if self.algorithm not in ALGORITHMS:
+            raise ConfigError(f"unknown algorithm {self.algorithm!r}; valid: {', '.join(ALGORITHMS)}")
+        if self.cycles < 1 or self.episodes_per_epoch < self.cycles:
+            raise ConfigError("need cycles >= 1 and episodes_per_epoch >= cycles")
+        if self.algorithm in ("mtl", "gargaml") and not self.train_tasks:
+            raise ConfigError(f"{self.algorithm} needs a non-empty train_tasks list")
+        if self.reward_type not in ("binary", "negative"):
+            raise ConfigError(f"reward_type must be 'binary' or 'negative', got {self.reward_type!r}")
+        for key in ("epochs", "num_envs", "batch_size", "max_episode_steps", "eval_episodes"):
+            if int(getattr(self, key)) < (0 if key == "eval_episodes" else 1):
+                raise ConfigError(f"{key} must be positive, got {getattr(self, key)}")
+        return self
+
+    @property
+    def episodes_per_cycle(self) -> int:
+        return max(1, self.episodes_per_epoch // self.cycles)
+
+    @property
+    def tasks(self) -> list[str]:
+        """Tasks this run collects data on."""
+        return [self.task] if self.algorithm == "sac_her" else list(self.train_tasks)
+
+    @property
+    def evaluation_task(self) -> str:
+        return self.eval_task or self.tasks[0]
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def save(self, path: str | os.PathLike) -> None:
+        with open(path, "w") as f:
+            yaml.safe_dump(self.to_dict(), f, sort_keys=False)
+
+    @classmethod
+    def valid_keys(cls) -> list[str]:
+        return [f.name for f in dataclasses.fields(cls)]
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> "Config":
+        unknown = sorted(set(values) - set(cls.valid_keys()))
+        if unknown:
+            raise ConfigError(f"unknown config key(s) {', '.join(unknown)}; valid keys: "
+                              f"{', '.join(cls.valid_keys())}")
+        return cls(**values).validate()
+
+
+def available_presets() -> list[str]:
+    return sorted(p.stem for p in PRESET_DIR.glob("*.yaml"))
+
+
+def load_preset(name_or_path: str) -> dict[str, Any]:
+    """Values of a preset name (``fast``) or a YAML file path."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = PRESET_DIR / f"{name_or_path}.yaml"
+    if not path.is_file():
+        raise ConfigError(f"no preset {name_or_path!r}; available: {', '.join(available_presets())}")
+    with open(path) as f:
+        values = yaml.safe_load(f) or {}
+    if not isinstance(values, dict):
+        raise ConfigError(f"preset {path} is not a mapping")
+    values.pop("base", None)
+    return values
+
+
+def parse_overrides(overrides: Iterable[str]) -> dict[str, Any]:
+    """['a=1', 'b=[x, y]'] -> {'a': 1, 'b': ['x', 'y']} (values parsed as YAML)."""
+    out: dict[str, Any] = {}
+    valid = Config.valid_keys()
+    for item in overrides:
+        if "=" not in item:
+            raise ConfigError(f"override {item!r} is not key=value")
+        key, _, raw = item.partition("=")
+        key = key.strip()
+        if key not in valid:
+            raise ConfigError(f"unknown config key {key!r}; valid keys: {', '.join(valid)}")
+        try:
+            out[key] = yaml.safe_load(raw) if raw.strip() != "" else None
+        except yaml.YAMLError as e:
+            raise ConfigError(f"cannot parse value of {key!r}: {raw!r} ({e})") from None
+    return out
+
+
+def _coerce(values: dict[str, Any]) -> dict[str, Any]:
+    """Light type coercion by the dataclass annotations (ints given to float fields etc.)."""
+    types = {f.name: f.type for f in dataclasses.fields(Config)}
+    out = dict(values)
+    for k, v in values.items():
+        t = str(types.get(k, ""))
+        if v is None:
+            if "None" not in t:
+                raise ConfigError(f"{k} cannot be null")
+            continue
+        try:
+            if t.startswith("float"):
+                out[k] = float(v)
+            elif t.startswith("int"):
+                if isinstance(v, bool) or float(v) != int(v):
+                    raise ValueError
+                out[k] = int(v)
+            elif t.startswith("bool"):
+                if not isinstance(v, bool):
+                    raise ValueError
+            elif t.startswith("str"):
+                out[k] = str(v)
+            elif t.startswith("list") and not isinstance(v, list):
+                out[k] = [v]
+        except (TypeError, ValueError):
+            raise ConfigError(f"{k}: expected {t}, got {v!r}") from None
+    return out
+
+
+def load_config(preset: str | None = "paper_sac_her", overrides: Iterable[str] = (),
+                **kwargs: Any) -> Config:
+    """Config from a preset (name or YAML path, None = dataclass defaults), then
+    ``key=value`` overrides (strings), then keyword overrides."""
+    values = load_preset(preset) if preset else {}
+    values.update(parse_overrides(overrides))
+    unknown = sorted(set(kwargs) - set(Config.valid_keys()))
+    if unknown:
+        raise ConfigError(f"unknown config key(s) {', '.join(unknown)}; valid keys: {', '.join(Config.valid_keys())}")
+    values.update(kwargs)
+    return Config.from_dict(_coerce(values))
+
+
+def load_run_config(run_dir: str | os.PathLike) -> Config:
+    """The effective config saved in a run directory (``config.yaml``)."""
+    return load_config(str(Path(run_dir) / "config.yaml"))

@@ -1,0 +1,242 @@
+"""GARGAML (paper Algorithm 1, section 4.4): MAML-style meta-learning of the critics'
+initial parameters on top of SAC + GCP + HER.
+
+Per cycle, for each sampled train task T_i:
+  1. collect episodes with the meta actor pi_phi into the task buffer R_i;
+  2. ``inner_adapt``: task-specific copies theta_i (critics: ``inner_updates`` plain
+     SGD steps on the TD loss, a pure differentiable function of theta) and phi_i
+     (actor: Adam steps against the adapted critics) on HER batches of R_i;
+  3. collect post-adaptation episodes with pi_phi_i into R_meta_i.
+Then ``meta_update_critic``: one Adam step (meta_lr) on the critics' initial
+parameters theta with the gradient of the post-adaptation TD loss
+``mean_i L(theta_i(theta), R_meta_i)`` (meta batch 128), either differentiated
+through the inner SGD steps (``second_order``) or first-order (the gradient at
+the adapted parameters); clipped to ``meta_grad_clip``. The actor gets no
+meta-step (appendix F): its initial parameters are transferred as the mean of
+the adapted copies phi_i. Targets: Polyak towards theta after the meta-update.
+
+TD targets (inner and meta) are computed under no_grad with the target critics
+and the actor (the meta actor phi for inner batches, phi_i for meta batches),
+outside the differentiated path. Inner critic steps therefore read only
+precomputed tensors, which is what lets ``torch.func.vmap`` run all tasks'
+inner loops as one batched computation.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import torch
+from torch import Tensor
+from torch.func import grad, vmap
+
+from .algorithms import OffPolicyAlgorithm, mean_stats
+from .buffer import EpisodeReplayBuffer
+from .networks import SquashedGaussianActor, TwinQ
+from .sac import actor_loss, critic_td_loss, polyak_update, td_target
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .trainer import Trainer
+
+Params = dict[str, Tensor]
+
+
+@dataclass
+class TDData:
+    """Precomputed TD-regression data. Shapes: x [..., B, in_dim], action [..., B, A], y [..., B]
+    (leading dims: [k] inner steps, [n_tasks, k] or [n_tasks] for the meta batch)."""
+
+    x: Tensor
+    action: Tensor
+    y: Tensor
+
+
+def inner_adapt_critic(critic: TwinQ, params: Params, data: TDData, lr: float) -> Params:
+    """k plain SGD steps theta_{j+1} = theta_j - lr * grad L(theta_j, batch_j), data [k, B, ...].
+
+    Pure (torch.func.grad): differentiable w.r.t. ``params`` when called under an outer
+    torch.func.grad (second order); works under vmap over tasks.
+    """
+    loss_grad = grad(lambda p, x, a, y: critic_td_loss(critic, p, x, a, y))
+    for j in range(data.x.shape[0]):
+        g = loss_grad(params, data.x[j], data.action[j], data.y[j])
+        params = {k: params[k] - lr * g[k] for k in params}
+    return params
+
+
+def meta_objective(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float,
+                   vmap_tasks: bool = True) -> Tensor:
+    """Post-adaptation TD loss mean_i L(inner_adapt_critic(params, inner_i), meta_i).
+
+    inner: [n_tasks, k, B, ...], meta: [n_tasks, Bm, ...].
+    """
+    def per_task(ix, ia, iy, mx, ma, my):
+        adapted = inner_adapt_critic(critic, params, TDData(ix, ia, iy), lr)
+        return critic_td_loss(critic, adapted, mx, ma, my)
+
+    args = (inner.x, inner.action, inner.y, meta.x, meta.action, meta.y)
+    if vmap_tasks:
+        return vmap(per_task)(*args).mean()
+    return torch.stack([per_task(*(a[i] for a in args)) for i in range(inner.x.shape[0])]).mean()
+
+
+def meta_gradient(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float,
+                  second_order: bool = False, vmap_tasks: bool = True) -> tuple[Params, Tensor]:
+    """Meta-gradient of the post-adaptation TD loss w.r.t. the critics' initial ``params``.
+
+    second_order: exact gradient through the inner SGD steps (Hessian-vector products via
+    nested torch.func.grad). First order: mean_i grad L(theta_i, meta_i) evaluated at the
+    adapted theta_i, treating d theta_i / d theta = I. Returns (grads, meta loss).
+    """
+    params = {k: v.detach() for k, v in params.items()}
+    if second_order:
+        g, loss = torch.func.grad_and_value(lambda p: meta_objective(critic, p, inner, meta, lr, vmap_tasks))(params)
+        return g, loss.detach()
+
+    def adapted_grad(ix, ia, iy, mx, ma, my):
+        adapted = inner_adapt_critic(critic, params, TDData(ix, ia, iy), lr)
+        adapted = {k: v.detach() for k, v in adapted.items()}
+        return torch.func.grad_and_value(lambda p: critic_td_loss(critic, p, mx, ma, my))(adapted)
+
+    args = (inner.x, inner.action, inner.y, meta.x, meta.action, meta.y)
+    if vmap_tasks:
+        g, loss = vmap(adapted_grad)(*args)
+    else:
+        outs = [adapted_grad(*(a[i] for a in args)) for i in range(inner.x.shape[0])]
+        g = {k: torch.stack([o[0][k] for o in outs]) for k in params}
+        loss = torch.stack([o[1] for o in outs])
+    return {k: v.mean(0) for k, v in g.items()}, loss.mean().detach()
+
+
+class Gargaml(OffPolicyAlgorithm):
+    """GARGAML: per-task buffers R_i, post-adaptation buffers R_meta_i, critic meta-update."""
+
+    name = "gargaml"
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for task in self.cfg.train_tasks:
+            self.buffers[task] = self.make_buffer()
+            self.buffers[f"meta/{task}"] = self.make_buffer()
+        self.meta_critic_opt = torch.optim.Adam(self.sac.critic.parameters(), lr=self.cfg.meta_lr, foreach=True)
+
+    def buffer_for(self, task: str) -> EpisodeReplayBuffer:
+        return self.buffer_for_key(task)
+
+    def meta_buffer_for(self, task: str) -> EpisodeReplayBuffer:
+        return self.buffer_for_key(f"meta/{task}")
+
+    # --- data ---
+    @torch.no_grad()
+    def td_data(self, buffer: EpisodeReplayBuffer, n_batches: int, batch_size: int,
+                actor: SquashedGaussianActor) -> TDData:
+        """n_batches HER batches with TD targets from ``actor`` and the target critics: [n, B, ...]."""
+        xs, acts, ys = [], [], []
+        for _ in range(n_batches):
+            b = self.sample(buffer, batch_size)
+            x = self.normalizer.inputs(b["obs"], b["goal"])
+            x_next = self.normalizer.inputs(b["next_obs"], b["goal"])
+            ys.append(td_target(actor, self.sac.critic_target, x_next, b["reward"], self.sac.alpha,
+                                self.sac.gamma, self.sac.clip_return))
+            xs.append(x)
+            acts.append(b["action"])
+        return TDData(torch.stack(xs), torch.stack(acts), torch.stack(ys))
+
+    # --- inner loop ---
+    def inner_adapt(self, inner: TDData) -> tuple[list[Params], list[SquashedGaussianActor], list[dict]]:
+        """Task-specific copies for each task of ``inner`` [n_tasks, k, B, ...].
+
+        Critics: inner_adapt_critic (vmapped over tasks). Actors: copies of phi, Adam
+        (inner_actor_lr) for k steps against the adapted critics; the temperature is
+        updated alongside (shared, like the actor it is transferred, not meta-learned).
+        """
+        critic, c = self.sac.critic, self.cfg
+        params = {k: v.detach() for k, v in critic.named_parameters()}
+        with torch.no_grad():
+            if c.vmap_tasks:
+                stacked = vmap(lambda x, a, y: inner_adapt_critic(critic, params, TDData(x, a, y),
+                                                                  c.inner_critic_lr))(inner.x, inner.action, inner.y)
+                adapted = [{k: v[i] for k, v in stacked.items()} for i in range(inner.x.shape[0])]
+            else:
+                adapted = [inner_adapt_critic(critic, params, TDData(inner.x[i], inner.action[i], inner.y[i]),
+                                              c.inner_critic_lr) for i in range(inner.x.shape[0])]
+        actors, stats = [], []
+        for i, theta_i in enumerate(adapted):
+            actor_i = copy.deepcopy(self.sac.actor)
+            opt = torch.optim.Adam(actor_i.parameters(), lr=c.inner_actor_lr, foreach=True)
+            for j in range(inner.x.shape[1]):
+                loss, logp = actor_loss(actor_i, critic, theta_i, inner.x[i, j], self.sac.alpha)
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                if self.sac.learn_alpha:
+                    alpha_loss = -(self.sac.log_alpha * (logp.detach() + self.sac.target_entropy)).mean()
+                    self.sac.alpha_opt.zero_grad(set_to_none=True)
+                    alpha_loss.backward()
+                    self.sac.alpha_opt.step()
+                stats.append({"actor_loss": loss.detach(), "entropy": -logp.detach().mean()})
+            actors.append(actor_i)
+        return adapted, actors, stats
+
+    # --- outer loop ---
+    def meta_update_critic(self, inner: TDData, meta: TDData) -> dict[str, Tensor]:
+        """One meta-step on the critics' initial parameters (actor untouched), then Polyak targets."""
+        critic = self.sac.critic
+        params = dict(critic.named_parameters())
+        g, loss = meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr, self.cfg.second_order,
+                                self.cfg.vmap_tasks)
+        for k, p in params.items():
+            p.grad = g[k]
+        grad_norm = torch.nn.utils.clip_grad_norm_(list(params.values()), self.cfg.meta_grad_clip)
+        self.meta_critic_opt.step()
+        self.meta_critic_opt.zero_grad(set_to_none=True)
+        polyak_update(self.sac.critic_target, critic, self.sac.tau)
+        return {"meta_loss": loss, "meta_grad_norm": grad_norm.detach()}
+
+    @torch.no_grad()
+    def transfer_actor(self, actors: list[SquashedGaussianActor]) -> None:
+        """Initial actor <- mean of the adapted copies (no meta-gradient, appendix F)."""
+        for name, p in self.sac.actor.named_parameters():
+            p.copy_(torch.stack([dict(a.named_parameters())[name] for a in actors]).mean(0))
+
+    def sample_tasks(self) -> list[str]:
+        tasks = list(self.cfg.train_tasks)
+        n = len(tasks) if self.cfg.meta_tasks is None else min(self.cfg.meta_tasks, len(tasks))
+        return [tasks[i] for i in sorted(self.rng.choice(len(tasks), n, replace=False))]
+
+    def train_epoch(self, trainer: "Trainer") -> dict[str, float]:
+        c = self.cfg
+        meta_episodes = c.meta_episodes or int(trainer.env.num_envs)
+        stats, meta_stats, successes, post_successes = [], [], [], []
+        for _ in range(c.cycles):
+            tasks = self.sample_tasks()
+            for task in tasks:  # Algorithm 1: rollouts of pi_phi into R_i
+                eps = trainer.collect(task, c.train_goal_split, c.episodes_per_cycle, self.policy(), phase="train")
+                self.store(self.buffer_for(task), eps)
+                successes.append(eps.success)
+            inner = [self.td_data(self.buffer_for(t), c.inner_updates, c.batch_size, self.sac.actor) for t in tasks]
+            inner = TDData(*(torch.stack([getattr(d, f) for d in inner]) for f in ("x", "action", "y")))
+            adapted, actors, s = self.inner_adapt(inner)
+            stats += s
+            for task, actor_i in zip(tasks, actors):  # post-adaptation rollouts into R_meta_i
+                eps = trainer.collect(task, c.train_goal_split, meta_episodes, self.policy(actor_i), phase="meta")
+                self.store(self.meta_buffer_for(task), eps)
+                post_successes.append(eps.success)
+            meta = [self.td_data(self.meta_buffer_for(t), 1, c.meta_batch_size, a) for t, a in zip(tasks, actors)]
+            meta = TDData(*(torch.stack([getattr(d, f)[0] for d in meta]) for f in ("x", "action", "y")))
+            meta_stats.append(self.meta_update_critic(inner, meta))
+            self.transfer_actor(actors)
+            self.grad_updates += 1
+        return {"task": "+".join(c.train_tasks), "train_success": float(np.concatenate(successes).mean()),
+                "post_adapt_success": float(np.concatenate(post_successes).mean()),
+                "alpha": float(self.sac.alpha), **mean_stats(stats), **mean_stats(meta_stats),
+                "critic_loss": float(torch.stack([m["meta_loss"] for m in meta_stats]).mean())}
+
+    def state_dict(self, include_buffers: bool = True) -> dict:
+        return {**super().state_dict(include_buffers), "meta_critic_opt": self.meta_critic_opt.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        self.meta_critic_opt.load_state_dict(state["meta_critic_opt"])

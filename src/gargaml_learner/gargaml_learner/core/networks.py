@@ -1,0 +1,105 @@
+"""Goal-conditioned actor and twin critics.
+
+Inputs are the (normalised) observation concatenated with the (normalised)
+desired goal: ``x = [obs, goal]`` of width ``in_dim = obs_dim + goal_dim``
+(goal-conditioned policy, GCP).
+
+The two Q networks are *fused* into one module whose weights carry a leading
+ensemble dimension ``[2, ...]`` and are applied with ``torch.baddbmm``: one
+batched matmul per layer instead of two separate MLPs, which halves the Python /
+autograd overhead that dominates small-batch CPU training. The module is plain
+``nn.Parameter`` tensors, so ``torch.func.functional_call`` (used by GARGAML to
+differentiate through inner updates) works on it directly.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+LOG_2 = math.log(2.0)
+
+
+def mlp(in_dim: int, hidden_sizes: Sequence[int], out_dim: int) -> nn.Sequential:
+    """ReLU MLP ``in_dim -> hidden_sizes... -> out_dim`` (no output activation)."""
+    layers: list[nn.Module] = []
+    last = in_dim
+    for h in hidden_sizes:
+        layers += [nn.Linear(last, h), nn.ReLU()]
+        last = h
+    layers.append(nn.Linear(last, out_dim))
+    return nn.Sequential(*layers)
+
+
+class SquashedGaussianActor(nn.Module):
+    """pi(a | s, g): a Gaussian in pre-squash space, squashed by tanh into [-1, 1].
+
+    forward(x [B, in_dim]) -> (mean [B, A], log_std [B, A]).
+    """
+
+    def __init__(self, in_dim: int, action_dim: int, hidden_sizes: Sequence[int] = (256, 256),
+                 log_std_min: float = -5.0, log_std_max: float = 2.0) -> None:
+        super().__init__()
+        self.action_dim = action_dim
+        self.log_std_min = log_std_min
+        self.log_std_max = log_std_max
+        self.trunk = mlp(in_dim, hidden_sizes, 2 * action_dim)
+
+    def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
+        mean, log_std = self.trunk(x).chunk(2, dim=-1)
+        # CleanRL-style smooth bound of log_std into [min, max]
+        log_std = self.log_std_min + 0.5 * (self.log_std_max - self.log_std_min) * (torch.tanh(log_std) + 1.0)
+        return mean, log_std
+
+    def sample(self, x: Tensor) -> tuple[Tensor, Tensor]:
+        """Reparameterised sample: (action [B, A] in [-1, 1], log_prob [B])."""
+        mean, log_std = self(x)
+        std = log_std.exp()
+        u = mean + std * torch.randn_like(mean)
+        # log N(u; mean, std), summed over action dims
+        log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
+        # tanh change of variables, numerically stable: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))
+        log_prob = log_prob - (2.0 * (LOG_2 - u - F.softplus(-2.0 * u))).sum(-1)
+        return torch.tanh(u), log_prob
+
+    def act(self, x: Tensor, deterministic: bool = False) -> Tensor:
+        """Action [B, A] for acting in the environment (deterministic: tanh(mean))."""
+        if deterministic:
+            return torch.tanh(self(x)[0])
+        return self.sample(x)[0]
+
+
+class TwinQ(nn.Module):
+    """``n_critics`` (default 2) Q networks fused into one batched MLP.
+
+    forward(x [B, in_dim], a [B, A]) -> q [n_critics, B]. Also accepts x, a with a
+    leading critic dimension ([n_critics, B, ...]) so each critic can see its own
+    batch. Weights: ``weight_l`` [n, fan_in, fan_out], ``bias_l`` [n, 1, fan_out],
+    initialised like ``nn.Linear`` (uniform +-1/sqrt(fan_in)).
+    """
+
+    def __init__(self, in_dim: int, action_dim: int, hidden_sizes: Sequence[int] = (256, 256),
+                 n_critics: int = 2) -> None:
+        super().__init__()
+        self.n_critics = n_critics
+        sizes = [in_dim + action_dim, *hidden_sizes, 1]
+        self.n_layers = len(sizes) - 1
+        for i, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:])):
+            bound = 1.0 / math.sqrt(fan_in)
+            w = torch.empty(n_critics, fan_in, fan_out).uniform_(-bound, bound)
+            b = torch.empty(n_critics, 1, fan_out).uniform_(-bound, bound)
+            self.register_parameter(f"weight_{i}", nn.Parameter(w))
+            self.register_parameter(f"bias_{i}", nn.Parameter(b))
+
+    def forward(self, x: Tensor, a: Tensor) -> Tensor:
+        h = torch.cat([x, a], dim=-1)
+        if h.dim() == 2:
+            h = h.unsqueeze(0).expand(self.n_critics, -1, -1)
+        for i in range(self.n_layers):
+            h = torch.baddbmm(getattr(self, f"bias_{i}"), h, getattr(self, f"weight_{i}"))
+            if i < self.n_layers - 1:
+                h = torch.relu(h)
+        return h.squeeze(-1)

@@ -1,0 +1,158 @@
+"""Goal-conditioned Soft Actor-Critic (Haarnoja et al. 2018) with twin Q and learned temperature.
+
+Conventions (B = batch, A = action dim, in_dim = obs_dim + goal_dim):
+x = normalised [obs, goal] [B, in_dim], action [B, A], reward [B], q [2, B].
+
+The critic loss is a pure function of the critic parameters
+(:func:`critic_td_loss`, via ``torch.func.functional_call``) so GARGAML can
+differentiate the post-adaptation TD loss through inner updates. TD targets are
+always computed under ``no_grad`` (:func:`td_target`), outside any
+differentiated path.
+"""
+from __future__ import annotations
+
+import copy
+from typing import Mapping
+
+import torch
+from torch import Tensor
+from torch.func import functional_call
+
+from .networks import SquashedGaussianActor, TwinQ
+from .normalizer import GoalObsNormalizer
+
+Params = Mapping[str, Tensor]
+
+
+@torch.no_grad()
+def td_target(actor: SquashedGaussianActor, critic_target: TwinQ, x_next: Tensor, reward: Tensor,
+              alpha: Tensor, gamma: float, clip_return: float | None = None) -> Tensor:
+    """Soft TD target y [B] = r + gamma * (min_j Qbar_j(s', a') - alpha log pi(a'|s')), a' ~ pi(.|s').
+
+    No terminal mask (time-limit-only episodes). ``clip_return`` clips y to
+    [0, clip_return] (rewards in {0, 1}: 1/(1-gamma)) or [-clip_return, 0] when negative.
+    """
+    next_action, next_logp = actor.sample(x_next)
+    q_next = critic_target(x_next, next_action).min(0).values
+    y = reward + gamma * (q_next - alpha * next_logp)
+    if clip_return is not None:
+        y = y.clamp(0.0, clip_return) if clip_return > 0 else y.clamp(clip_return, 0.0)
+    return y
+
+
+def critic_td_loss(critic: TwinQ, params: Params, x: Tensor, action: Tensor, y: Tensor) -> Tensor:
+    """Pure TD loss: sum over the twin critics of 0.5 * mean_b (Q_j(x, a) - y)^2 (scalar).
+
+    ``params`` is a dict name -> tensor for ``critic`` (e.g. ``dict(critic.named_parameters())``
+    or adapted parameters); usable under torch.func.grad / vmap.
+    """
+    q = functional_call(critic, dict(params), (x, action))
+    return 0.5 * ((q - y) ** 2).mean(-1).sum()
+
+
+def actor_loss(actor: SquashedGaussianActor, critic: TwinQ, critic_params: Params, x: Tensor,
+               alpha: Tensor) -> tuple[Tensor, Tensor]:
+    """(mean_b [alpha log pi(a|s) - min_j Q_j(s, a)], log_prob [B]) with a ~ pi reparameterised.
+
+    ``critic_params`` should be detached: no gradient flows into the critic.
+    """
+    action, logp = actor.sample(x)
+    q = functional_call(critic, dict(critic_params), (x, action)).min(0).values
+    return (alpha * logp - q).mean(), logp
+
+
+@torch.no_grad()
+def polyak_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
+    """target <- (1 - tau) target + tau source, on all parameters."""
+    torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+
+
+class SAC:
+    """Actor, twin critics + Polyak targets, temperature, and their optimisers.
+
+    The normaliser is shared (owned by the algorithm) and only read here.
+    """
+
+    def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, normalizer: GoalObsNormalizer,
+                 hidden_sizes=(256, 256), actor_lr: float = 1e-3, critic_lr: float = 1e-3,
+                 alpha_lr: float = 1e-3, gamma: float = 0.98, tau: float = 0.001, init_alpha: float = 1.0,
+                 learn_alpha: bool = True, target_entropy: float | None = None,
+                 clip_return: float | None = None, log_std_min: float = -5.0, log_std_max: float = 2.0,
+                 device: str = "cpu") -> None:
+        in_dim = obs_dim + goal_dim
+        self.obs_dim, self.goal_dim, self.action_dim = obs_dim, goal_dim, action_dim
+        self.normalizer = normalizer
+        self.gamma, self.tau, self.clip_return = gamma, tau, clip_return
+        self.learn_alpha = learn_alpha
+        self.target_entropy = float(-action_dim if target_entropy is None else target_entropy)
+        self.device = torch.device(device)
+        self.actor = SquashedGaussianActor(in_dim, action_dim, hidden_sizes, log_std_min, log_std_max).to(device)
+        self.critic = TwinQ(in_dim, action_dim, hidden_sizes).to(device)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.log_alpha = torch.tensor(float(init_alpha), device=device).log().requires_grad_(learn_alpha)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=actor_lr, foreach=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=critic_lr, foreach=True)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=alpha_lr, foreach=True)
+
+    @property
+    def alpha(self) -> Tensor:
+        return self.log_alpha.detach().exp()
+
+    def inputs(self, obs: Tensor, goal: Tensor) -> Tensor:
+        return self.normalizer.inputs(obs, goal)
+
+    @torch.no_grad()
+    def act(self, obs, goal, deterministic: bool = False):
+        """obs [N, obs_dim], goal [N, goal_dim] (numpy or tensors) -> numpy actions [N, A]."""
+        x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+        return self.actor.act(x, deterministic).numpy()
+
+    def update(self, batch: dict[str, Tensor]) -> dict[str, Tensor]:
+        """One SAC gradient step on batch {'obs','action','reward','next_obs','goal'}.
+
+        Returns detached scalar tensors (no .item() sync in the hot loop).
+        """
+        x = self.inputs(batch["obs"], batch["goal"])
+        x_next = self.inputs(batch["next_obs"], batch["goal"])
+        alpha = self.alpha
+        # critic: TD regression towards the soft target of the Polyak-averaged critics
+        y = td_target(self.actor, self.critic_target, x_next, batch["reward"], alpha, self.gamma, self.clip_return)
+        critic_params = dict(self.critic.named_parameters())
+        q_loss = critic_td_loss(self.critic, critic_params, x, batch["action"], y)
+        self.critic_opt.zero_grad(set_to_none=True)
+        q_loss.backward()
+        self.critic_opt.step()
+        # actor: maximise min-Q + entropy, critic held fixed
+        pi_loss, logp = actor_loss(self.actor, self.critic, {k: v.detach() for k, v in critic_params.items()},
+                                   x, alpha)
+        self.actor_opt.zero_grad(set_to_none=True)
+        pi_loss.backward()
+        self.actor_opt.step()
+        # temperature: move entropy towards target_entropy
+        if self.learn_alpha:
+            alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+            self.alpha_opt.zero_grad(set_to_none=True)
+            alpha_loss.backward()
+            self.alpha_opt.step()
+        polyak_update(self.critic_target, self.critic, self.tau)
+        return {"critic_loss": q_loss.detach(), "actor_loss": pi_loss.detach(), "alpha": alpha,
+                "entropy": -logp.detach().mean(), "td_target": y.mean()}
+
+    # --- persistence ---
+    def state_dict(self) -> dict:
+        return {"actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+                "critic_target": self.critic_target.state_dict(), "log_alpha": self.log_alpha.detach().clone(),
+                "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
+                "alpha_opt": self.alpha_opt.state_dict()}
+
+    def load_state_dict(self, state: dict, weights_only: bool = False) -> None:
+        """Load networks (+ optimiser states unless ``weights_only``, used for fine-tuning inits)."""
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.critic_target.load_state_dict(state["critic_target"])
+        with torch.no_grad():
+            self.log_alpha.copy_(state["log_alpha"])
+        if not weights_only:
+            self.actor_opt.load_state_dict(state["actor_opt"])
+            self.critic_opt.load_state_dict(state["critic_opt"])
+            self.alpha_opt.load_state_dict(state["alpha_opt"])

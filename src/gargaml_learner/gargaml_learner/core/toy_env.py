@@ -1,0 +1,85 @@
+"""A tiny point-mass goal-reaching environment with the ``FetchVecEnv`` API.
+
+For tests and benchmarks of the learning core without MuJoCo. The achieved goal
+is the point's position; actions [N, 4] move it by ``gain * 0.05 * a[:3]``
+(a[3] ignored). Goals are uniform in a cube of half-width 0.15 around the
+origin; goal split 'test' is the quadrant x > 0, y > 0 (like zone D), 'train'
+the rest. Tasks: 'PointReach' (gain 1, obs [pos, vel], 6 dims) and 'PointSlow'
+(gain 0.5, obs [pos, vel, 0, 0, 0], 9 dims: exercises obs padding).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+TOY_TASKS = {"PointReach": (1.0, 6), "PointSlow": (0.5, 9)}
+HALF_WIDTH = 0.15
+THRESHOLD = 0.05
+
+
+def toy_goal_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, reward_type: str = "binary") -> np.ndarray:
+    """1.0 if ||ag - g|| <= 0.05 else 0.0 ([..., 3] -> [...]); 'negative': 0 / -1."""
+    ok = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1) <= THRESHOLD
+    return ok.astype(np.float64) - (0.0 if reward_type == "binary" else 1.0)
+
+
+class PointMassVecEnv:
+    """``num_envs`` point masses. Same methods/attributes as FetchVecEnv."""
+
+    goal_size = 3
+    action_size = 4
+
+    def __init__(self, num_envs: int = 1, task: str = "PointReach", goal_split: str = "all",
+                 reward_type: str = "binary", seed: int | None = None, max_episode_steps: int = 20) -> None:
+        self.num_envs = num_envs
+        self.reward_type = reward_type
+        self.max_episode_steps = max_episode_steps
+        self.dt = 0.04
+        self.episode_step = 0
+        self.set_task(task, goal_split, seed)
+
+    def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> None:
+        if task not in TOY_TASKS:
+            raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TOY_TASKS)}")
+        self.task = task
+        self.goal_split = goal_split or getattr(self, "goal_split", "all")
+        self.gain, self.observation_size = TOY_TASKS[task]
+        if seed is not None or not hasattr(self, "rngs"):
+            self.rngs = [np.random.default_rng(None if seed is None else seed + i) for i in range(self.num_envs)]
+        self.pos = np.zeros((self.num_envs, 3))
+        self.vel = np.zeros((self.num_envs, 3))
+        self.goal = np.zeros((self.num_envs, 3))
+
+    def _sample_goal(self, rng: np.random.Generator) -> np.ndarray:
+        while True:
+            g = rng.uniform(-HALF_WIDTH, HALF_WIDTH, 3)
+            in_test = g[0] > 0 and g[1] > 0
+            if self.goal_split == "all" or (self.goal_split == "test") == in_test:
+                return g
+
+    def _obs(self) -> dict:
+        o = np.concatenate([self.pos, self.vel, np.zeros((self.num_envs, self.observation_size - 6))], 1)
+        return {"observation": o, "achieved_goal": self.pos.copy(), "desired_goal": self.goal.copy()}
+
+    def reset(self) -> dict:
+        self.pos = np.stack([r.uniform(-0.02, 0.02, 3) for r in self.rngs])
+        self.vel = np.zeros((self.num_envs, 3))
+        self.goal = np.stack([self._sample_goal(r) for r in self.rngs])
+        self.episode_step = 0
+        return self._obs()
+
+    def compute_reward(self, ag: np.ndarray, g: np.ndarray) -> np.ndarray:
+        return toy_goal_reward(ag, g, self.reward_type)
+
+    def step(self, actions: np.ndarray):
+        a = np.asarray(actions, np.float64)
+        if a.shape != (self.num_envs, 4) or not np.all(np.isfinite(a)):
+            raise ValueError(f"actions must be finite [{self.num_envs}, 4], got {a.shape}")
+        a = np.clip(a, -1, 1)
+        new = np.clip(self.pos + 0.05 * self.gain * a[:, :3], -0.25, 0.25)
+        self.vel = (new - self.pos) / self.dt
+        self.pos = new
+        self.episode_step += 1
+        obs = self._obs()
+        r = self.compute_reward(obs["achieved_goal"], obs["desired_goal"])
+        success = np.linalg.norm(self.pos - self.goal, axis=-1) <= THRESHOLD
+        return obs, r, success

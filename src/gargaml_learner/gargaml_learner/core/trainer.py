@@ -1,0 +1,365 @@
+"""Training loop against any environment with the ``FetchVecEnv`` API (batched, N >= 1).
+
+An epoch is what the algorithm's ``train_epoch`` does (cycles of episode
+collection then gradient updates), followed by an evaluation with
+deterministic actions on ``cfg.evaluation_task`` / ``cfg.eval_goal_split``.
+**Success** of an episode = the environment's success flag at the episode's
+last step (:func:`episode_success`), used for train, post-adaptation and test
+success alike.
+
+Run directory layout::
+
+    run_dir/config.yaml           effective config
+    run_dir/metrics.csv           one row per epoch (METRIC_COLUMNS)
+    run_dir/checkpoints/last.pt   latest checkpoint (resume / fine-tuning init)
+
+Determinism: torch / numpy are seeded from ``cfg.seed`` and the environment is
+re-seeded (``env.set_task(..., seed=s)``) at every collection with
+``s = SeedSequence([cfg.seed, k])`` (k counts collections; evaluation always
+uses the same seed, hence the same goals each epoch). A checkpoint stores
+networks, optimisers, normaliser, buffers (optional), RNG states and counters,
+so ``Trainer.resume(run_dir)`` continues exactly.
+"""
+from __future__ import annotations
+
+import csv
+import functools
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping
+
+import numpy as np
+import torch
+
+from .algorithms import OffPolicyAlgorithm, make_algorithm
+from .buffer import RewardFn
+from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from .config import Config, load_run_config
+
+METRIC_COLUMNS = ("epoch", "task", "env_steps", "episodes", "grad_updates", "wall_time_s", "train_success",
+                  "test_success", "post_adapt_success", "critic_loss", "actor_loss", "alpha", "entropy",
+                  "td_target", "meta_loss", "meta_grad_norm")
+CHECKPOINT_NAME = "checkpoints/last.pt"
+
+
+def episode_success(step_successes: np.ndarray) -> np.ndarray:
+    """Success of episodes from their per-step success flags [N, T]: reached at the last step."""
+    return np.asarray(step_successes, bool)[:, -1]
+
+
+def default_reward_fn(reward_type: str = "binary") -> RewardFn:
+    """The simulator's goal reward (``fetch_sim_node.sim.goal_reward``), the one place it is defined."""
+    from fetch_sim_node.sim import goal_reward
+    return functools.partial(goal_reward, reward_type=reward_type)
+
+
+def make_env(cfg: Config, num_envs: int | None = None):
+    """An in-process ``FetchVecEnv`` for ``cfg`` (the ROS layer passes its own client instead)."""
+    from fetch_sim_node.sim import FetchVecEnv
+    return FetchVecEnv(num_envs or cfg.num_envs, task=cfg.tasks[0], goal_split=cfg.train_goal_split,
+                       reward_type=cfg.reward_type, seed=cfg.seed)
+
+
+@dataclass
+class Episodes:
+    """n collected episodes of length T (obs padded to the learner's obs_dim).
+
+    obs [n, T+1, obs_dim], ag [n, T+1, goal_dim], goal [n, goal_dim], actions [n, T, A],
+    rewards [n, T], success [n] bool (at the last step), lengths [n].
+    """
+
+    task: str
+    phase: str
+    goal_split: str
+    obs: np.ndarray
+    ag: np.ndarray
+    goal: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    success: np.ndarray
+    lengths: np.ndarray
+
+    @staticmethod
+    def concatenate(parts: list["Episodes"]) -> "Episodes":
+        p0 = parts[0]
+        cat = {k: np.concatenate([getattr(p, k) for p in parts])
+               for k in ("obs", "ag", "goal", "actions", "rewards", "success", "lengths")}
+        return Episodes(p0.task, p0.phase, p0.goal_split, **cat)
+
+
+Policy = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+class Trainer:
+    """Runs an algorithm (``cfg.algorithm``) against ``env``.
+
+    Args:
+        cfg: the run's :class:`Config`.
+        env: object with the FetchVecEnv API (default: in-process ``FetchVecEnv``).
+        run_dir: where config.yaml, metrics.csv and checkpoints go (None: nothing written).
+        reward_fn: goal reward for HER ``(ag [..., 3], g [..., 3]) -> r [...]``
+            (default: ``fetch_sim_node.sim.goal_reward`` with ``cfg.reward_type``).
+        on_transition: called after every batched env step with a dict of numpy arrays
+            (obs, action, reward, next_obs, achieved_goal, next_achieved_goal, desired_goal,
+            success: [N, ...]) and task, phase ('train'|'meta'|'eval'), goal_split, t, env_steps.
+        on_episode_end: called with the :class:`Episodes` of each batch of N finished episodes.
+        on_epoch_end: called with each epoch's metrics row (dict).
+        progress: show a tqdm bar over epochs (default ``cfg.progress``).
+    """
+
+    def __init__(self, cfg: Config, env: Any = None, run_dir: str | os.PathLike | None = None,
+                 reward_fn: RewardFn | None = None,
+                 on_transition: Callable[[dict], None] | None = None,
+                 on_episode_end: Callable[[Episodes], None] | None = None,
+                 on_epoch_end: Callable[[dict], None] | None = None,
+                 progress: bool | None = None, _resuming: bool = False) -> None:
+        self.cfg = cfg.validate()
+        torch.set_num_threads(cfg.torch_threads)
+        self.env = make_env(cfg) if env is None else env
+        self.reward_fn = reward_fn or default_reward_fn(cfg.reward_type)
+        self.on_transition, self.on_episode_end, self.on_epoch_end = on_transition, on_episode_end, on_epoch_end
+        self.progress = cfg.progress if progress is None else progress
+        self.run_dir = Path(run_dir) if run_dir is not None else None
+        if cfg.max_episode_steps > int(self.env.max_episode_steps):
+            raise ValueError(f"max_episode_steps {cfg.max_episode_steps} > env's {self.env.max_episode_steps}")
+        torch.manual_seed(cfg.seed)
+        self.rng = np.random.default_rng(cfg.seed)
+
+        init_state = None
+        if cfg.init_checkpoint and not _resuming:
+            init_state = load_checkpoint(cfg.init_checkpoint)["algorithm"]
+        self.task_obs_dims = self._probe_obs_dims()
+        obs_dim = max(self.task_obs_dims.values())
+        if init_state is not None:
+            if int(init_state["obs_dim"]) < obs_dim:
+                raise CheckpointError(f"init checkpoint has obs_dim {init_state['obs_dim']} < {obs_dim} needed "
+                                      f"by tasks {self.task_obs_dims}")
+            obs_dim = int(init_state["obs_dim"])
+        self.obs_dim = obs_dim
+        self.algo: OffPolicyAlgorithm = make_algorithm(cfg, obs_dim, int(self.env.goal_size),
+                                                       int(self.env.action_size), self.reward_fn, self.rng)
+        if init_state is not None:
+            self.algo.load_initialisation(init_state)
+        self.epoch = 0
+        self.env_steps = 0
+        self.episodes = 0
+        self.collections = 0
+        self.wall_time_s = 0.0
+        self.history: list[dict] = []
+        if self.run_dir is not None and not _resuming:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            cfg.save(self.run_dir / "config.yaml")
+            self._write_metrics_csv()
+
+    # ------------------------------------------------------------------ environment
+    def _probe_obs_dims(self) -> dict[str, int]:
+        dims = {}
+        for task in dict.fromkeys([*self.cfg.tasks, self.cfg.evaluation_task]):
+            self.env.set_task(task)
+            dims[task] = int(self.env.observation_size)
+        return dims
+
+    def _pad(self, obs: np.ndarray) -> np.ndarray:
+        """Zero-pad observations [N, d] to the learner's obs_dim (tasks with smaller observations)."""
+        d = obs.shape[-1]
+        if d == self.obs_dim:
+            return obs
+        out = np.zeros((*obs.shape[:-1], self.obs_dim), np.float32)
+        out[..., :d] = obs
+        return out
+
+    def _env_seed(self, phase: str) -> int:
+        key = [self.cfg.seed, 0x5EED] if phase == "eval" else [self.cfg.seed, self.collections]
+        return int(np.random.SeedSequence(key).generate_state(1)[0] % (2 ** 31 - 2 ** 16))
+
+    def collect(self, task: str, goal_split: str, n_episodes: int, policy: Policy, phase: str = "train"
+                ) -> Episodes:
+        """Run ceil(n_episodes / N) * N episodes of ``task`` with ``policy`` (N = env.num_envs)."""
+        env, T, N = self.env, self.cfg.max_episode_steps, int(self.env.num_envs)
+        env.set_task(task, goal_split=goal_split, seed=self._env_seed(phase))
+        if phase != "eval":
+            self.collections += 1
+        parts = []
+        for _ in range(math.ceil(n_episodes / N)):
+            obs = np.zeros((N, T + 1, self.obs_dim), np.float32)
+            ag = np.zeros((N, T + 1, int(env.goal_size)), np.float32)
+            actions = np.zeros((N, T, int(env.action_size)), np.float32)
+            rewards = np.zeros((N, T), np.float32)
+            successes = np.zeros((N, T), bool)
+            od = env.reset()
+            goal = np.asarray(od["desired_goal"], np.float32).copy()
+            obs[:, 0], ag[:, 0] = self._pad(np.asarray(od["observation"])), od["achieved_goal"]
+            for t in range(T):
+                a = policy(obs[:, t], goal)
+                od, r, s = env.step(a)
+                obs[:, t + 1], ag[:, t + 1] = self._pad(np.asarray(od["observation"])), od["achieved_goal"]
+                actions[:, t], rewards[:, t], successes[:, t] = a, r, s
+                if phase != "eval":
+                    self.env_steps += N
+                if self.on_transition is not None:
+                    self.on_transition({"task": task, "phase": phase, "goal_split": goal_split, "t": t,
+                                        "env_steps": self.env_steps, "obs": obs[:, t], "action": actions[:, t],
+                                        "reward": rewards[:, t], "next_obs": obs[:, t + 1],
+                                        "achieved_goal": ag[:, t], "next_achieved_goal": ag[:, t + 1],
+                                        "desired_goal": goal, "success": successes[:, t]})
+            ep = Episodes(task, phase, goal_split, obs, ag, goal, actions, rewards, episode_success(successes),
+                          np.full(N, T, np.int64))
+            if phase != "eval":
+                self.episodes += N
+            if self.on_episode_end is not None:
+                self.on_episode_end(ep)
+            parts.append(ep)
+        return Episodes.concatenate(parts)
+
+    def evaluate(self, task: str | None = None, goal_split: str | None = None, episodes: int | None = None,
+                 actor: torch.nn.Module | None = None) -> float:
+        """Success rate of the deterministic policy (default: the run's eval task and goal split)."""
+        task = task or self.cfg.evaluation_task
+        goal_split = goal_split or self.cfg.eval_goal_split
+        n = self.cfg.eval_episodes if episodes is None else episodes
+        if n <= 0:
+            return float("nan")
+        eps = self.collect(task, goal_split, n, self.algo.policy(actor, deterministic=True), phase="eval")
+        return float(eps.success.mean())
+
+    # ------------------------------------------------------------------ training
+    def train_epoch(self) -> dict:
+        t0 = time.perf_counter()
+        stats = self.algo.train_epoch(self)
+        test_success = self.evaluate()
+        self.epoch += 1
+        self.wall_time_s += time.perf_counter() - t0
+        row = {"epoch": self.epoch, "env_steps": self.env_steps, "episodes": self.episodes,
+               "grad_updates": self.algo.grad_updates, "wall_time_s": round(self.wall_time_s, 3),
+               "test_success": test_success, **stats}
+        self.history.append(row)
+        if self.run_dir is not None:
+            self._append_metrics(row)
+            every = self.cfg.checkpoint_every
+            if (every > 0 and self.epoch % every == 0) or self.epoch >= self.cfg.epochs:
+                self.save_checkpoint()
+        if self.on_epoch_end is not None:
+            self.on_epoch_end(row)
+        return row
+
+    def train(self, epochs: int | None = None) -> list[dict]:
+        """Run until ``cfg.epochs`` (or ``epochs`` more epochs). Returns the rows of this call."""
+        end = self.cfg.epochs if epochs is None else self.epoch + epochs
+        rows = []
+        bar = None
+        if self.progress:
+            from tqdm import tqdm
+            bar = tqdm(total=end, initial=self.epoch, desc=self.cfg.algorithm, unit="epoch")
+        try:
+            while self.epoch < end:
+                row = self.train_epoch()
+                rows.append(row)
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(test=f"{row['test_success']:.2f}", train=f"{row['train_success']:.2f}")
+        finally:
+            if bar is not None:
+                bar.close()
+        return rows
+
+    def offline_updates(self, n: int, task: str | None = None) -> dict[str, float]:
+        """``n`` SAC gradient steps on the buffer of ``task`` without touching the env
+        (after :meth:`fill_buffer_from_transitions`)."""
+        from .algorithms import mean_stats
+        return mean_stats(self.algo.sac_updates(self.algo.buffer_for(task or self.cfg.tasks[0]), n))
+
+    def fill_buffer_from_transitions(self, episodes: Iterable[Mapping[str, Any]], meta: bool = False) -> int:
+        """See :func:`fill_buffer_from_transitions`."""
+        return fill_buffer_from_transitions(self.algo, episodes, meta=meta, default_task=self.cfg.tasks[0])
+
+    # ------------------------------------------------------------------ metrics / checkpoints
+    def _write_metrics_csv(self) -> None:
+        with open(self.run_dir / "metrics.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, METRIC_COLUMNS, extrasaction="ignore")
+            w.writeheader()
+            for row in self.history:
+                w.writerow(_fmt(row))
+
+    def _append_metrics(self, row: dict) -> None:
+        with open(self.run_dir / "metrics.csv", "a", newline="") as f:
+            csv.DictWriter(f, METRIC_COLUMNS, extrasaction="ignore").writerow(_fmt(row))
+
+    def checkpoint_state(self) -> dict:
+        return {"config": self.cfg.to_dict(), "algorithm_name": self.cfg.algorithm,
+                "algorithm": self.algo.state_dict(include_buffers=self.cfg.checkpoint_buffer),
+                "trainer": {"epoch": self.epoch, "env_steps": self.env_steps, "episodes": self.episodes,
+                            "collections": self.collections, "wall_time_s": self.wall_time_s,
+                            "obs_dim": self.obs_dim},
+                "rng": {"numpy": self.rng.bit_generator.state, "torch": torch.get_rng_state()},
+                "history": [{k: v for k, v in r.items()} for r in self.history]}
+
+    def save_checkpoint(self, path: str | os.PathLike | None = None) -> Path:
+        """Write a checkpoint (default ``run_dir/checkpoints/last.pt``)."""
+        if path is None:
+            if self.run_dir is None:
+                raise ValueError("no path and no run_dir")
+            path = self.run_dir / CHECKPOINT_NAME
+        return save_checkpoint(path, self.checkpoint_state())
+
+    def load_checkpoint(self, path: str | os.PathLike) -> None:
+        """Restore the full training state (networks, optimisers, buffers, RNG, counters)."""
+        state = load_checkpoint(path)
+        if state.get("algorithm_name") != self.cfg.algorithm:
+            raise CheckpointError(f"{path} holds a {state.get('algorithm_name')!r} run, not {self.cfg.algorithm!r}")
+        if int(state["trainer"]["obs_dim"]) != self.obs_dim:
+            raise CheckpointError(f"{path}: obs_dim {state['trainer']['obs_dim']} != {self.obs_dim}")
+        self.algo.load_state_dict(state["algorithm"])
+        t = state["trainer"]
+        self.epoch, self.env_steps, self.episodes = int(t["epoch"]), int(t["env_steps"]), int(t["episodes"])
+        self.collections, self.wall_time_s = int(t["collections"]), float(t["wall_time_s"])
+        self.rng.bit_generator.state = state["rng"]["numpy"]
+        torch.set_rng_state(state["rng"]["torch"])
+        self.history = list(state["history"])
+
+    @classmethod
+    def resume(cls, run_dir: str | os.PathLike, env: Any = None, checkpoint: str | os.PathLike | None = None,
+               **kwargs: Any) -> "Trainer":
+        """Continue the run in ``run_dir`` from its last checkpoint (metrics.csv is rewritten up to it)."""
+        run_dir = Path(run_dir)
+        cfg = load_run_config(run_dir)
+        trainer = cls(cfg, env, run_dir=run_dir, _resuming=True, **kwargs)
+        trainer.load_checkpoint(checkpoint or run_dir / CHECKPOINT_NAME)
+        trainer._write_metrics_csv()
+        return trainer
+
+
+def _fmt(row: dict) -> dict:
+    return {k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()}
+
+
+def fill_buffer_from_transitions(algo: OffPolicyAlgorithm, episodes: Iterable[Mapping[str, Any]],
+                                 meta: bool = False, default_task: str | None = None) -> int:
+    """Load episodes reconstructed elsewhere (e.g. from rosbag transitions) into the replay buffers.
+
+    Each episode is a mapping with ``obs`` [T+1, obs_dim] (smaller obs are zero-padded),
+    ``ag`` [T+1, 3], ``g`` [3], ``actions`` [T, 4] and ``task`` (str; default ``default_task``),
+    T <= cfg.max_episode_steps. Goes to ``algo.buffer_for(task)`` (GARGAML: R_meta_i if ``meta``)
+    and to the normaliser statistics. Returns the number of episodes added.
+    """
+    n = 0
+    for ep in episodes:
+        obs = np.asarray(ep["obs"], np.float32)
+        if obs.shape[-1] > algo.obs_dim:
+            raise ValueError(f"episode obs_dim {obs.shape[-1]} > learner obs_dim {algo.obs_dim}")
+        if obs.shape[-1] < algo.obs_dim:
+            obs = np.concatenate([obs, np.zeros((obs.shape[0], algo.obs_dim - obs.shape[-1]), np.float32)], -1)
+        ag = np.asarray(ep["ag"], np.float32)
+        goal = np.asarray(ep["g"], np.float32).reshape(-1)
+        actions = np.asarray(ep["actions"], np.float32)
+        task = str(ep.get("task") or default_task or "")
+        T = actions.shape[0]
+        if obs.shape[0] != T + 1 or ag.shape[0] != T + 1:
+            raise ValueError(f"episode needs obs/ag of length T+1={T + 1}, got {obs.shape[0]}/{ag.shape[0]}")
+        buffer = algo.meta_buffer_for(task) if meta else algo.buffer_for(task)  # type: ignore[attr-defined]
+        buffer.add_episodes(obs[None], ag[None], goal[None], actions[None], task)
+        algo.normalizer.update(obs, np.concatenate([ag, goal[None]], 0))
+        n += 1
+    return n
