@@ -156,8 +156,13 @@ class Bag:
                                          f"messages, the file holds {rep.message_count}")
 
     def _report(self, path: Path, s: McapScan, listed: bool) -> FileReport:
-        if s.profile and s.profile != "ros2":
-            self.problems.append(f"{path.name}: MCAP profile {s.profile!r}, not ros2")
+        if s.profile != "ros2":
+            self.problems.append(f"{path.name}: MCAP profile {s.profile!r}, not ros2 "
+                                 f"(not written as a ROS 2 bag)")
+        for ch in s.channels.values():
+            if ch.message_encoding != "cdr":
+                self.problems.append(f"{path.name}: topic {ch.topic} is {ch.message_encoding!r}-"
+                                     f"encoded, not cdr")
         rep = FileReport(path=path, status="ok" if s.complete else "truncated", listed=listed,
                          message_count=s.message_count, topic_counts=s.topic_counts(),
                          start_ns=s.start_ns, end_ns=s.end_ns, size=s.size, chunks=s.chunks,
@@ -251,7 +256,7 @@ class Bag:
             yield from self._anyreader_messages(self.path, wanted, raw)
             return
         for rep in self.readable_files:
-            if rep.status == "ok":
+            if rep.status == "ok" and rep.scan.profile == "ros2":
                 yield from self._anyreader_messages(rep.path, wanted, raw)
             else:
                 yield from self._recovered_messages(rep, wanted, raw)

@@ -1,0 +1,386 @@
+"""`gargaml bag`: record / info / play / repair / episodes, for setups without ros2cli.
+
+The bags are standard rosbag2 (MCAP, metadata v9): on a full ROS 2 Jazzy install
+`ros2 bag info/play` open them too. rclpy is imported only by record and play.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import re
+import signal
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+from .errors import BagError
+
+DEFAULT_CLOCK_HZ = 40.0  # `ros2 bag play --clock` without a value (rosbag2 Jazzy)
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    value = float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "bag", help="record, inspect, replay and repair MCAP rosbag2 bags",
+        description=__doc__.splitlines()[0])
+    parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
+    sub = parser.add_subparsers(dest="bag_command", metavar="SUBCOMMAND")
+
+    p = sub.add_parser("record", help="record topics into a bag directory (like `ros2 bag record`)")
+    p.add_argument("topics", nargs="*", metavar="TOPIC", help="topics to record")
+    p.add_argument("-a", "--all", action="store_true", help="record every topic of the graph")
+    p.add_argument("-x", "--exclude", metavar="REGEX", help="with --all: skip topics matching REGEX")
+    p.add_argument("-o", "--output", metavar="DIR",
+                   help="bag directory (default rosbag2_YYYY_MM_DD-HH_MM_SS)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing bag in DIR (refused otherwise)")
+    p.add_argument("-d", "--max-bag-duration", type=_positive_float, metavar="SECONDS",
+                   help="split into a new file every SECONDS")
+    p.add_argument("--max-duration", type=_positive_float, metavar="SECONDS",
+                   help="stop recording after SECONDS")
+    p.add_argument("--depth", type=int, default=1000, help="subscription queue depth (default 1000)")
+    p.set_defaults(func=cmd_record)
+
+    p = sub.add_parser("info", help="summarise a bag, with a recovery report for damaged ones")
+    p.add_argument("bag", metavar="DIR", help="bag directory or .mcap file")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--strict", action="store_true", help="exit 3 when the bag is damaged")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("play", help="republish a bag with its timing and QoS (like `ros2 bag play`)")
+    p.add_argument("bag", metavar="DIR", help="bag directory or .mcap file")
+    p.add_argument("-r", "--rate", type=_positive_float, default=1.0, help="playback rate (default 1)")
+    p.add_argument("-l", "--loop", action="store_true", help="play in a loop until interrupted")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
+    p.add_argument("--start-offset", type=_non_negative_float, default=0.0, metavar="SECONDS",
+                   help="start SECONDS after the beginning of the bag")
+    p.add_argument("--clock", type=_positive_float, nargs="?", const=DEFAULT_CLOCK_HZ, default=0.0,
+                   metavar="HZ", help=f"publish rosgraph_msgs/Clock on /clock at HZ "
+                   f"(default {DEFAULT_CLOCK_HZ:g} when given without a value, as ros2 bag play)")
+    p.add_argument("--delay", type=_non_negative_float, default=0.0, metavar="SECONDS",
+                   help="sleep SECONDS before playing (each loop)")
+    p.add_argument("--wait-for-subscribers", type=_non_negative_float, default=0.0,
+                   metavar="SECONDS", help="wait up to SECONDS for every played topic to have "
+                   "a subscriber before starting")
+    p.set_defaults(func=cmd_play)
+
+    p = sub.add_parser("repair", help="rewrite metadata.yaml and truncated files (like reindex)")
+    p.add_argument("bag", metavar="DIR", help="bag directory")
+    p.add_argument("--no-keep-damaged", action="store_true",
+                   help="delete truncated originals instead of keeping them as *.mcap.damaged")
+    p.set_defaults(func=cmd_repair)
+
+    p = sub.add_parser("episodes", help="count the complete episodes of the Transition topic")
+    p.add_argument("bags", nargs="+", metavar="DIR")
+    p.set_defaults(func=cmd_episodes)
+
+
+def _error(msg: str) -> int:
+    print(f"gargaml bag: error: {msg}", file=sys.stderr)
+    return 1
+
+
+# --- info / repair / episodes ----------------------------------------------------------
+def cmd_info(args) -> int:
+    from .reader import open_bag
+
+    try:
+        bag = open_bag(args.bag)
+    except BagError as exc:
+        return _error(str(exc))
+    if args.json:
+        print(json.dumps({
+            "path": str(bag.path),
+            "files": [{"path": f.path.name, "status": f.status, "listed": f.listed,
+                       "message_count": f.message_count, "size": f.size,
+                       "truncated_at": f.truncated_at, "problem": f.problem,
+                       "chunks": f.chunks, "topics": f.topic_counts} for f in bag.files],
+            "message_count": bag.message_count, "start_ns": bag.start_ns, "end_ns": bag.end_ns,
+            "duration_ns": bag.duration_ns, "compression": bag.compression,
+            "topics": {t.name: {"type": t.type, "message_count": t.message_count,
+                                "serialization_format": t.serialization_format}
+                       for t in bag.topics.values()},
+            "damaged": bag.damaged, "problems": bag.problems,
+        }, indent=2))
+    else:
+        print(bag.report())
+    return 3 if (args.strict and bag.damaged) else 0
+
+
+def cmd_repair(args) -> int:
+    from .repair import repair
+
+    try:
+        result = repair(args.bag, keep_damaged=not args.no_keep_damaged)
+    except BagError as exc:
+        return _error(str(exc))
+    print(result.describe())
+    return 0
+
+
+def cmd_episodes(args) -> int:
+    from .transitions import read_transitions
+
+    try:
+        eps = read_transitions(args.bags)
+    except BagError as exc:
+        return _error(str(exc))
+    print(eps.summary())
+    for d in eps.dropped[:20]:
+        print(f"  dropped {d.key}: {d.reason}")
+    return 0
+
+
+# --- shared ROS helpers -------------------------------------------------------------------
+def import_message_class(msgtype: str):
+    """'pkg/msg/Type' -> the rclpy message class (importlib.import_module('pkg.msg').Type)."""
+    parts = msgtype.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3:
+        raise BagError(f"invalid message type {msgtype!r}")
+    pkg, ns, name = parts
+    try:
+        return getattr(importlib.import_module(f"{pkg}.{ns}"), name)
+    except (ImportError, AttributeError) as exc:
+        raise BagError(f"message type {msgtype} is not available in this Python environment "
+                       f"({exc}); source the workspace that provides {pkg}") from None
+
+
+class _Stop:
+    """SIGINT/SIGTERM set a flag (rclpy's own handlers are disabled)."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._old = {}
+
+    def __enter__(self) -> "_Stop":
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame) -> None:
+        self.requested = True
+
+    def __exit__(self, *exc) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
+def _init_rclpy():
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    return rclpy
+
+
+# --- record ------------------------------------------------------------------------------
+def cmd_record(args) -> int:
+    from .definitions import default_registry
+    from .qos import normalize_qos
+    from .writer import BagWriter
+
+    if not args.topics and not args.all:
+        return _error("give topics to record, or --all")
+    if args.topics and args.all:
+        return _error("give either topics or --all, not both")
+    bad = [t for t in args.topics if not t.startswith("/")]
+    if bad:
+        return _error(f"topic names must be absolute: {', '.join(bad)}")
+    exclude = re.compile(args.exclude) if args.exclude else None
+    output = Path(args.output or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
+    try:
+        writer = BagWriter(output, overwrite=args.overwrite,
+                           custom_data={"recorded_by": "gargaml bag record"})
+    except BagError as exc:
+        return _error(str(exc))
+    registry = default_registry()
+
+    rclpy = _init_rclpy()
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    node = Node("gargaml_bag_recorder")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    subscriptions = {}
+    skipped: set[str] = set()
+    counts: dict[str, int] = {}
+    wanted = set(args.topics)
+    print(f"Recording to {output} ({'all topics' if args.all else ', '.join(args.topics)}); "
+          f"Ctrl-C stops", flush=True)
+
+    def subscribe_new() -> None:
+        for name, types in node.get_topic_names_and_types():
+            if name in subscriptions or name in skipped:
+                continue
+            if args.all:
+                if exclude is not None and exclude.search(name):
+                    continue
+            elif name not in wanted:
+                continue
+            msgtype = types[0]
+            try:
+                cls = import_message_class(msgtype)
+                registry.ensure(msgtype)
+            except BagError as exc:
+                print(f"warning: not recording {name}: {exc}", file=sys.stderr, flush=True)
+                skipped.add(name)
+                continue
+            infos = node.get_publishers_info_by_topic(name)
+            offers = [normalize_qos(i.qos_profile) for i in infos]
+            reliable = bool(offers) and all(o["reliability"] == "reliable" for o in offers)
+            latched = bool(offers) and all(o["durability"] == "transient_local" for o in offers)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST, depth=args.depth,
+                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            handle = writer.add_topic(name, msgtype, qos=offers or None)
+
+            def callback(data, handle=handle, name=name):
+                writer.write(handle, data, time.time_ns())
+                counts[name] = counts.get(name, 0) + 1
+
+            subscriptions[name] = node.create_subscription(cls, name, callback, qos, raw=True)
+            print(f"Subscribed to {name} [{msgtype}] ({len(offers)} publishers)", flush=True)
+
+    start = time.monotonic()
+    last_split = start
+    last_discovery = 0.0
+    try:
+        with _Stop() as stop:
+            while not stop.requested:
+                now = time.monotonic()
+                if now - last_discovery >= 0.2:
+                    subscribe_new()
+                    last_discovery = now
+                executor.spin_once(timeout_sec=0.05)
+                if args.max_bag_duration and now - last_split >= args.max_bag_duration:
+                    writer.split()
+                    last_split = now
+                if args.max_duration and now - start >= args.max_duration:
+                    break
+            # drain what is already queued, then stop
+            for _ in range(100):
+                executor.spin_once(timeout_sec=0)
+    finally:
+        writer.close()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    total = sum(counts.values())
+    print(f"Recorded {total} messages on {len(counts)} topics to {output}"
+          + "".join(f"\n  {k}: {v}" for k, v in sorted(counts.items())), flush=True)
+    return 0
+
+
+# --- play --------------------------------------------------------------------------------
+def cmd_play(args) -> int:
+    from .qos import to_rclpy_qos
+    from .reader import open_bag
+
+    try:
+        bag = open_bag(args.bag)
+    except BagError as exc:
+        return _error(str(exc))
+    if bag.damaged:
+        print("warning: damaged bag, playing what could be recovered:\n  "
+              + "\n  ".join(bag.problems), file=sys.stderr)
+    topics = args.topics or sorted(bag.topics)
+    unknown = [t for t in topics if t not in bag.topics]
+    if unknown:
+        return _error(f"{bag.path}: no topic {', '.join(unknown)} in the bag "
+                      f"(topics: {', '.join(sorted(bag.topics)) or 'none'})")
+    try:
+        classes = {t: import_message_class(bag.topics[t].type) for t in topics}
+    except BagError as exc:
+        return _error(str(exc))
+    if bag.message_count == 0:
+        return _error(f"{bag.path}: the bag holds no messages")
+
+    rclpy = _init_rclpy()
+    from rclpy.node import Node
+
+    node = Node("gargaml_bag_player")
+    pubs = {t: node.create_publisher(classes[t], t, to_rclpy_qos(bag.topics[t].qos)) for t in topics}
+    clock_pub = None
+    if args.clock:
+        from rosgraph_msgs.msg import Clock
+        from rclpy.qos import QoSProfile
+
+        clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+        clock_msg = Clock()
+    played = 0
+    interrupted = False
+    t_start = time.monotonic()
+    try:
+        with _Stop() as stop:
+            if args.wait_for_subscribers:
+                deadline = time.monotonic() + args.wait_for_subscribers
+                while time.monotonic() < deadline and not stop.requested and \
+                        not all(p.get_subscription_count() > 0 for p in pubs.values()):
+                    time.sleep(0.02)
+            first = bag.start_ns + int(args.start_offset * 1e9)
+            while not stop.requested:
+                if args.delay:
+                    time.sleep(args.delay)
+                wall0 = time.monotonic()
+                next_clock = wall0
+                bag_now = first
+                for topic, _type, ts, data in bag.messages(topics=topics, raw=True):
+                    if ts < first:
+                        continue
+                    target = wall0 + (ts - first) / 1e9 / args.rate
+                    while True:
+                        now = time.monotonic()
+                        if stop.requested or now >= target:
+                            break
+                        if clock_pub is not None and now >= next_clock:
+                            _publish_clock(clock_pub, clock_msg, first + int((now - wall0) * args.rate * 1e9))
+                            next_clock += 1.0 / args.clock
+                        wake = target if clock_pub is None else min(target, next_clock)
+                        time.sleep(max(0.0, min(wake - now, 0.05)))
+                    if stop.requested:
+                        break
+                    bag_now = ts
+                    if clock_pub is not None and time.monotonic() >= next_clock:
+                        _publish_clock(clock_pub, clock_msg, bag_now)
+                        next_clock += 1.0 / args.clock
+                    pubs[topic].publish(data)
+                    played += 1
+                if not args.loop:
+                    break
+            interrupted = stop.requested
+            if not interrupted:
+                time.sleep(0.2)  # let the middleware deliver the last messages
+    except BagError as exc:
+        return _error(str(exc))
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    print(f"Played {played} messages in {time.monotonic() - t_start:.2f} s"
+          + (" (interrupted)" if interrupted else ""), flush=True)
+    return 130 if interrupted else 0
+
+
+def _publish_clock(pub, msg, ns: int) -> None:
+    msg.clock.sec = ns // 1_000_000_000
+    msg.clock.nanosec = ns % 1_000_000_000
+    pub.publish(msg)
