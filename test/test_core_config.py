@@ -1,0 +1,50 @@
+"""Config presets, key=value overrides with YAML typing, unknown keys."""
+from __future__ import annotations
+
+import pytest
+
+from gargaml_learner.core.config import Config, ConfigError, available_presets, load_config, parse_overrides
+
+
+def test_presets_carry_paper_values():
+    assert {"paper_sac_her", "paper_mtl", "paper_gargaml", "fast"} <= set(available_presets())
+    s, m, g = (load_config(p) for p in ("paper_sac_her", "paper_mtl", "paper_gargaml"))
+    for c in (s, m, g):
+        assert (c.actor_lr, c.critic_lr, c.alpha_lr) == (1e-3, 1e-3, 1e-3)
+        assert (c.gamma, c.tau, c.buffer_size, c.batch_size, c.seed) == (0.98, 0.001, 1_000_000, 256, 123)
+        assert (c.epochs, c.episodes_per_epoch, c.max_episode_steps, c.k_her, c.cycles) == (200, 50, 50, 4, 2)
+        assert c.her
+    assert (s.algorithm, s.gradient_updates) == ("sac_her", 40)
+    assert (m.algorithm, m.gradient_updates) == ("mtl", 20)
+    assert (g.algorithm, g.inner_updates, g.meta_lr, g.meta_batch_size) == ("gargaml", 10, 5e-3, 128)
+    assert m.train_tasks == ["FetchReach", "FetchPush", "FetchPickAndPlace"] and m.eval_task == "FetchSlide"
+
+
+def test_overrides_are_yaml_typed():
+    c = load_config("fast", ["epochs=3", "tau=5e-2", "her=false", "eval_task=null",
+                             "train_tasks=[FetchPush, FetchSlide]", "hidden_sizes=[64, 64]", "meta_lr=1"])
+    assert c.epochs == 3 and c.tau == 0.05 and c.her is False and c.eval_task is None
+    assert c.train_tasks == ["FetchPush", "FetchSlide"] and c.hidden_sizes == [64, 64]
+    assert isinstance(c.meta_lr, float) and c.meta_lr == 1.0
+    assert parse_overrides(["task=FetchPush"]) == {"task": "FetchPush"}
+
+
+def test_unknown_keys_and_bad_values_are_clear_errors():
+    with pytest.raises(ConfigError, match="unknown config key 'nope'.*valid keys:.*batch_size"):
+        load_config("fast", ["nope=1"])
+    with pytest.raises(ConfigError, match="not key=value"):
+        load_config("fast", ["epochs"])
+    with pytest.raises(ConfigError, match="epochs: expected int"):
+        load_config("fast", ["epochs=abc"])
+    with pytest.raises(ConfigError, match="unknown algorithm"):
+        load_config("fast", ["algorithm=ppo"])
+    with pytest.raises(ConfigError, match="no preset 'missing'.*fast"):
+        load_config("missing")
+    with pytest.raises(ConfigError, match="unknown config key"):
+        Config.from_dict({"gama": 0.9})
+
+
+def test_saved_config_round_trips(tmp_path):
+    c = load_config("paper_gargaml", ["second_order=true", "epochs=7"])
+    c.save(tmp_path / "config.yaml")
+    assert load_config(str(tmp_path / "config.yaml")) == c

@@ -1,0 +1,59 @@
+"""Learning and end-to-end runs against the real in-process simulator (fetch_sim_node.sim)."""
+from __future__ import annotations
+
+import csv
+import math
+import time
+
+import pytest
+import torch
+
+from gargaml_learner.core import Trainer, load_config
+
+sim = pytest.importorskip("fetch_sim_node.sim")
+torch.set_num_threads(1)
+
+TINY = ["epochs=1", "cycles=1", "episodes_per_epoch=2", "num_envs=2", "gradient_updates=3", "batch_size=32",
+        "meta_batch_size=16", "inner_updates=2", "hidden_sizes=[32, 32]", "eval_episodes=2", "progress=false",
+        "buffer_size=5000", "max_episode_steps=10"]
+
+
+@pytest.mark.slow
+def test_sac_her_fast_preset_learns_fetch_reach_test_zone(tmp_path):
+    cfg = load_config("fast", ["progress=false"])
+    assert cfg.task == "FetchReach" and cfg.eval_goal_split == "test" and cfg.train_goal_split == "train"
+    t0 = time.perf_counter()
+    trainer = Trainer(cfg, run_dir=tmp_path / "reach")
+    rows = trainer.train()
+    elapsed = time.perf_counter() - t0
+    final = trainer.evaluate(episodes=40)  # 40 fresh test-zone goals (deterministic policy)
+    print(f"FetchReach fast: {elapsed:.0f}s, {trainer.env_steps} env steps, test success per epoch "
+          f"{[r['test_success'] for r in rows]}, final {final:.2f}")
+    assert final >= 0.9
+    assert rows[-1]["test_success"] >= 0.9
+    assert elapsed < 300
+
+
+@pytest.mark.parametrize("algorithm", ["mtl", "gargaml"])
+def test_multitask_algorithms_run_end_to_end_and_fine_tune(tmp_path, algorithm):
+    extra = ["second_order=true"] if algorithm == "gargaml" else []
+    cfg = load_config(f"paper_{algorithm}", [*TINY, "train_tasks=[FetchReach, FetchPush]", "eval_task=FetchSlide",
+                                             "epochs=2", *extra])
+    trainer = Trainer(cfg, run_dir=tmp_path / algorithm)
+    assert trainer.obs_dim == 25  # Reach's 10-dim observations are zero-padded to Push's 25
+    rows = trainer.train()
+    assert len(rows) == 2 and all(math.isfinite(r["critic_loss"]) for r in rows)
+    if algorithm == "gargaml":
+        assert trainer.algo.buffer_for("FetchReach").size > 0 and trainer.algo.meta_buffer_for("FetchPush").size > 0
+        assert math.isfinite(rows[-1]["meta_loss"])
+    else:
+        assert set(trainer.algo.buffers["main"].task_names) <= {"FetchReach", "FetchPush"}
+    # fine-tune SAC+HER on the held-out task from this initialisation
+    ckpt = tmp_path / algorithm / "checkpoints" / "last.pt"
+    ft_cfg = load_config("paper_sac_her", [*TINY, "task=FetchSlide", "eval_goal_split=all",
+                                           f"init_checkpoint={ckpt}"])
+    ft = Trainer(ft_cfg, run_dir=tmp_path / "ft")
+    assert torch.equal(ft.algo.sac.actor.trunk[0].weight, trainer.algo.sac.actor.trunk[0].weight)
+    ft.train()
+    with open(tmp_path / "ft" / "metrics.csv") as f:
+        assert len(list(csv.DictReader(f))) == 1

@@ -1,0 +1,132 @@
+"""Trainer on the toy point-mass env: callbacks, metrics CSV, checkpoints, exact resume,
+determinism, offline buffer fill, fine-tuning init."""
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+import torch
+
+from gargaml_learner.core import (METRIC_COLUMNS, CheckpointError, Trainer, load_checkpoint, load_config)
+from gargaml_learner.core.toy_env import PointMassVecEnv, toy_goal_reward
+
+torch.set_num_threads(1)
+TINY = ["task=PointReach", "train_tasks=[PointReach, PointSlow]", "eval_task=PointReach", "max_episode_steps=10",
+        "episodes_per_epoch=4", "gradient_updates=5", "batch_size=32", "meta_batch_size=16", "inner_updates=2",
+        "hidden_sizes=[32, 32]", "eval_episodes=2", "progress=false", "buffer_size=2000"]
+
+
+def trainer(tmp_path, name, *extra, num_envs=2, **kw):
+    cfg = load_config("fast", [*TINY, *extra])
+    return Trainer(cfg, PointMassVecEnv(num_envs, max_episode_steps=10), run_dir=tmp_path / name,
+                   reward_fn=toy_goal_reward, **kw)
+
+
+def read_csv(path, drop=("wall_time_s",)):
+    with open(path) as f:
+        return [{k: v for k, v in r.items() if k not in drop} for r in csv.DictReader(f)]
+
+
+@pytest.mark.parametrize("algorithm", ["sac_her", "mtl", "gargaml"])
+def test_same_seed_same_metrics_and_exact_resume(tmp_path, algorithm):
+    a = trainer(tmp_path, "a", f"algorithm={algorithm}", "epochs=3")
+    a.train()
+    b = trainer(tmp_path, "b", f"algorithm={algorithm}", "epochs=3")
+    b.train()
+    rows_a = read_csv(tmp_path / "a" / "metrics.csv")
+    assert len(rows_a) == 3 and rows_a == read_csv(tmp_path / "b" / "metrics.csv")
+    # interrupted after epoch 2 (checkpoint), one more epoch started but lost, then resumed
+    c = trainer(tmp_path, "c", f"algorithm={algorithm}", "epochs=3")
+    c.train(epochs=2)
+    ckpt = tmp_path / "c" / "checkpoints" / "last.pt"
+    saved = ckpt.read_bytes()
+    c.train_epoch()            # the lost epoch: its CSV row was written, its checkpoint is lost
+    ckpt.write_bytes(saved)
+    resumed = Trainer.resume(tmp_path / "c", PointMassVecEnv(2, max_episode_steps=10), reward_fn=toy_goal_reward)
+    assert resumed.epoch == 2 and len(read_csv(tmp_path / "c" / "metrics.csv")) == 2
+    resumed.train()
+    assert read_csv(tmp_path / "c" / "metrics.csv") == rows_a
+    for k, v in a.algo.sac.critic.state_dict().items():
+        assert torch.equal(v, resumed.algo.sac.critic.state_dict()[k])
+
+
+def test_metrics_csv_columns_and_config_saved(tmp_path):
+    t = trainer(tmp_path, "m", "epochs=2", "algorithm=gargaml")
+    t.train()
+    with open(tmp_path / "m" / "metrics.csv") as f:
+        reader = csv.DictReader(f)
+        assert tuple(reader.fieldnames) == METRIC_COLUMNS
+        rows = list(reader)
+    assert [int(r["epoch"]) for r in rows] == [1, 2]
+    assert all(r["meta_loss"] and r["post_adapt_success"] and r["test_success"] for r in rows)
+    assert int(rows[-1]["env_steps"]) == t.env_steps > 0
+    assert (tmp_path / "m" / "config.yaml").is_file() and (tmp_path / "m" / "checkpoints" / "last.pt").is_file()
+
+
+def test_callbacks_see_every_transition_and_episode(tmp_path):
+    transitions, episodes, epochs = [], [], []
+    t = trainer(tmp_path, "cb", "epochs=1", on_transition=transitions.append, on_episode_end=episodes.append,
+                on_epoch_end=epochs.append)
+    t.train()
+    train_tr = [tr for tr in transitions if tr["phase"] == "train"]
+    assert sum(len(tr["reward"]) for tr in train_tr) == t.env_steps == 4 * 10
+    assert {tr["phase"] for tr in transitions} == {"train", "eval"}
+    tr = train_tr[0]
+    assert tr["obs"].shape == (2, t.obs_dim) and tr["action"].shape == (2, 4) and tr["desired_goal"].shape == (2, 3)
+    assert np.array_equal(train_tr[1]["obs"], tr["next_obs"])
+    assert [e.phase for e in episodes].count("train") == 2 and episodes[0].success.shape == (2,)
+    assert epochs[0]["epoch"] == 1
+
+
+def test_checkpoint_round_trip_and_errors(tmp_path):
+    t = trainer(tmp_path, "ck", "epochs=1")
+    t.train()
+    path = tmp_path / "ck" / "checkpoints" / "last.pt"
+    state = load_checkpoint(path)
+    assert state["format"] == "gargaml-checkpoint" and state["trainer"]["epoch"] == 1
+    torch.load(path, weights_only=True)  # loadable without unpickling arbitrary objects
+    t2 = trainer(tmp_path, "ck2", "epochs=1")
+    t2.load_checkpoint(path)
+    for k, v in t.algo.sac.actor.state_dict().items():
+        assert torch.equal(v, t2.algo.sac.actor.state_dict()[k])
+    assert torch.equal(t.algo.normalizer.obs.mean, t2.algo.normalizer.obs.mean)
+    assert t2.algo.buffers["main"].size == t.algo.buffers["main"].size > 0
+    # corrupt / foreign / missing files
+    (tmp_path / "trunc.pt").write_bytes(path.read_bytes()[:1000])
+    (tmp_path / "text.pt").write_text("hello")
+    torch.save({"state_dict": {"w": torch.zeros(2)}}, tmp_path / "foreign.pt")
+    for bad, match in (("trunc.pt", "not a readable"), ("text.pt", "not a readable"),
+                       ("foreign.pt", "not a GARGAML checkpoint"), ("missing.pt", "does not exist")):
+        with pytest.raises(CheckpointError, match=match):
+            t2.load_checkpoint(tmp_path / bad)
+    with pytest.raises(CheckpointError, match="sac_her"):
+        trainer(tmp_path, "g", "algorithm=mtl").load_checkpoint(path)
+
+
+def test_fine_tune_from_init_checkpoint(tmp_path):
+    src = trainer(tmp_path, "init", "algorithm=mtl", "epochs=1")
+    src.train()
+    ft = trainer(tmp_path, "ft", "task=PointSlow", f"init_checkpoint={tmp_path / 'init' / 'checkpoints' / 'last.pt'}",
+                 "epochs=1")
+    for k, v in src.algo.sac.critic.state_dict().items():
+        assert torch.equal(v, ft.algo.sac.critic.state_dict()[k])
+    assert ft.algo.buffers["main"].size == 0 and ft.algo.grad_updates == 0
+    ft.train()
+
+
+def test_fill_buffer_from_transitions_and_offline_updates(tmp_path):
+    t = trainer(tmp_path, "off", "algorithm=gargaml", "epochs=1")
+    rng = np.random.default_rng(0)
+    eps = [{"obs": rng.normal(size=(8, 6)), "ag": rng.normal(size=(8, 3)), "g": rng.normal(size=3),
+            "actions": rng.uniform(-1, 1, (7, 4)), "task": "PointSlow"} for _ in range(3)]
+    assert t.fill_buffer_from_transitions(eps) == 3
+    buf = t.algo.buffer_for("PointSlow")
+    assert buf.size == 3 and buf.length[0] == 7 and buf.task_names == ["PointSlow"]
+    assert np.all(buf.obs[:3, :8, 6:] == 0)  # padded to obs_dim 9
+    assert t.algo.normalizer.obs.count == 24
+    assert t.fill_buffer_from_transitions(eps[:1], meta=True) == 1
+    stats = t.offline_updates(3, task="PointSlow")
+    assert np.isfinite(stats["critic_loss"])
+    with pytest.raises(ValueError):
+        t.fill_buffer_from_transitions([{**eps[0], "actions": eps[0]["actions"][:3]}])
