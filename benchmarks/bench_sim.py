@@ -9,9 +9,12 @@ Rows (all FetchPush, random actions in [-1, 1], a reset every 50 steps):
   FetchVecEnv N=4   per-env rate (4 x batched steps / s)
   gymnasium-robotics FetchPush-v4 via gymnasium.make (its default wrappers)
 
-Rounds are interleaved and the median of each row is reported, which evens out
-load from other processes on the machine. Usage:
-  python benchmarks/bench_sim.py [--seconds 2] [--rounds 3] [--no-gym]
+Rates are per CPU second of this (single-threaded, one-core-pinned) process
+(time.process_time), so other processes' load on a shared machine mostly does
+not show; wall-clock rates are printed beside them. Rounds are interleaved;
+the table gives the median over rounds, and the ratio column is the median of
+the per-round ratios to the limit. Usage:
+  python benchmarks/bench_sim.py [--seconds 2] [--rounds 5] [--no-gym]
 """
 from __future__ import annotations
 
@@ -47,16 +50,17 @@ def _timed(step_fn, reset_fn, seconds: float, per_call: int = 1) -> float:
         actions = actions[:, 0]
     n = 0
     reset_fn()
-    t0 = time.perf_counter()
-    deadline = t0 + seconds
+    w0, c0 = time.perf_counter(), time.process_time()
+    deadline = c0 + seconds
     while True:
         for k in range(EPISODE):
             step_fn(actions[k])
         n += EPISODE
         reset_fn()
-        if time.perf_counter() >= deadline:
+        if time.process_time() >= deadline:
             break
-    return n * per_call / (time.perf_counter() - t0)
+    w, c = time.perf_counter() - w0, time.process_time() - c0
+    return n * per_call / c, n * per_call / w
 
 
 def bench_raw(seconds: float) -> float:
@@ -107,7 +111,7 @@ def bench_gym(seconds: float) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=2.0, help="per row per round")
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--no-gym", action="store_true")
     args = ap.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
@@ -119,22 +123,26 @@ def main(argv=None) -> int:
         rows.append(("gymnasium-robotics FetchPush-v4", bench_gym))
     for _, fn in rows:  # warm up: model loading, caches
         fn(0.2)
-    results = {name: [] for name, _ in rows}
+    cpu = {name: [] for name, _ in rows}
+    wall = {name: [] for name, _ in rows}
     for _ in range(args.rounds):
         for name, fn in rows:
-            results[name].append(fn(args.seconds))
-    med = {name: statistics.median(v) for name, v in results.items()}
-    limit = med[rows[0][0]]
-    print(f"mujoco {mujoco.__version__}, numpy {np.__version__}, one core, FetchPush, "
-          f"{args.rounds} rounds x {args.seconds:.1f} s, median")
-    print(f"{'row':34s} {'env steps/s':>12s} {'x limit':>8s}   (rounds)")
+            c, w = fn(args.seconds)
+            cpu[name].append(c)
+            wall[name].append(w)
+    lim = rows[0][0]
+    med = {name: statistics.median(v) for name, v in cpu.items()}
+    ratio = {name: statistics.median(c / lc for c, lc in zip(cpu[name], cpu[lim])) for name in cpu}
+    print(f"mujoco {mujoco.__version__}, numpy {np.__version__}, one core, FetchPush, random actions, "
+          f"reset every {EPISODE} steps; {args.rounds} rounds x {args.seconds:.1f} CPU s; median")
+    print(f"{'row':34s} {'steps/CPU-s':>12s} {'x limit':>8s} {'steps/wall-s':>13s}   (per round, CPU)")
     for name, _ in rows:
-        v = results[name]
-        print(f"{name:34s} {med[name]:12.0f} {med[name] / limit:8.2f}   "
-              f"({', '.join(f'{x:.0f}' for x in v)})")
+        print(f"{name:34s} {med[name]:12.0f} {ratio[name]:8.2f} {statistics.median(wall[name]):13.0f}   "
+              f"({', '.join(f'{x:.0f}' for x in cpu[name])})")
     if not args.no_gym:
-        g = med["gymnasium-robotics FetchPush-v4"]
-        print(f"FetchEnv / gymnasium-robotics: {med['FetchEnv in-process'] / g:.2f}x")
+        g = "gymnasium-robotics FetchPush-v4"
+        r = statistics.median(a / b for a, b in zip(cpu["FetchEnv in-process"], cpu[g]))
+        print(f"FetchEnv / gymnasium-robotics: {r:.2f}x")
     return 0
 
 

@@ -20,7 +20,7 @@ from fetch_sim_node.sim.scripted import batch, policy_for  # noqa: E402
 
 SEEDS = 40
 # required success rate at the last step, over SEEDS seeded episodes
-REQUIRED = {"FetchReach": 0.95, "FetchPush": 0.80, "FetchPickAndPlace": 0.70}
+REQUIRED = {"FetchReach": 0.95, "FetchPush": 0.90, "FetchPickAndPlace": 0.85}
 
 
 @pytest.mark.parametrize("task", list(REQUIRED))
