@@ -28,7 +28,9 @@ arrays = hnp.arrays(np.float64, shapes, elements=floats)
 junk = st.one_of(arrays, st.none(), st.text(max_size=4), st.lists(floats, max_size=6),
                  st.lists(st.text(max_size=2), min_size=4, max_size=4),
                  hnp.arrays(np.float32, (4,), elements=st.floats(width=32)),
-                 st.just(np.array([1, 2, 3, 4], dtype=object)), st.just({"a": 1}))
+                 st.just(np.array([1, 2, 3, 4], dtype=object)), st.just({"a": 1}),
+                 st.just(np.array([0.1, 0.2, 0.3, 0.4]) * 1j), st.just(["1", "2", "3", "4"]),
+                 hnp.arrays(np.int64, (4,), elements=st.integers(-10**12, 10**12)))
 
 
 def _same_state(s1, s2):
@@ -40,6 +42,8 @@ def _same_state(s1, s2):
 
 def _is_valid(a) -> bool:
     try:
+        if np.asarray(a).dtype.kind not in "biufO":
+            return False
         arr = np.array(a, dtype=np.float64)
     except (TypeError, ValueError):
         return False

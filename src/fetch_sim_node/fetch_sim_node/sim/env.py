@@ -28,6 +28,9 @@ def _check_reward_type(reward_type: str) -> str:
 def validate_action(action, batch: int | None = None) -> np.ndarray:
     """A finite float64 copy of `action` clipped to [-1, 1]; else InvalidActionError."""
     try:
+        kind = np.asarray(action).dtype.kind
+        if kind not in "biufO":  # no strings, complex (would drop the imaginary part), dates
+            raise TypeError(f"dtype kind {kind!r}")
         a = np.array(action, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise InvalidActionError(f"action is not a numeric array: {exc}") from None

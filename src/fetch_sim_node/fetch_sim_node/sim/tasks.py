@@ -7,7 +7,6 @@ pick_and_place}.py` and `fetch_env.py`). The goal reward lives here, once:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
