@@ -330,6 +330,7 @@ def cmd_play(args) -> int:
     played = 0
     interrupted = False
     t_start = time.monotonic()
+    t_play = 0.0
     try:
         with _Stop() as stop:
             if args.wait_for_subscribers:
@@ -343,6 +344,7 @@ def cmd_play(args) -> int:
                     time.sleep(args.delay)
                 wall0 = time.monotonic()
                 next_clock = wall0
+                loop_start = wall0
                 bag_now = first
                 for topic, _type, ts, data in bag.messages(topics=topics, raw=True):
                     if ts < first:
@@ -365,6 +367,7 @@ def cmd_play(args) -> int:
                         next_clock += 1.0 / args.clock
                     pubs[topic].publish(data)
                     played += 1
+                t_play += time.monotonic() - loop_start
                 if not args.loop:
                     break
             interrupted = stop.requested
@@ -375,7 +378,8 @@ def cmd_play(args) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    print(f"Played {played} messages in {time.monotonic() - t_start:.2f} s"
+    print(f"Played {played} messages in {t_play:.3f} s of playback "
+          f"({time.monotonic() - t_start:.2f} s in all)"
           + (" (interrupted)" if interrupted else ""), flush=True)
     return 130 if interrupted else 0
 
