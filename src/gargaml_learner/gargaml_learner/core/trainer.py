@@ -235,14 +235,44 @@ class Trainer:
         row = {"epoch": self.epoch, "env_steps": self.env_steps, "episodes": self.episodes,
                "grad_updates": self.algo.grad_updates, "wall_time_s": round(self.wall_time_s, 3),
                "test_success": test_success, **stats}
+        return self._finish_epoch(row)
+
+    def train_offline_epoch(self, updates_per_task: int | None = None) -> dict:
+        """One epoch without collecting: gradient updates on the buffers already filled
+        (:meth:`fill_buffer_from_transitions`), then the usual evaluation (skipped, NaN,
+        when ``cfg.eval_episodes`` is 0, e.g. with no simulator)."""
+        t0 = time.perf_counter()
+        n = self.cfg.cycles * self.cfg.gradient_updates if updates_per_task is None else updates_per_task
+        stats = {}
+        tasks = [t for t in self.cfg.tasks if len(self.algo.buffer_for(t)) > 0]
+        if not tasks:
+            raise ValueError(f"offline training: the replay buffers of {self.cfg.tasks} are empty")
+        for task in tasks:
+            stats = self.offline_updates(n, task)
+        test_success = self.evaluate()
+        self.epoch += 1
+        self.wall_time_s += time.perf_counter() - t0
+        row = {"epoch": self.epoch, "task": ",".join(tasks), "env_steps": self.env_steps,
+               "episodes": self.episodes, "grad_updates": self.algo.grad_updates,
+               "wall_time_s": round(self.wall_time_s, 3), "train_success": float("nan"),
+               "test_success": test_success, **stats}
+        return self._finish_epoch(row)
+
+    def _finish_epoch(self, row: dict) -> dict:
+        """Record the epoch's row, run on_epoch_end, then checkpoint.
+
+        The callback runs before the checkpoint so that whatever it makes durable
+        (the ROS layer closes the epoch's bag file) is complete when the checkpoint,
+        the commit point of a resumed run, says the epoch is done."""
         self.history.append(row)
         if self.run_dir is not None:
             self._append_metrics(row)
+        if self.on_epoch_end is not None:
+            self.on_epoch_end(row)
+        if self.run_dir is not None:
             every = self.cfg.checkpoint_every
             if (every > 0 and self.epoch % every == 0) or self.epoch >= self.cfg.epochs:
                 self.save_checkpoint()
-        if self.on_epoch_end is not None:
-            self.on_epoch_end(row)
         return row
 
     def train(self, epochs: int | None = None) -> list[dict]:

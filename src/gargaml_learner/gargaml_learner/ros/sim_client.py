@@ -83,6 +83,9 @@ class RosSimClient:
 
     goal_size = GOAL_SIZE
     action_size = ACTION_SIZE
+    #: optional tap `(topic, msg) -> None` seeing every command sent and every reply
+    #: received (the learner records them in its bag)
+    on_message = None
 
     def __init__(self, namespaces: str | Iterable[str] = "/fetch_sim", *, timeout: float = 10.0,
                  connect_timeout: float = 30.0, executor: str = "events", spin: str = "inline",
@@ -185,6 +188,8 @@ class RosSimClient:
             msg = make_msg(link)
             msg.seq = self._seq
             link.pub.publish(msg)
+            if self.on_message is not None:
+                self.on_message(f"{link.ns}/command_batch", msg)
         self._wait(lambda: all(link.reply is not None for link in links), self.timeout,
                    lambda: "simulator not responding: no reply within "
                            f"{self.timeout:g} s from {', '.join(l.ns for l in links if l.reply is None)} "
@@ -193,6 +198,8 @@ class RosSimClient:
         for link in links:
             reply = link.reply
             link.meta = reply
+            if self.on_message is not None:
+                self.on_message(f"{link.ns}/observation_batch", reply)
             if not reply.accepted:
                 raise InvalidActionError(f"simulator {link.ns} rejected the command: {reply.message}")
             replies.append(reply)

@@ -1,0 +1,216 @@
+"""The learner's ROS side: publishes its state and logs its experience to a bag.
+
+`LearnerNode` is a thin adapter between the learning core's `Trainer`
+callbacks and ROS: every transition the trainer sees becomes a
+`gargaml_msgs/msg/Transition` in the run's bag, every finished episode an
+`EpisodeResult` (bag + topic), every epoch a `TrainingStatus` (topic + bag).
+The simulator traffic (batched commands and observations) is tapped from the
+`RosSimClient` and written to the bag under the simulator's topic names.
+
+Bag files are split at every epoch boundary, before the epoch's checkpoint is
+written, so a resumed run keeps exactly `epoch` complete files (see
+docs/BAGS.md) and nothing is duplicated or lost.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..bag.topics import (EPISODE_TOPIC, EPISODE_TYPE, STATUS_TOPIC, STATUS_TYPE, TRANSITION_TOPIC,
+                          TRANSITION_TYPE)
+
+COMMAND_BATCH_TYPE = "gargaml_msgs/msg/GripperCommandArray"
+OBSERVATION_BATCH_TYPE = "gargaml_msgs/msg/ObservationArray"
+
+
+class ExperienceBag:
+    """The run's bag: transitions, episodes, status and the simulator traffic.
+
+    One file per epoch (`end_epoch()` splits). `resume_from_epoch(n)` reopens
+    the bag of an interrupted run keeping its first n files.
+    """
+
+    def __init__(self, directory: str | Path, run_id: str, *, resume_epochs: int | None = None,
+                 custom_data: dict[str, str] | None = None) -> None:
+        from ..bag.writer import BagWriter
+
+        self.directory = Path(directory)
+        self.run_id = run_id
+        custom = {"run_id": run_id, **(custom_data or {})}
+        if resume_epochs is None:
+            self.writer = BagWriter(self.directory, custom_data=custom)
+        else:
+            self.writer = BagWriter.open_for_resume(self.directory, keep_files=resume_epochs,
+                                                    custom_data=custom)
+        for name, msgtype in ((TRANSITION_TOPIC, TRANSITION_TYPE), (EPISODE_TOPIC, EPISODE_TYPE),
+                              (STATUS_TOPIC, STATUS_TYPE)):
+            if name not in self.writer.topics:
+                self.writer.add_topic(name, msgtype)
+
+    def tap_topic(self, name: str, msgtype: str) -> None:
+        if name not in self.writer.topics:
+            self.writer.add_topic(name, msgtype)
+
+    def write(self, topic: str, data: bytes, stamp_ns: int | None = None) -> None:
+        self.writer.write(topic, data, stamp_ns)
+
+    def end_epoch(self) -> int:
+        """Close the epoch's file; returns the number of complete files."""
+        return self.writer.split()
+
+    @property
+    def message_counts(self) -> dict[str, int]:
+        return {name: t.count + t._file_count for name, t in self.writer.topics.items()}
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class LearnerNode:
+    """Publishes a run's episodes and status, and records its experience.
+
+    Wraps an rclpy node (topics /gargaml/episode, /gargaml/status) and an
+    optional `ExperienceBag`. Its `on_*` methods are the Trainer's callbacks.
+    """
+
+    def __init__(self, run_id: str, algo: str, epochs: int, bag: ExperienceBag | None = None,
+                 node_name: str = "gargaml_learner") -> None:
+        import rclpy
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.serialization import serialize_message
+
+        from gargaml_msgs.msg import EpisodeResult, TrainingStatus, Transition
+
+        if not rclpy.ok():
+            rclpy.init()
+        self._rclpy = rclpy
+        self.node = rclpy.create_node(node_name)
+        self.run_id, self.algo, self.epochs = run_id, algo, epochs
+        self.bag = bag
+        self._serialize = serialize_message
+        self._Transition, self._EpisodeResult, self._TrainingStatus = Transition, EpisodeResult, TrainingStatus
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.episode_pub = self.node.create_publisher(EpisodeResult, EPISODE_TOPIC, reliable)
+        self.status_pub = self.node.create_publisher(TrainingStatus, STATUS_TOPIC, latched)
+        self.epoch = 0
+        self.env_steps = 0
+        self.grad_updates = 0
+        self._train_episode_base = 0
+        self._eval_index = 0
+        self._last_status = {"train_success": float("nan"), "test_success": float("nan")}
+        self._t0 = time.perf_counter()
+        self._steps0 = 0
+
+    # ------------------------------------------------------------ trainer callbacks
+    def on_transition(self, batch: dict) -> None:
+        """Trainer callback: one batched env step -> N Transition messages in the bag."""
+        self.env_steps = int(batch["env_steps"])
+        if self.bag is None:
+            return
+        t = int(batch["t"])
+        phase = batch["phase"]
+        n = batch["obs"].shape[0]
+        episode_base = self._episode_base(phase)
+        done = t == self._episode_length - 1
+        stamp = time.time_ns()
+        msg = self._Transition()
+        msg.run_id, msg.task, msg.step, msg.done, msg.is_eval = self.run_id, batch["task"], t, done, phase == "eval"
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        obs_size = self._obs_sizes[batch["task"]]  # the trainer zero-pads smaller observations
+        obs, next_obs = batch["obs"][:, :obs_size], batch["next_obs"][:, :obs_size]
+        ag, next_ag = batch["achieved_goal"], batch["next_achieved_goal"]
+        goal, action = batch["desired_goal"], batch["action"]
+        reward, success = batch["reward"], batch["success"]
+        for i in range(n):
+            msg.env_index = i
+            msg.episode = episode_base + i
+            msg.observation = obs[i].astype(np.float32)
+            msg.next_observation = next_obs[i].astype(np.float32)
+            msg.achieved_goal = ag[i].astype(np.float32)
+            msg.next_achieved_goal = next_ag[i].astype(np.float32)
+            msg.desired_goal = goal[i].astype(np.float32)
+            msg.action = action[i].astype(np.float32)
+            msg.reward = float(reward[i])
+            msg.success = bool(success[i])
+            self.bag.write(TRANSITION_TOPIC, self._serialize(msg), stamp)
+
+    def on_episode_end(self, episodes) -> None:
+        """Trainer callback: a batch of N finished episodes -> EpisodeResult messages."""
+        base = self._episode_base(episodes.phase)
+        stamp = time.time_ns()
+        for i in range(len(episodes.success)):
+            msg = self._EpisodeResult()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            msg.run_id, msg.task, msg.phase = self.run_id, episodes.task, episodes.phase
+            msg.epoch, msg.episode, msg.env_index = self.epoch, base + i, i
+            msg.success = bool(episodes.success[i])
+            msg.final_distance = float(np.linalg.norm(episodes.ag[i, -1] - episodes.goal[i]))
+            msg.episode_return = float(episodes.rewards[i].sum())
+            self.episode_pub.publish(msg)
+            if self.bag is not None:
+                self.bag.write(EPISODE_TOPIC, self._serialize(msg), stamp)
+        n = len(episodes.success)
+        if episodes.phase == "eval":
+            self._eval_index += n
+        else:
+            self._train_episode_base += n
+
+    def on_epoch_end(self, row: dict) -> None:
+        """Trainer callback (before the epoch's checkpoint): status, then close the epoch's bag file."""
+        self.epoch = int(row["epoch"])
+        self.grad_updates = int(row.get("grad_updates", 0))
+        self._last_status = {"train_success": float(row.get("train_success", float("nan"))),
+                             "test_success": float(row.get("test_success", float("nan")))}
+        self._eval_index = 0
+        status = self.publish_status("training" if self.epoch < self.epochs else "finished")
+        if self.bag is not None:
+            self.bag.write(STATUS_TOPIC, self._serialize(status))
+            files = self.bag.end_epoch()
+            if files != self.epoch:
+                raise RuntimeError(f"bag {self.bag.directory} has {files} complete files after epoch "
+                                   f"{self.epoch}: expected one file per epoch")
+
+    def on_sim_message(self, topic: str, msg) -> None:
+        """RosSimClient tap: a command sent or an observation received."""
+        if self.bag is not None:
+            self.bag.write(topic, self._serialize(msg))
+
+    # ------------------------------------------------------------ status
+    def publish_status(self, state: str):
+        msg = self._TrainingStatus()
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.run_id, msg.algo, msg.state = self.run_id, self.algo, state
+        msg.epoch, msg.epochs = self.epoch, self.epochs
+        msg.env_steps, msg.grad_updates = self.env_steps, self.grad_updates
+        msg.train_success = self._last_status["train_success"]
+        msg.test_success = self._last_status["test_success"]
+        elapsed = time.perf_counter() - self._t0
+        msg.env_steps_per_s = float((self.env_steps - self._steps0) / elapsed) if elapsed > 0 else 0.0
+        self.status_pub.publish(msg)
+        return msg
+
+    def start(self, trainer) -> None:
+        """Align counters with a (possibly resumed) trainer before training starts."""
+        self.epoch, self.env_steps = trainer.epoch, trainer.env_steps
+        self._train_episode_base = trainer.episodes
+        self._episode_length = int(trainer.cfg.max_episode_steps)
+        self._obs_sizes = dict(trainer.task_obs_dims)
+        self._steps0, self._t0 = trainer.env_steps, time.perf_counter()
+        self.publish_status("starting")
+
+    def _episode_base(self, phase: str) -> int:
+        # Eval episodes are numbered per epoch from 10^6 * (epoch + 1) so that they never collide
+        # with training episodes and a resumed epoch renumbers them identically.
+        if phase == "eval":
+            return 1_000_000 * (self.epoch + 1) + self._eval_index
+        return self._train_episode_base
+
+    def close(self) -> None:
+        try:
+            self.node.destroy_node()
+        finally:
+            self._rclpy.try_shutdown()
