@@ -440,3 +440,37 @@ def test_read_transitions_rebuilds_episodes_exactly(tmp_path):
     assert len(read_transitions([bag], tasks=["FetchReach"])) == 1
     with_partial = read_transitions(bag, include_partial=True)
     assert len(with_partial) == 9 and sum(not e.complete for e in with_partial) == 2
+
+
+def test_fast_transition_decoder_matches_rosbags():
+    from gargaml_msgs.msg import Transition
+    from rclpy.serialization import serialize_message
+
+    from gargaml_learner.bag.transitions import decode_transition_cdr
+
+    reg = default_registry()
+    reg.ensure(TRANSITION_TYPE)
+    rng = np.random.default_rng(3)
+    for i in range(50):
+        m = Transition()
+        m.header.frame_id = "x" * (i % 5)
+        m.header.stamp.sec, m.header.stamp.nanosec = i, 7 * i
+        m.run_id, m.task = "rün" + "y" * (i % 3), ["FetchReach", "FetchPush"][i % 2]
+        m.env_index, m.episode, m.step = i % 4, i // 3, i % 50
+        m.observation = rng.standard_normal(i % 26).astype(np.float32).tolist()
+        m.next_observation = rng.standard_normal(i % 26).astype(np.float32).tolist()
+        m.achieved_goal, m.desired_goal, m.next_achieved_goal = ([float(x) for x in rng.standard_normal(3)]
+                                                                for _ in range(3))
+        m.action = [float(x) for x in rng.uniform(-1, 1, 4)]
+        m.reward = float(i % 2)
+        m.success, m.done, m.is_eval = bool(i % 2), bool(i % 3 == 0), bool(i % 5 == 0)
+        data = serialize_message(m)
+        ref = reg.deserialize(data, TRANSITION_TYPE)
+        fast = decode_transition_cdr(data)
+        for f in ("run_id", "task", "env_index", "episode", "step", "reward", "success", "done", "is_eval"):
+            assert getattr(fast, f) == getattr(ref, f), f
+        for f in ("observation", "achieved_goal", "desired_goal", "action", "next_observation",
+                  "next_achieved_goal"):
+            np.testing.assert_array_equal(getattr(fast, f), getattr(ref, f), err_msg=f)
+    with pytest.raises(ValueError):
+        decode_transition_cdr(b"\x00\x01\x00\x00" + b"\x00" * 20)

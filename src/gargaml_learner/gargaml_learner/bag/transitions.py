@@ -21,8 +21,10 @@ are kept in ``.bag_reports``.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+import struct
+from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Iterable
 
 import numpy as np
@@ -90,6 +92,56 @@ class Episodes(list):
         return text
 
 
+_U32 = struct.Struct("<I")
+_3U32 = struct.Struct("<III")
+
+
+def decode_transition_cdr(data: bytes) -> SimpleNamespace:
+    """Fast decoder of a little-endian CDR gargaml_msgs/msg/Transition (the current definition).
+
+    Equivalent to rosbags' deserialize_cdr for the fields read_transitions uses;
+    the test suite checks it against rosbags. Raises ValueError on malformed data.
+    """
+    try:
+        return _decode_transition_cdr(data)
+    except (struct.error, IndexError, TypeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"malformed Transition CDR: {exc}") from None
+
+
+def _decode_transition_cdr(data: bytes) -> SimpleNamespace:
+    if data[0:2] != b"\x00\x01":
+        raise ValueError("not little-endian CDR")
+    buf = memoryview(data)
+    pos = 4 + 8  # encapsulation header, header.stamp (int32 sec, uint32 nanosec)
+    strings = []
+    for _ in range(3):  # header.frame_id, run_id, task
+        pos = (pos + 3) & ~3
+        (n,) = _U32.unpack_from(buf, pos)
+        pos += 4
+        strings.append(bytes(buf[pos:pos + n - 1]).decode() if n else "")
+        pos += n
+    pos = (pos + 3) & ~3
+    env_index, episode, step = _3U32.unpack_from(buf, pos)
+    pos += 12
+    (n_obs,) = _U32.unpack_from(buf, pos)
+    pos += 4
+    obs = np.frombuffer(buf, np.float32, n_obs, pos)
+    pos += 4 * n_obs
+    fixed = np.frombuffer(buf, np.float32, 11, pos)  # achieved 3, desired 3, action 4, reward
+    pos += 4 * 11
+    (n_next,) = _U32.unpack_from(buf, pos)
+    pos += 4
+    nxt = np.frombuffer(buf, np.float32, n_next + 3, pos)
+    pos += 4 * (n_next + 3)
+    if pos + 3 > len(buf):
+        raise ValueError("Transition CDR too short")
+    return SimpleNamespace(
+        run_id=strings[1], task=strings[2], env_index=env_index, episode=episode, step=step,
+        observation=obs, achieved_goal=fixed[0:3], desired_goal=fixed[3:6], action=fixed[6:10],
+        reward=float(fixed[10]), next_observation=nxt[:n_next], next_achieved_goal=nxt[n_next:],
+        success=bool(buf[pos]), done=bool(buf[pos + 1]), is_eval=bool(buf[pos + 2]))
+
+
 def _as_paths(bag_paths) -> list[Path]:
     if isinstance(bag_paths, (str, os.PathLike)):
         return [Path(bag_paths)]
@@ -125,7 +177,15 @@ def read_transitions(bag_paths: str | os.PathLike | Iterable[str | os.PathLike],
         if info.type != TRANSITION_TYPE:
             raise BagError(f"{path}: topic {topic} holds {info.type!r} messages, "
                            f"expected {TRANSITION_TYPE}")
-        for _topic, _type, ts, msg in bag.messages(topics=[topic]):
+        from .definitions import default_registry
+
+        fast = info.type_hash == default_registry().rihs01(TRANSITION_TYPE)
+        for _topic, _type, ts, msg in bag.messages(topics=[topic], raw=fast):
+            if fast:
+                try:
+                    msg = decode_transition_cdr(msg)
+                except ValueError as exc:
+                    raise BagError(f"{path}: malformed Transition message at {ts}: {exc}") from None
             count += 1
             if not include_eval and msg.is_eval:
                 continue
