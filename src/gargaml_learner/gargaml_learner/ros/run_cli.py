@@ -1,0 +1,172 @@
+"""`gargaml run --checkpoint CKPT`: a trained policy drives the simulator live.
+
+The simulator runs in realtime mode (25 Hz wall clock, holding the latest
+command); this process subscribes to its observations, computes the
+deterministic action of the checkpoint's policy and publishes it as a
+GripperCommand. Goals published by hand (`gargaml goal X Y Z`, or
+`ros2 topic pub` of a geometry_msgs/PointStamped on `<ns>/goal`) are followed:
+the policy is goal-conditioned and reads the desired goal of every
+observation. Prints distance and success once per second and whenever the
+goal is reached or changes.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+import time
+from contextlib import ExitStack
+
+import numpy as np
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from fetch_sim_node.sim import GOAL_SPLITS, TASKS
+
+    p = subparsers.add_parser("run", help="run a trained policy live (realtime) and follow goals set by hand",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--checkpoint", required=True, help="checkpoint written by `gargaml train` (checkpoints/last.pt)")
+    p.add_argument("--task", choices=TASKS, help="task (default: the checkpoint's evaluation task)")
+    p.add_argument("--goal-split", choices=GOAL_SPLITS, default="test", help="zone of the random goals")
+    p.add_argument("--namespace", default="/fetch_sim", help="simulator namespace")
+    p.add_argument("--attach", action="store_true", help="use a simulator already running in realtime mode")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: until Ctrl-C)")
+    p.add_argument("--episode-steps", type=int, default=0,
+                   help="reset with a new random goal every N steps (0: never; follow goals set by hand)")
+    p.add_argument("--publish-images", action="store_true", help="the started simulator publishes camera frames")
+    p.set_defaults(func=run)
+
+
+def load_policy(checkpoint: str):
+    """(task, obs_dim, act(obs [obs_dim], goal [3]) -> action [4]) from a training checkpoint."""
+    from ..core import CheckpointError, Config, load_checkpoint, make_algorithm
+    from ..core.trainer import default_reward_fn
+
+    state = load_checkpoint(checkpoint)  # raises CheckpointError with a clear message
+    try:
+        cfg = Config.from_dict(state["config"])
+        obs_dim = int(state["trainer"]["obs_dim"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise CheckpointError(f"{checkpoint}: not a gargaml training checkpoint ({e})") from None
+    algo = make_algorithm(cfg, obs_dim, 3, 4, default_reward_fn(cfg.reward_type), np.random.default_rng(0))
+    algo.load_initialisation(state["algorithm"])
+    act = algo.policy(deterministic=True)
+
+    def policy(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        padded = np.zeros((1, obs_dim), np.float32)
+        padded[0, :obs.shape[-1]] = obs
+        return act(padded, np.asarray(goal, np.float32)[None])[0]
+    return cfg.evaluation_task, policy
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..core import CheckpointError
+
+    try:
+        default_task, policy = load_policy(args.checkpoint)
+    except (CheckpointError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    task = args.task or default_task
+
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from gargaml_msgs.msg import GripperCommand, Observation
+    from .sim_client import start_sim_process, stop_sim_process
+
+    ns = "/" + args.namespace.strip("/")
+    with ExitStack() as stack:
+        if not args.attach:
+            proc = start_sim_process(ns, task=task, goal_split=args.goal_split, seed=args.seed, mode="realtime",
+                                     num_envs=1, publish_images=bool(args.publish_images))
+            stack.callback(stop_sim_process, proc)
+        rclpy.init()
+        stack.callback(rclpy.try_shutdown)
+        node = rclpy.create_node("gargaml_run")
+        stack.callback(node.destroy_node)
+        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        cmd_pub = node.create_publisher(GripperCommand, f"{ns}/command", reliable)
+        driver = LiveDriver(node, policy, cmd_pub, GripperCommand, episode_steps=args.episode_steps)
+        node.create_subscription(Observation, f"{ns}/observation", driver.on_observation, reliable)
+        if not args.attach:
+            from gargaml_msgs.srv import SetTask
+            client = node.create_client(SetTask, f"{ns}/set_task")
+            driver.reset_client = client
+        stop = {"flag": False}
+        signal.signal(signal.SIGTERM, lambda *_: stop.update(flag=True))
+        print(f"[run] policy of {args.checkpoint} on {task} via {ns} (realtime 25 Hz); "
+              f"set goals with `gargaml goal X Y Z --namespace {ns}`; Ctrl-C stops")
+        t_end = time.monotonic() + args.duration if args.duration > 0 else math.inf
+        try:
+            while rclpy.ok() and not stop["flag"] and time.monotonic() < t_end:
+                rclpy.spin_once(node, timeout_sec=0.1)
+                driver.report_if_due()
+                if driver.last_obs_time and time.monotonic() - driver.last_obs_time > 5.0:
+                    print(f"[run] no observation from {ns}/observation for 5 s: is the simulator in realtime mode?",
+                          file=sys.stderr)
+                    driver.last_obs_time = time.monotonic()
+        except KeyboardInterrupt:
+            pass
+        print(f"[run] {driver.summary()}")
+    return 0
+
+
+class LiveDriver:
+    """Observation in -> action out, plus the human-readable reporting."""
+
+    def __init__(self, node, policy, cmd_pub, command_type, episode_steps: int = 0) -> None:
+        self.node, self.policy, self.cmd_pub, self.Command = node, policy, cmd_pub, command_type
+        self.episode_steps = episode_steps
+        self.reset_client = None
+        self.goal = None
+        self.reached_goals = 0
+        self.goals = 0
+        self.steps = 0
+        self.last_obs_time = 0.0
+        self._next_report = 0.0
+        self._last = None
+        self._reached = False
+
+    def on_observation(self, msg) -> None:
+        obs = np.asarray(msg.observation, np.float32)
+        goal = np.asarray(msg.desired_goal, np.float64)
+        self.last_obs_time = time.monotonic()
+        self._last = msg
+        if self.goal is None or np.linalg.norm(goal - self.goal) > 1e-6:
+            self.goal, self._reached = goal.copy(), False
+            self.goals += 1
+            print(f"[run] new goal ({goal[0]:.3f}, {goal[1]:.3f}, {goal[2]:.3f})")
+        if msg.success and not self._reached:
+            self._reached = True
+            self.reached_goals += 1
+            print(f"[run] goal reached after {msg.step} steps (distance {self.distance(msg):.3f} m)")
+        action = self.policy(obs, goal)
+        cmd = self.Command()
+        cmd.header.stamp = self.node.get_clock().now().to_msg()
+        cmd.env_index = msg.env_index
+        cmd.dx, cmd.dy, cmd.dz, cmd.gripper = (float(v) for v in action)
+        self.cmd_pub.publish(cmd)
+        self.steps += 1
+        if self.episode_steps and msg.step >= self.episode_steps and self.reset_client is not None:
+            from gargaml_msgs.srv import SetTask
+            req = SetTask.Request()
+            req.task, req.goal_split, req.seed = msg.task, "", -1
+            self.reset_client.call_async(req)
+
+    @staticmethod
+    def distance(msg) -> float:
+        return float(np.linalg.norm(np.asarray(msg.achieved_goal) - np.asarray(msg.desired_goal)))
+
+    def report_if_due(self) -> None:
+        now = time.monotonic()
+        if self._last is None or now < self._next_report:
+            return
+        self._next_report = now + 1.0
+        m = self._last
+        print(f"[run] step {m.step:>5} distance {self.distance(m):.3f} m success {bool(m.success)}")
+
+    def summary(self) -> str:
+        return f"{self.steps} steps, {self.reached_goals}/{self.goals} goals reached"
