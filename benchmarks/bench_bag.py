@@ -2,6 +2,7 @@
 
 Prints messages/s and MB/s (of CDR payload) for:
   write  BagWriter with pre-serialised CDR bytes      (the learner's fast path)
+  write  BagWriter + encode_transition_cdr from numpy  (rclpy-free encoding inside the loop)
   write  BagWriter with rclpy message objects          (serialised inside, rclpy)
   write  BagWriter with rosbags message objects        (serialised inside, rosbags)
   write  raw mcap.writer.Writer, pre-serialised bytes  (baseline: no rosbag2 layer)
@@ -97,6 +98,22 @@ def main() -> None:
         results[label] = best(once, args.repeat)
 
     run_bagwriter(raw, "BagWriter bytes")
+
+    from gargaml_learner.bag.transitions import encode_transition_cdr
+    fields = [dict(run_id=m.run_id, task=m.task, env_index=m.env_index, episode=m.episode,
+                   step=m.step, observation=np.asarray(m.observation, np.float32),
+                   achieved_goal=np.asarray(m.achieved_goal, np.float32),
+                   desired_goal=np.asarray(m.desired_goal, np.float32),
+                   action=np.asarray(m.action, np.float32), reward=m.reward,
+                   next_observation=np.asarray(m.next_observation, np.float32),
+                   next_achieved_goal=np.asarray(m.next_achieved_goal, np.float32),
+                   success=m.success, done=m.done) for m in msgs]
+
+    class Encoded:  # encode inside the timed loop
+        def __iter__(self):
+            return (encode_transition_cdr(**f) for f in fields)
+
+    run_bagwriter(Encoded(), "BagWriter encode_transition_cdr")
     run_bagwriter(msgs, "BagWriter rclpy objects")
     run_bagwriter(rb_msgs, "BagWriter rosbags objects")
 

@@ -474,3 +474,30 @@ def test_fast_transition_decoder_matches_rosbags():
             np.testing.assert_array_equal(getattr(fast, f), getattr(ref, f), err_msg=f)
     with pytest.raises(ValueError):
         decode_transition_cdr(b"\x00\x01\x00\x00" + b"\x00" * 20)
+
+
+def test_fast_transition_encoder_matches_rosbags_and_rclpy():
+    from gargaml_msgs.msg import Transition
+    from rclpy.serialization import deserialize_message
+
+    from gargaml_learner.bag.transitions import encode_transition_cdr
+
+    reg = default_registry()
+    reg.ensure(TRANSITION_TYPE)
+    rng = np.random.default_rng(5)
+    for i in range(40):
+        f = {k: rng.standard_normal(n).astype(np.float32) for k, n in (
+            ("observation", i % 26), ("next_observation", i % 26), ("achieved_goal", 3),
+            ("desired_goal", 3), ("next_achieved_goal", 3), ("action", 4))}
+        kw = dict(run_id="r" * (i % 7), task="FetchPush"[: i % 10], env_index=i, episode=2 * i,
+                  step=3 * i, reward=float(i % 2), success=bool(i % 2), done=i % 3 == 0,
+                  is_eval=i % 5 == 0, stamp_ns=i * 10**9 + 5 * i, frame_id="f" * (i % 4), **f)
+        data = encode_transition_cdr(**kw)
+        ref = reg.deserialize(data, TRANSITION_TYPE)
+        assert bytes(reg.typestore.serialize_cdr(ref, TRANSITION_TYPE)) == data
+        m = deserialize_message(data, Transition)
+        assert (m.run_id, m.task, m.step, m.done, m.is_eval) == (kw["run_id"], kw["task"], 3 * i,
+                                                                 kw["done"], kw["is_eval"])
+        assert (m.header.stamp.sec, m.header.stamp.nanosec) == (i, 5 * i)
+        np.testing.assert_array_equal(np.asarray(m.observation, np.float32), f["observation"])
+        np.testing.assert_array_equal(np.asarray(m.next_achieved_goal, np.float32), f["next_achieved_goal"])

@@ -142,6 +142,48 @@ def _decode_transition_cdr(data: bytes) -> SimpleNamespace:
         success=bool(buf[pos]), done=bool(buf[pos + 1]), is_eval=bool(buf[pos + 2]))
 
 
+def _pad4(parts: list, size: int) -> int:
+    pad = (-size) & 3
+    if pad:
+        parts.append(b"\x00" * pad)
+    return size + pad
+
+
+def encode_transition_cdr(*, run_id: str, task: str, env_index: int, episode: int, step: int,
+                          observation, achieved_goal, desired_goal, action, reward: float,
+                          next_observation, next_achieved_goal, success: bool, done: bool,
+                          is_eval: bool = False, stamp_ns: int = 0, frame_id: str = "") -> bytes:
+    """CDR bytes of a gargaml_msgs/msg/Transition from plain values / numpy arrays, without rclpy.
+
+    Byte-identical to rosbags' serialize_cdr (zero padding) and decoded by rclpy's
+    deserialize_message to the same message (rclpy's own serialize_message leaves
+    the alignment padding bytes uninitialised, so its bytes can differ there); the
+    tests check both. Fast path for writing transitions from the ROS-free training
+    loop: ``writer.write(topic, encode_transition_cdr(...))``."""
+    parts = [b"\x00\x01\x00\x00",
+             struct.pack("<iI", int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000))]
+    size = 8  # relative to the end of the encapsulation header
+    for text in (frame_id, run_id, task):
+        raw = text.encode()
+        size = _pad4(parts, size)
+        parts.append(_U32.pack(len(raw) + 1))
+        parts.append(raw + b"\x00")
+        size += 4 + len(raw) + 1
+    size = _pad4(parts, size)
+    obs = np.ascontiguousarray(observation, dtype="<f4").ravel()
+    nxt = np.ascontiguousarray(next_observation, dtype="<f4").ravel()
+    fixed = np.empty(11, dtype="<f4")
+    fixed[0:3] = achieved_goal
+    fixed[3:6] = desired_goal
+    fixed[6:10] = action
+    fixed[10] = reward
+    parts += [_3U32.pack(int(env_index), int(episode), int(step)), _U32.pack(obs.size), obs.tobytes(),
+              fixed.tobytes(), _U32.pack(nxt.size), nxt.tobytes(),
+              np.asarray(next_achieved_goal, dtype="<f4").reshape(3).tobytes(),
+              bytes((bool(success), bool(done), bool(is_eval)))]
+    return b"".join(parts)
+
+
 def _as_paths(bag_paths) -> list[Path]:
     if isinstance(bag_paths, (str, os.PathLike)):
         return [Path(bag_paths)]
