@@ -77,6 +77,11 @@ class Episodes(list):
         self.bag_reports: dict[str, str] = dict(bag_reports or {})
         self.transitions = transitions
 
+    @property
+    def items(self) -> list[Episode]:
+        """The episodes as a plain list."""
+        return list(self)
+
     def by_task(self) -> dict[str, list[Episode]]:
         out: dict[str, list[Episode]] = {}
         for ep in self:
