@@ -8,7 +8,7 @@ Prints messages/s and MB/s (of CDR payload) for:
   write  raw mcap.writer.Writer, pre-serialised bytes  (baseline: no rosbag2 layer)
   write  rosbags rosbag2.Writer, pre-serialised bytes  (reference)
   read   open_bag().messages(raw=True) / decoded, read_transitions, raw mcap reader
-Each figure is the best of --repeat runs. Run: python benchmarks/bench_bag.py
+Each figure is the best of --repeat interleaved rounds. Run: python benchmarks/bench_bag.py
 """
 from __future__ import annotations
 
@@ -46,11 +46,14 @@ def make_messages(n: int, obs_dim: int, T: int = 50):
     return msgs, raw, ser_rate
 
 
-def best(fn, repeat: int) -> float:
-    times = []
+def round_robin(fns: dict, repeat: int) -> dict:
+    """Best time of each callable over `repeat` rounds; rounds interleave the callables so
+    that load from other processes on a shared machine hits all of them alike."""
+    times: dict = {k: [] for k in fns}
     for _ in range(repeat):
-        times.append(fn())
-    return min(times)
+        for k, fn in fns.items():
+            times[k].append(fn())
+    return {k: min(v) for k, v in times.items()}
 
 
 def main() -> None:
@@ -80,6 +83,8 @@ def main() -> None:
     results: dict[str, float] = {}
     sizes: dict[str, int] = {}
 
+    writes: dict = {}
+
     def run_bagwriter(items, label):
         def once():
             d = tmp / label
@@ -95,7 +100,7 @@ def main() -> None:
             el = time.perf_counter() - t0
             sizes[label] = sum(p.stat().st_size for p in d.iterdir())
             return el
-        results[label] = best(once, args.repeat)
+        writes[label] = once
 
     run_bagwriter(raw, "BagWriter bytes")
 
@@ -134,7 +139,7 @@ def main() -> None:
             w.finish()
         sizes["raw mcap Writer bytes"] = p.stat().st_size
         return time.perf_counter() - t0
-    results["raw mcap Writer bytes"] = best(raw_mcap, args.repeat)
+    writes["raw mcap Writer bytes"] = raw_mcap
 
     def rosbags_writer():
         d = tmp / "rosbags"
@@ -149,7 +154,8 @@ def main() -> None:
                 w.write(c, ts + i, r)
         sizes["rosbags Writer bytes"] = sum(p.stat().st_size for p in d.iterdir())
         return time.perf_counter() - t0
-    results["rosbags Writer bytes"] = best(rosbags_writer, args.repeat)
+    writes["rosbags Writer bytes"] = rosbags_writer
+    results.update(round_robin(writes, args.repeat))
 
     bag = tmp / "BagWriter bytes"
     reads: dict[str, float] = {}
@@ -181,10 +187,12 @@ def main() -> None:
         assert k == n
         return time.perf_counter() - t0
 
-    reads["open_bag().messages(raw=True)"] = best(read_raw, args.repeat)
-    reads["open_bag().messages() decoded"] = best(read_decoded, args.repeat)
-    reads["read_transitions (episodes)"] = best(read_eps, args.repeat)
-    reads["raw mcap reader iter_messages"] = best(read_mcap, args.repeat)
+    reads.update(round_robin({
+        "open_bag().messages(raw=True)": read_raw,
+        "open_bag().messages() decoded": read_decoded,
+        "read_transitions (episodes)": read_eps,
+        "raw mcap reader iter_messages": read_mcap,
+    }, args.repeat))
 
     avg = payload_mb * 1e6 / n
     print(f"{n} Transition messages, obs_dim {args.obs_dim}, {avg:.0f} B CDR each "
