@@ -44,10 +44,14 @@ class ExperienceBag:
         else:
             self.writer = BagWriter.open_for_resume(self.directory, keep_files=resume_epochs,
                                                     custom_data=custom)
-        for name, msgtype in ((TRANSITION_TOPIC, TRANSITION_TYPE), (EPISODE_TOPIC, EPISODE_TYPE),
-                              (STATUS_TOPIC, STATUS_TYPE)):
+        from ..bag.qos import default_qos
+        # recorded with the QoS that LearnerNode offers them with (so `bag play` republishes
+        # /gargaml/status latched, as the live node does)
+        for name, msgtype, qos in ((TRANSITION_TOPIC, TRANSITION_TYPE, default_qos()),
+                                   (EPISODE_TOPIC, EPISODE_TYPE, default_qos(depth=100)),
+                                   (STATUS_TOPIC, STATUS_TYPE, default_qos(depth=1, durability="transient_local"))):
             if name not in self.writer.topics:
-                self.writer.add_topic(name, msgtype)
+                self.writer.add_topic(name, msgtype, qos)
 
     def tap_topic(self, name: str, msgtype: str) -> None:
         if name not in self.writer.topics:

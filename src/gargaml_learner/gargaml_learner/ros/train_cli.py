@@ -65,8 +65,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     s.add_argument("--attach", nargs="+", metavar="NS",
                    help="use simulator nodes already running under these namespaces")
     s.add_argument("--num-sims", type=int, default=1, help="simulator processes to start (default 1)")
-    s.add_argument("--sim-namespace", default="/fetch_sim",
-                   help="namespace of the started simulator (several: NS0, NS1, ...)")
+    s.add_argument("--sim-namespace",
+                   help="namespace of the started simulator (several: NS0, NS1, ...; default /fetch_sim, "
+                        "with --resume the run's own)")
     s.add_argument("--in-process", action="store_true",
                    help="no ROS: step the simulator in this process (comparisons, benchmarks)")
     s.add_argument("--sim-timeout", type=float, default=30.0, help="seconds to wait for simulator replies")
@@ -112,6 +113,14 @@ def build_config(args: argparse.Namespace):
             raise TrainError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
     if cfg.init_checkpoint and not Path(cfg.init_checkpoint).is_file():
         raise TrainError(f"--init {cfg.init_checkpoint}: no such file")
+    if cfg.init_checkpoint:
+        # Read it now, before a simulator is started or the run/bag directories are created,
+        # so that a corrupt file leaves nothing behind (the Trainer reads it again).
+        from ..core import CheckpointError, load_checkpoint
+        try:
+            load_checkpoint(cfg.init_checkpoint)
+        except CheckpointError as e:
+            raise TrainError(f"--init: {e}") from None
     if args.no_progress:
         cfg.progress = False
     return cfg
@@ -133,7 +142,7 @@ def _check_fresh(path: Path, what: str) -> None:
 def sim_namespaces(args, count: int) -> list[str]:
     if args.attach:
         return list(args.attach)
-    base = "/" + args.sim_namespace.strip("/")
+    base = "/" + (args.sim_namespace or "/fetch_sim").strip("/")
     return [base] if count == 1 else [f"{base}{k}" for k in range(count)]
 
 
@@ -203,6 +212,9 @@ def _run(args: argparse.Namespace) -> int:
         if not (run_dir / "checkpoints" / "last.pt").is_file():
             raise TrainError(f"--resume {run_dir}: no checkpoint yet (the run died in its first epoch); "
                              "start it again in a new directory")
+        # Read the checkpoint before anything is started or touched (simulators, sim logs, the
+        # bag, whose files after the checkpoint's epoch open_for_resume deletes).
+        resume_epoch = _checkpoint_epoch(run_dir)
     else:
         run_id = Path(args.run_dir).name if args.run_dir else default_run_name(cfg)
         run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_id
@@ -218,6 +230,10 @@ def _run(args: argparse.Namespace) -> int:
         except (BagError, OSError) as e:
             raise TrainError(f"cannot read --from-bag {' '.join(map(str, args.from_bag))}: {e}") from None
         print(f"[train] offline data: {episodes.summary()}")
+        for path, report in episodes.bag_reports.items():
+            problems = [line.strip() for line in report.splitlines() if line.strip().startswith("- ")]
+            print(f"[train] warning: bag {path} is damaged; training on what could be recovered "
+                  f"(`gargaml bag info {path}`): {' '.join(problems)[:500]}", file=sys.stderr)
         if not len(episodes.items):
             raise TrainError("the bags hold no complete training episode")
         wanted = set(cfg.tasks)
@@ -228,7 +244,13 @@ def _run(args: argparse.Namespace) -> int:
             cfg.eval_episodes = 0
 
     use_ros = not args.in_process and (not offline or args.eval_sim)
-    namespaces = sim_namespaces(args, run_info.get("num_sims", args.num_sims) if args.resume else args.num_sims)
+    if args.resume and not args.attach and not args.sim_namespace and run_info.get("namespaces"):
+        # continue with the run's own simulator namespaces (re-attach if it was attached)
+        namespaces = [str(ns) for ns in run_info["namespaces"]]
+        if run_info.get("attached"):
+            args.attach = namespaces
+    else:
+        namespaces = sim_namespaces(args, run_info.get("num_sims", args.num_sims) if args.resume else args.num_sims)
     with ExitStack() as stack:
         _exit_on_sigterm(stack)
         env = OfflineEnv(cfg.tasks[0], cfg.max_episode_steps) if offline and not use_ros else None
@@ -252,7 +274,7 @@ def _run(args: argparse.Namespace) -> int:
         if bag_dir is not None:
             from .learner_node import ExperienceBag
             bag = ExperienceBag(bag_dir, run_id, custom_data={"algorithm": cfg.algorithm},
-                                resume_epochs=_checkpoint_epoch(run_dir) if args.resume else None)
+                                resume_epochs=resume_epoch if args.resume else None)
             stack.callback(bag.close)
         if not args.in_process or bag is not None:
             from .learner_node import LearnerNode
@@ -322,8 +344,14 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _checkpoint_epoch(run_dir: Path) -> int:
-    from ..core import load_checkpoint
-    return int(load_checkpoint(run_dir / "checkpoints" / "last.pt")["trainer"]["epoch"])
+    from ..core import CheckpointError, load_checkpoint
+    path = run_dir / "checkpoints" / "last.pt"
+    try:
+        return int(load_checkpoint(path)["trainer"]["epoch"])
+    except CheckpointError as e:
+        raise TrainError(f"--resume {run_dir}: {e}") from None
+    except (KeyError, TypeError, ValueError) as e:
+        raise TrainError(f"--resume {run_dir}: {path} is not a training checkpoint ({e!r})") from None
 
 
 def _exit_on_sigterm(stack: ExitStack) -> None:
