@@ -30,14 +30,19 @@ def run(args: argparse.Namespace) -> int:
 
     import rclpy
     from geometry_msgs.msg import PointStamped
-    from gargaml_msgs.msg import Observation
+    from gargaml_msgs.msg import Observation, SimStatus
     from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
     rclpy.init()
     node = rclpy.create_node("gargaml_goal")
-    ns = args.namespace.rstrip("/")
+    ns = "/" + args.namespace.strip("/")
     seen: list[Observation] = []
     node.create_subscription(Observation, f"{ns}/observation", seen.append, 10)
+    # the node's latched health counters: a refused goal increments goals_refused and sets
+    # last_warning, so a refusal is reported at once, with the simulator's reason
+    statuses: list[SimStatus] = []
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(SimStatus, f"{ns}/status", statuses.append, latched)
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
     pub = node.create_publisher(PointStamped, f"{ns}/goal", qos)
     try:
@@ -47,11 +52,17 @@ def run(args: argparse.Namespace) -> int:
         if pub.get_subscription_count() == 0:
             print(f"error: no simulator subscribes to {ns}/goal (is `gargaml sim` running in this ROS_DOMAIN_ID?)")
             return 1
+        settle = min(deadline, time.monotonic() + 0.5)  # the latched status arrives soon after matching
+        while not statuses and time.monotonic() < settle:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        baseline = int(statuses[-1].goals_refused) if statuses else None
         msg = PointStamped()
-        msg.header.stamp = node.get_clock().now().to_msg()
+        now = node.get_clock().now()
+        msg.header.stamp = now.to_msg()
         msg.header.frame_id = "world"
         msg.point.x, msg.point.y, msg.point.z = goal
         seen.clear()
+        statuses.clear()
         pub.publish(msg)
         while time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -59,6 +70,13 @@ def run(args: argparse.Namespace) -> int:
                 if all(abs(a - b) < 1e-4 for a, b in zip(obs.desired_goal, goal)):
                     print(f"goal set: {goal} (task {obs.task}, distance {_distance(obs):.3f} m)")
                     return 0
+            for st in statuses:
+                stamp_ns = st.header.stamp.sec * 1_000_000_000 + st.header.stamp.nanosec
+                if (int(st.goals_refused) > baseline if baseline is not None else
+                        stamp_ns >= now.nanoseconds and st.last_warning.startswith("goal refused")):
+                    print(f"error: goal {goal} refused by {ns}: {st.last_warning.removeprefix('goal refused: ')}")
+                    return 1
+            statuses.clear()
         print(f"goal published to {ns}/goal but no observation confirmed it within {args.timeout:.0f} s: "
               "the simulator refused it (outside the workspace?) or is not stepping; see its log")
         return 1
