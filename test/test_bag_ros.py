@@ -220,11 +220,16 @@ def test_play_in_order_with_types_and_clock(tmp_path, children):
     assert bad.wait(timeout=30) == 1 and "no topic /nope" in bad.stdout.read()
 
 
-def _playback_seconds(children, bag: Path, rate: str) -> float:
-    proc = gargaml(children, "bag", "play", str(bag), "--rate", rate)
+def _play(children, bag: Path, *args: str) -> tuple[int, float]:
+    proc = gargaml(children, "bag", "play", str(bag), *args)
     out = proc.communicate(timeout=60)[0]
     assert proc.returncode == 0, out
-    return float(re.search(r"in ([0-9.]+) s of playback", out).group(1))
+    m = re.search(r"Played (\d+) messages in ([0-9.]+) s of playback", out)
+    return int(m.group(1)), float(m.group(2))
+
+
+def _playback_seconds(children, bag: Path, rate: str) -> float:
+    return _play(children, bag, "--rate", rate)[1]
 
 
 def test_play_rate_two_takes_half_the_time(tmp_path, children):
@@ -234,3 +239,19 @@ def test_play_rate_two_takes_half_the_time(tmp_path, children):
     t2 = _playback_seconds(children, bag, "2")
     assert 1.1 < t1 < 2.0, t1
     assert 0.35 < t2 / t1 < 0.7, (t1, t2)
+
+
+def test_play_start_offset_and_loop(tmp_path, children):
+    bag = tmp_path / "offset"
+    _play_bag(bag, n_chatter=20, n_trans=2, spacing_ns=50_000_000)  # 0.95 s, 22 messages
+    stamps = [m.timestamp for m in open_bag(bag).messages(raw=True)]
+    start = stamps[0]
+    n, t = _play(children, bag, "--start-offset", "0.5", "--rate", "4")
+    assert n == sum(1 for s in stamps if s >= start + 500_000_000)
+    loop = gargaml(children, "bag", "play", str(bag), "--loop", "--rate", "4")
+    time.sleep(2.0)
+    os.killpg(loop.pid, signal.SIGINT)
+    out = loop.communicate(timeout=30)[0]
+    assert loop.returncode == 130, out
+    played = int(re.search(r"Played (\d+) messages", out).group(1))
+    assert played > len(stamps)  # went round at least once
