@@ -253,11 +253,11 @@ class Bag:
         if not raw:
             self._check_decodable(wanted)
         if self.healthy_directory:
-            yield from self._anyreader_messages(self.path, wanted, raw)
+            yield from self._anyreader_messages(self.path, wanted, raw, self.readable_files)
             return
         for rep in self.readable_files:
             if rep.status == "ok" and rep.scan.profile == "ros2":
-                yield from self._anyreader_messages(rep.path, wanted, raw)
+                yield from self._anyreader_messages(rep.path, wanted, raw, [rep])
             else:
                 yield from self._recovered_messages(rep, wanted, raw)
 
@@ -286,14 +286,21 @@ class Bag:
         except BagError:
             return False
 
-    def _anyreader_messages(self, path: Path, wanted: set[str] | None, raw: bool) -> Iterator[BagMessage]:
+    def _anyreader_messages(self, path: Path, wanted: set[str] | None, raw: bool,
+                            reps: list[FileReport]) -> Iterator[BagMessage]:
         from rosbags.highlevel import AnyReader
 
         try:
             reader = AnyReader([path], default_typestore=self.registry.typestore)
             reader.open()
         except Exception as exc:
-            raise BagError(f"{path}: cannot be read: {exc}") from None
+            # rosbags refuses the bag (e.g. a type hash it computes differently): read the
+            # files with the record walker and our own typestore instead
+            self.problems.append(f"{path.name}: rosbags AnyReader refused it ({exc}); "
+                                 f"read with the MCAP record reader")
+            for rep in reps:
+                yield from self._recovered_messages(rep, wanted, raw)
+            return
         try:
             conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
             if not conns:
