@@ -501,3 +501,31 @@ def test_fast_transition_encoder_matches_rosbags_and_rclpy():
         assert (m.header.stamp.sec, m.header.stamp.nanosec) == (i, 5 * i)
         np.testing.assert_array_equal(np.asarray(m.observation, np.float32), f["observation"])
         np.testing.assert_array_equal(np.asarray(m.next_achieved_goal, np.float32), f["next_achieved_goal"])
+
+
+def test_cli_info_repair_episodes(tmp_path, capsys):
+    from gargaml_learner.cli import main
+
+    bag = tmp_path / "cli"
+    w, t, n = write_strings(bag, files=2, per_file=10)
+    S = string_type()
+    w.write(t, S(data="partial"), 5_000_000_000)
+    w.abort()  # like a crash: the third file has no footer
+    capsys.readouterr()
+    assert main(["bag", "info", "--json", str(bag)]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["damaged"] and info["message_count"] == 20  # the unfinished chunk is lost
+    assert [f["status"] for f in info["files"]] == ["ok", "ok", "truncated"]
+    assert info["topics"]["/chatter"]["type"] == STRING
+    assert main(["bag", "repair", str(bag)]) == 0
+    assert "Repaired" in capsys.readouterr().out
+    assert main(["bag", "info", "--strict", str(bag)]) == 0
+    assert "bag is complete" in capsys.readouterr().out
+    assert main(["bag", "episodes", str(bag)]) == 0
+    assert "0 episodes" in capsys.readouterr().out
+    assert main(["bag", "info", str(tmp_path / "missing")]) == 1
+    assert "no such bag" in capsys.readouterr().err
+    assert main(["bag", "repair", str(tmp_path / "missing")]) == 1
+    assert main(["bag", "record", "-o", str(bag)]) == 1  # no topics given
+    assert main(["bag", "record", "/x", "-o", str(bag)]) == 1  # existing bag: refused
+    assert "not empty" in capsys.readouterr().err
