@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -134,6 +133,10 @@ def test_round_trip_rosbags_mcap_and_metadata(tmp_path):
             assert conn.msgtype == (TRANSITION_TYPE if conn.topic == TRANSITION_TOPIC else STRING)
             got.append((conn.topic, stamp, msg.step if conn.topic == TRANSITION_TOPIC else msg.data))
         assert got == expected
+    for f in meta["files"]:  # and each .mcap file on its own
+        with AnyReader([bag / f["path"]]) as reader:
+            assert reader.message_count == f["message_count"]
+            assert sum(1 for _ in reader.messages()) == f["message_count"]
 
     # the mcap reader with the mcap_ros2 decoder, file by file, uses only embedded schemas
     got = []

@@ -162,8 +162,6 @@ print('DONE', len(got), flush=True)
 
 
 def _play_bag(path: Path, n_chatter=30, n_trans=10, spacing_ns=20_000_000) -> None:
-    from gargaml_learner.bag.transitions import Episode  # noqa: F401  (types registered)
-
     reg = default_registry()
     reg.ensure(TRANSITION_TYPE)
     S = reg.typestore.types[STRING]
