@@ -53,7 +53,7 @@ def test_multitask_algorithms_run_end_to_end_and_fine_tune(tmp_path, algorithm):
     ft_cfg = load_config("paper_sac_her", [*TINY, "task=FetchSlide", "eval_goal_split=all",
                                            f"init_checkpoint={ckpt}"])
     ft = Trainer(ft_cfg, run_dir=tmp_path / "ft")
-    assert torch.equal(ft.algo.sac.actor.trunk[0].weight, trainer.algo.sac.actor.trunk[0].weight)
+    assert torch.equal(ft.algo.sac.actor.body[0].weight, trainer.algo.sac.actor.body[0].weight)
     ft.train()
     with open(tmp_path / "ft" / "metrics.csv") as f:
         assert len(list(csv.DictReader(f))) == 1

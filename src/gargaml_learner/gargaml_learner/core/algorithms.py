@@ -39,7 +39,8 @@ class OffPolicyAlgorithm:
             clip_return = (1.0 if cfg.reward_type == "binary" else -1.0) / (1.0 - cfg.gamma)
         self.sac = SAC(obs_dim, goal_dim, action_dim, self.normalizer, tuple(cfg.hidden_sizes), cfg.actor_lr,
                        cfg.critic_lr, cfg.alpha_lr, cfg.gamma, cfg.tau, cfg.init_alpha, cfg.learn_alpha,
-                       cfg.target_entropy, clip_return, cfg.log_std_min, cfg.log_std_max, cfg.device)
+                       cfg.target_entropy, clip_return, cfg.log_std_min, cfg.log_std_max, cfg.device,
+                       cfg.precision)
         self.buffers: dict[str, EpisodeReplayBuffer] = {}
         self.grad_updates = 0
 

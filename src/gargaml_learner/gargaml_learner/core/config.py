@@ -86,6 +86,7 @@ class Config:
     checkpoint_buffer: bool = True        # include replay buffers in checkpoints (exact resume)
     torch_threads: int = 1
     device: str = "cpu"
+    precision: str = "float32"            # float32 | bfloat16 (mixed: bf16 hidden-layer matmuls in SAC updates)
     progress: bool = True                 # tqdm bar
 
     # ----------------------------------------------------------------------------------
@@ -96,6 +97,8 @@ class Config:
             raise ConfigError("need cycles >= 1 and episodes_per_epoch >= cycles")
         if self.algorithm in ("mtl", "gargaml") and not self.train_tasks:
             raise ConfigError(f"{self.algorithm} needs a non-empty train_tasks list")
+        if self.precision not in ("float32", "bfloat16"):
+            raise ConfigError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
         if self.reward_type not in ("binary", "negative"):
             raise ConfigError(f"reward_type must be 'binary' or 'negative', got {self.reward_type!r}")
         for key in ("epochs", "num_envs", "batch_size", "max_episode_steps", "eval_episodes"):

@@ -121,6 +121,7 @@ class Gargaml(OffPolicyAlgorithm):
             self.buffers[task] = self.make_buffer()
             self.buffers[f"meta/{task}"] = self.make_buffer()
         self.meta_critic_opt = torch.optim.Adam(self.sac.critic.parameters(), lr=self.cfg.meta_lr, foreach=True)
+        self.alpha_opt = torch.optim.Adam([self.sac.log_alpha], lr=self.cfg.alpha_lr, foreach=True)
 
     def buffer_for(self, task: str) -> EpisodeReplayBuffer:
         return self.buffer_for_key(task)
@@ -165,17 +166,18 @@ class Gargaml(OffPolicyAlgorithm):
         actors, stats = [], []
         for i, theta_i in enumerate(adapted):
             actor_i = copy.deepcopy(self.sac.actor)
-            opt = torch.optim.Adam(actor_i.parameters(), lr=c.inner_actor_lr, foreach=True)
+            opt = torch.optim.Adam(actor_i.parameters(), lr=c.inner_actor_lr, fused=True)
             for j in range(inner.x.shape[1]):
                 loss, logp = actor_loss(actor_i, critic, theta_i, inner.x[i, j], self.sac.alpha)
+                total = loss
+                if self.sac.learn_alpha:
+                    total = total - (self.sac.log_alpha * (logp.detach() + self.sac.target_entropy)).mean()
                 opt.zero_grad(set_to_none=True)
-                loss.backward()
+                self.alpha_opt.zero_grad(set_to_none=True)
+                total.backward()
                 opt.step()
                 if self.sac.learn_alpha:
-                    alpha_loss = -(self.sac.log_alpha * (logp.detach() + self.sac.target_entropy)).mean()
-                    self.sac.alpha_opt.zero_grad(set_to_none=True)
-                    alpha_loss.backward()
-                    self.sac.alpha_opt.step()
+                    self.alpha_opt.step()
                 stats.append({"actor_loss": loss.detach(), "entropy": -logp.detach().mean()})
             actors.append(actor_i)
         return adapted, actors, stats
@@ -235,8 +237,10 @@ class Gargaml(OffPolicyAlgorithm):
                 "critic_loss": float(torch.stack([m["meta_loss"] for m in meta_stats]).mean())}
 
     def state_dict(self, include_buffers: bool = True) -> dict:
-        return {**super().state_dict(include_buffers), "meta_critic_opt": self.meta_critic_opt.state_dict()}
+        return {**super().state_dict(include_buffers), "meta_critic_opt": self.meta_critic_opt.state_dict(),
+                "alpha_opt": self.alpha_opt.state_dict()}
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
         self.meta_critic_opt.load_state_dict(state["meta_critic_opt"])
+        self.alpha_opt.load_state_dict(state["alpha_opt"])

@@ -23,15 +23,24 @@ from torch import Tensor, nn
 LOG_2 = math.log(2.0)
 
 
-def mlp(in_dim: int, hidden_sizes: Sequence[int], out_dim: int) -> nn.Sequential:
-    """ReLU MLP ``in_dim -> hidden_sizes... -> out_dim`` (no output activation)."""
+def mlp(in_dim: int, hidden_sizes: Sequence[int]) -> nn.Sequential:
+    """ReLU MLP body ``in_dim -> hidden_sizes...`` (ReLU after every layer)."""
     layers: list[nn.Module] = []
     last = in_dim
     for h in hidden_sizes:
-        layers += [nn.Linear(last, h), nn.ReLU()]
+        layers += [nn.Linear(last, h), nn.ReLU(inplace=True)]
         last = h
-    layers.append(nn.Linear(last, out_dim))
     return nn.Sequential(*layers)
+
+
+def _fp32_output(fn, *tensors: Tensor) -> Tensor:
+    """Run an output layer in float32 even inside a bfloat16 autocast region
+    (hidden layers may run in bf16; Q-values and log-probs keep fp32 resolution)."""
+    device_type = tensors[0].device.type
+    if not torch.is_autocast_enabled(device_type):
+        return fn(*tensors)
+    with torch.autocast(device_type=device_type, enabled=False):
+        return fn(*(t.float() for t in tensors))
 
 
 class SquashedGaussianActor(nn.Module):
@@ -46,10 +55,11 @@ class SquashedGaussianActor(nn.Module):
         self.action_dim = action_dim
         self.log_std_min = log_std_min
         self.log_std_max = log_std_max
-        self.trunk = mlp(in_dim, hidden_sizes, 2 * action_dim)
+        self.body = mlp(in_dim, hidden_sizes)
+        self.head = nn.Linear(hidden_sizes[-1] if hidden_sizes else in_dim, 2 * action_dim)
 
     def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
-        mean, log_std = self.trunk(x).chunk(2, dim=-1)
+        mean, log_std = _fp32_output(self.head, self.body(x)).chunk(2, dim=-1)
         # CleanRL-style smooth bound of log_std into [min, max]
         log_std = self.log_std_min + 0.5 * (self.log_std_max - self.log_std_min) * (torch.tanh(log_std) + 1.0)
         return mean, log_std
@@ -98,8 +108,8 @@ class TwinQ(nn.Module):
         h = torch.cat([x, a], dim=-1)
         if h.dim() == 2:
             h = h.unsqueeze(0).expand(self.n_critics, -1, -1)
-        for i in range(self.n_layers):
-            h = torch.baddbmm(getattr(self, f"bias_{i}"), h, getattr(self, f"weight_{i}"))
-            if i < self.n_layers - 1:
-                h = torch.relu(h)
+        last = self.n_layers - 1
+        for i in range(last):
+            h = torch.relu_(torch.baddbmm(getattr(self, f"bias_{i}"), h, getattr(self, f"weight_{i}")))
+        h = _fp32_output(torch.baddbmm, getattr(self, f"bias_{last}"), h, getattr(self, f"weight_{last}"))
         return h.squeeze(-1)

@@ -78,7 +78,7 @@ class SAC:
                  alpha_lr: float = 1e-3, gamma: float = 0.98, tau: float = 0.001, init_alpha: float = 1.0,
                  learn_alpha: bool = True, target_entropy: float | None = None,
                  clip_return: float | None = None, log_std_min: float = -5.0, log_std_max: float = 2.0,
-                 device: str = "cpu") -> None:
+                 device: str = "cpu", precision: str = "float32") -> None:
         in_dim = obs_dim + goal_dim
         self.obs_dim, self.goal_dim, self.action_dim = obs_dim, goal_dim, action_dim
         self.normalizer = normalizer
@@ -86,13 +86,21 @@ class SAC:
         self.learn_alpha = learn_alpha
         self.target_entropy = float(-action_dim if target_entropy is None else target_entropy)
         self.device = torch.device(device)
+        if precision not in ("float32", "bfloat16"):
+            raise ValueError(f"precision must be 'float32' or 'bfloat16', got {precision!r}")
+        # bfloat16: hidden-layer matmuls under autocast (AMX/AVX512-BF16 CPUs); output layers,
+        # losses, parameters and optimiser states stay float32
+        self.autocast = precision == "bfloat16"
         self.actor = SquashedGaussianActor(in_dim, action_dim, hidden_sizes, log_std_min, log_std_max).to(device)
         self.critic = TwinQ(in_dim, action_dim, hidden_sizes).to(device)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = torch.tensor(float(init_alpha), device=device).log().requires_grad_(learn_alpha)
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=actor_lr, foreach=True)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=critic_lr, foreach=True)
-        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=alpha_lr, foreach=True)
+        # actor and temperature share one optimiser (two param groups, their own step sizes)
+        groups = [{"params": list(self.actor.parameters()), "lr": actor_lr}]
+        if learn_alpha:
+            groups.append({"params": [self.log_alpha], "lr": alpha_lr})
+        self.actor_opt = torch.optim.Adam(groups, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=critic_lr, fused=True)
 
     @property
     def alpha(self) -> Tensor:
@@ -116,24 +124,26 @@ class SAC:
         x_next = self.inputs(batch["next_obs"], batch["goal"])
         alpha = self.alpha
         # critic: TD regression towards the soft target of the Polyak-averaged critics
-        y = td_target(self.actor, self.critic_target, x_next, batch["reward"], alpha, self.gamma, self.clip_return)
         critic_params = dict(self.critic.named_parameters())
-        q_loss = critic_td_loss(self.critic, critic_params, x, batch["action"], y)
+        with torch.autocast("cpu", torch.bfloat16, enabled=self.autocast):
+            y = td_target(self.actor, self.critic_target, x_next, batch["reward"], alpha, self.gamma,
+                          self.clip_return)
+            q_loss = critic_td_loss(self.critic, critic_params, x, batch["action"], y)
         self.critic_opt.zero_grad(set_to_none=True)
         q_loss.backward()
         self.critic_opt.step()
-        # actor: maximise min-Q + entropy, critic held fixed
-        pi_loss, logp = actor_loss(self.actor, self.critic, {k: v.detach() for k, v in critic_params.items()},
-                                   x, alpha)
-        self.actor_opt.zero_grad(set_to_none=True)
-        pi_loss.backward()
-        self.actor_opt.step()
-        # temperature: move entropy towards target_entropy
+        # actor: maximise min-Q + entropy, critic held fixed; temperature: move the entropy
+        # towards target_entropy. Disjoint parameters (alpha detached in the actor loss, log-prob
+        # detached in the temperature loss): one backward and one Adam step for both.
+        with torch.autocast("cpu", torch.bfloat16, enabled=self.autocast):
+            pi_loss, logp = actor_loss(self.actor, self.critic, {k: v.detach() for k, v in critic_params.items()},
+                                       x, alpha)
+        loss = pi_loss
         if self.learn_alpha:
-            alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
-            self.alpha_opt.zero_grad(set_to_none=True)
-            alpha_loss.backward()
-            self.alpha_opt.step()
+            loss = loss - (self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        self.actor_opt.step()
         polyak_update(self.critic_target, self.critic, self.tau)
         return {"critic_loss": q_loss.detach(), "actor_loss": pi_loss.detach(), "alpha": alpha,
                 "entropy": -logp.detach().mean(), "td_target": y.mean()}
@@ -142,8 +152,7 @@ class SAC:
     def state_dict(self) -> dict:
         return {"actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
                 "critic_target": self.critic_target.state_dict(), "log_alpha": self.log_alpha.detach().clone(),
-                "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict(),
-                "alpha_opt": self.alpha_opt.state_dict()}
+                "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict()}
 
     def load_state_dict(self, state: dict, weights_only: bool = False) -> None:
         """Load networks (+ optimiser states unless ``weights_only``, used for fine-tuning inits)."""
@@ -155,4 +164,3 @@ class SAC:
         if not weights_only:
             self.actor_opt.load_state_dict(state["actor_opt"])
             self.critic_opt.load_state_dict(state["critic_opt"])
-            self.alpha_opt.load_state_dict(state["alpha_opt"])

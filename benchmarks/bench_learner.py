@@ -1,0 +1,217 @@
+"""Learner throughput: our SAC / GARGAML vs Stable-Baselines3 SAC (torch, 1 thread).
+
+    python benchmarks/bench_learner.py [--steps 1000] [--updates 200] [--repeats 3] [--no-sb3]
+
+1. gradient updates/s at batch 256, [256, 256] nets, on one fixed batch:
+   ours (float32, bfloat16-mixed), ours incl. HER sampling, SB3 ``SAC.train`` (its
+   replay sampling patched to return the same fixed batch);
+2. cost of one GARGAML meta-update of the critics (3 tasks, 10 inner steps,
+   inner batch 256, meta batch 128): first- and second-order, vmap vs loop, and
+   the inner adaptation (critic copies + actor copies);
+3. env steps/s of full SAC+HER training at one gradient step per env step:
+   ours (Trainer + in-process FetchVecEnv FetchReach) vs SB3 SAC + HerReplayBuffer
+   on gymnasium-robotics FetchReach-v4, same step budget.
+Runs are interleaved (ours, SB3, ours, SB3 ...) and medians reported, since the
+machine is shared. Prints ratios.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+import warnings
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MKL_NUM_THREADS", "1")
+warnings.filterwarnings("ignore")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+torch.set_num_threads(1)
+
+from gargaml_learner.core import load_config  # noqa: E402
+from gargaml_learner.core.buffer import EpisodeReplayBuffer  # noqa: E402
+from gargaml_learner.core.gargaml import Gargaml, TDData  # noqa: E402
+from gargaml_learner.core.normalizer import GoalObsNormalizer  # noqa: E402
+from gargaml_learner.core.sac import SAC  # noqa: E402
+
+B, OBS, G, A, T = 256, 10, 3, 4, 50
+
+
+def timed(fn, n: int) -> float:
+    """Calls per second of fn() over n calls (after 10 warm-up calls)."""
+    for _ in range(10):
+        fn()
+    t0 = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return n / (time.perf_counter() - t0)
+
+
+def fixed_batch() -> dict[str, torch.Tensor]:
+    g = torch.Generator().manual_seed(0)
+    return {"obs": torch.randn(B, OBS, generator=g), "goal": torch.randn(B, G, generator=g),
+            "next_obs": torch.randn(B, OBS, generator=g), "action": torch.rand(B, A, generator=g) * 2 - 1,
+            "reward": (torch.rand(B, generator=g) < 0.2).float()}
+
+
+# ---------------------------------------------------------------------------------- 1. updates/s
+def ours_update_fn(precision: str, with_sampling: bool = False):
+    torch.manual_seed(0)
+    norm = GoalObsNormalizer(OBS, G)
+    sac = SAC(OBS, G, A, norm, (256, 256), tau=0.05, precision=precision)
+    if not with_sampling:
+        batch = fixed_batch()
+        return lambda: sac.update(batch)
+    from fetch_sim_node.sim import goal_reward
+    buf = EpisodeReplayBuffer(100_000, T, OBS, G, A, goal_reward, 4, True, np.random.default_rng(0))
+    rng = np.random.default_rng(0)
+    buf.add_episodes(rng.normal(size=(200, T + 1, OBS)), rng.normal(0, 0.1, (200, T + 1, G)),
+                     rng.normal(0, 0.1, (200, G)), rng.uniform(-1, 1, (200, T, A)))
+    return lambda: sac.update(buf.sample(B).to_torch())
+
+
+def sb3_update_fn():
+    import gymnasium as gym
+    from stable_baselines3 import SAC as SB3SAC
+    from stable_baselines3.common.logger import configure
+
+    class FlatEnv(gym.Env):
+        observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS + G,), np.float32)
+        action_space = gym.spaces.Box(-1, 1, (A,), np.float32)
+
+        def reset(self, seed=None, options=None):
+            return np.zeros(OBS + G, np.float32), {}
+
+        def step(self, a):
+            return np.zeros(OBS + G, np.float32), 0.0, False, False, {}
+
+    model = SB3SAC("MlpPolicy", FlatEnv(), batch_size=B, learning_starts=0, tau=0.05, device="cpu",
+                   policy_kwargs=dict(net_arch=[256, 256]), seed=0)
+    model.set_logger(configure(None, []))
+    rng = np.random.default_rng(0)
+    for _ in range(B):
+        model.replay_buffer.add(rng.normal(size=(1, OBS + G)), rng.normal(size=(1, OBS + G)),
+                                rng.uniform(-1, 1, (1, A)), rng.random(1) < 0.2, np.zeros(1), [{}])
+    batch = model.replay_buffer.sample(B)
+    model.replay_buffer.sample = lambda *a, **k: batch
+    return lambda: model.train(gradient_steps=1, batch_size=B)
+
+
+# ---------------------------------------------------------------------------------- 2. GARGAML
+def gargaml_costs(reps: int) -> dict[str, float]:
+    cfg = load_config("paper_gargaml", ["train_tasks=[FetchReach, FetchPush, FetchPickAndPlace]"])
+    obs_dim, in_dim, n_tasks, k = 25, 28, 3, cfg.inner_updates
+    g = torch.Generator().manual_seed(0)
+    inner = TDData(torch.randn(n_tasks, k, B, in_dim, generator=g), torch.rand(n_tasks, k, B, A, generator=g) * 2 - 1,
+                   torch.rand(n_tasks, k, B, generator=g))
+    meta = TDData(torch.randn(n_tasks, cfg.meta_batch_size, in_dim, generator=g),
+                  torch.rand(n_tasks, cfg.meta_batch_size, A, generator=g) * 2 - 1,
+                  torch.rand(n_tasks, cfg.meta_batch_size, generator=g))
+    out = {}
+    for second_order in (False, True):
+        for vmap_tasks in (True, False):
+            cfg.second_order, cfg.vmap_tasks = second_order, vmap_tasks
+            algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
+            key = f"meta_update_{'second' if second_order else 'first'}_order_{'vmap' if vmap_tasks else 'loop'}_ms"
+            out[key] = 1000.0 / timed(lambda: algo.meta_update_critic(inner, meta), reps)
+    cfg.vmap_tasks = True
+    algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
+    out["inner_adapt_ms"] = 1000.0 / timed(lambda: algo.inner_adapt(inner), max(2, reps // 2))
+    return out
+
+
+# ---------------------------------------------------------------------------------- 3. training
+def ours_training(steps: int, precision: str, num_envs: int = 1) -> tuple[float, int]:
+    from fetch_sim_node.sim import FetchVecEnv
+    from gargaml_learner.core import Trainer
+    per_cycle = T * num_envs
+    cfg = load_config("fast", ["task=FetchReach", f"num_envs={num_envs}", "cycles=1",
+                               f"episodes_per_epoch={num_envs}", f"gradient_updates={per_cycle}",
+                               "eval_episodes=0", f"epochs={max(1, steps // per_cycle)}", "progress=false",
+                               f"precision={precision}", "batch_size=256", "hidden_sizes=[256, 256]"])
+    trainer = Trainer(cfg, FetchVecEnv(num_envs, task="FetchReach", seed=0))
+    t0 = time.perf_counter()
+    trainer.train()
+    return trainer.env_steps / (time.perf_counter() - t0), trainer.algo.grad_updates
+
+
+def sb3_training(steps: int) -> tuple[float, int]:
+    import gymnasium as gym
+    import gymnasium_robotics
+    from stable_baselines3 import SAC as SB3SAC
+    from stable_baselines3 import HerReplayBuffer
+    gym.register_envs(gymnasium_robotics)
+    env = gym.make("FetchReach-v4")
+    model = SB3SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
+                   replay_buffer_kwargs=dict(n_sampled_goal=4, goal_selection_strategy="future"),
+                   learning_starts=T, batch_size=B, train_freq=1, gradient_steps=1, gamma=0.98, tau=0.05,
+                   policy_kwargs=dict(net_arch=[256, 256]), device="cpu", seed=0, verbose=0)
+    t0 = time.perf_counter()
+    model.learn(steps)
+    return steps / (time.perf_counter() - t0), int(model._n_updates)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--updates", type=int, default=200, help="updates per timing of section 1")
+    p.add_argument("--repeats", type=int, default=3, help="interleaved repeats (medians reported)")
+    p.add_argument("--steps", type=int, default=1000, help="env-step budget of section 3")
+    p.add_argument("--meta-reps", type=int, default=5)
+    p.add_argument("--no-sb3", action="store_true")
+    p.add_argument("--sections", default="123")
+    args = p.parse_args(argv)
+    have_sb3 = not args.no_sb3
+    if have_sb3:
+        try:
+            import stable_baselines3
+            print(f"stable-baselines3 {stable_baselines3.__version__}, torch {torch.__version__}, 1 thread")
+        except ImportError:
+            print("stable-baselines3 not installed: SB3 columns skipped")
+            have_sb3 = False
+
+    if "1" in args.sections:
+        fns = {"ours float32": ours_update_fn("float32"), "ours bfloat16": ours_update_fn("bfloat16"),
+               "ours float32 + HER sampling": ours_update_fn("float32", True)}
+        if have_sb3:
+            fns["SB3 SAC.train"] = sb3_update_fn()
+        res: dict[str, list[float]] = {k: [] for k in fns}
+        for _ in range(args.repeats):
+            for k, fn in fns.items():
+                res[k].append(timed(fn, args.updates))
+        print(f"\n[1] SAC gradient updates/s, batch {B}, [256, 256], median of {args.repeats}")
+        med = {k: statistics.median(v) for k, v in res.items()}
+        for k, v in med.items():
+            ratio = f"  ({v / med['SB3 SAC.train']:.2f}x SB3)" if have_sb3 else ""
+            print(f"  {k:32s} {v:8.1f} updates/s{ratio}")
+
+    if "2" in args.sections:
+        costs = gargaml_costs(args.meta_reps)
+        print("\n[2] GARGAML meta-update of the critics (3 tasks, 10 inner steps, batch 256, meta batch 128)")
+        for k, v in costs.items():
+            print(f"  {k:44s} {v:8.1f} ms")
+        print(f"  second/first order (vmap): {costs['meta_update_second_order_vmap_ms'] / costs['meta_update_first_order_vmap_ms']:.2f}x")
+
+    if "3" in args.sections:
+        runs = {"ours float32 N=1": lambda: ours_training(args.steps, "float32"),
+                "ours bfloat16 N=1": lambda: ours_training(args.steps, "bfloat16"),
+                "ours float32 N=4": lambda: ours_training(args.steps, "float32", 4)}
+        if have_sb3:
+            runs["SB3 SAC+HER FetchReach-v4"] = lambda: sb3_training(args.steps)
+        res3: dict[str, list[tuple[float, int]]] = {k: [] for k in runs}
+        for _ in range(max(1, args.repeats // 2)):
+            for k, fn in runs.items():
+                res3[k].append(fn())
+        print(f"\n[3] full SAC+HER training, 1 gradient step per env step, {args.steps} env steps")
+        med3 = {k: statistics.median(r[0] for r in v) for k, v in res3.items()}
+        for k, v in res3.items():
+            ratio = f"  ({med3[k] / med3['SB3 SAC+HER FetchReach-v4']:.2f}x SB3)" if have_sb3 else ""
+            print(f"  {k:32s} {med3[k]:8.1f} env steps/s  ({v[0][1]} updates){ratio}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
