@@ -205,16 +205,19 @@ def _run(args: argparse.Namespace) -> int:
         run_dir = Path(args.resume)
         run_info = yaml.safe_load((run_dir / RUN_FILE).read_text()) if (run_dir / RUN_FILE).is_file() else {}
         run_id = run_info.get("run_id", run_dir.name)
-        bag_dir = Path(run_info["bag_dir"]) if run_info.get("bag_dir") else None
+        bag_dir = _saved_path(run_info.get("bag_dir"), run_dir)
         offline = bool(run_info.get("from_bag"))
         if offline:
-            args.from_bag = run_info["from_bag"]
+            args.from_bag = [str(_saved_path(b, run_dir)) for b in run_info["from_bag"]]
         if not (run_dir / "checkpoints" / "last.pt").is_file():
             raise TrainError(f"--resume {run_dir}: no checkpoint yet (the run died in its first epoch); "
                              "start it again in a new directory")
         # Read the checkpoint before anything is started or touched (simulators, sim logs, the
         # bag, whose files after the checkpoint's epoch open_for_resume deletes).
         resume_epoch = _checkpoint_epoch(run_dir)
+        if bag_dir is not None and resume_epoch > 0 and not bag_dir.is_dir():
+            raise TrainError(f"--resume {run_dir}: the run's bag {bag_dir} is missing (moved?); "
+                             f"fix bag_dir in {run_dir / RUN_FILE}")
     else:
         run_id = Path(args.run_dir).name if args.run_dir else default_run_name(cfg)
         run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_id
@@ -273,8 +276,11 @@ def _run(args: argparse.Namespace) -> int:
         bag = None
         if bag_dir is not None:
             from .learner_node import ExperienceBag
-            bag = ExperienceBag(bag_dir, run_id, custom_data={"algorithm": cfg.algorithm},
-                                resume_epochs=resume_epoch if args.resume else None)
+            try:
+                bag = ExperienceBag(bag_dir, run_id, custom_data={"algorithm": cfg.algorithm},
+                                    resume_epochs=resume_epoch if args.resume else None)
+            except BagError as e:
+                raise TrainError(f"bag {bag_dir}: {e}") from None
             stack.callback(bag.close)
         if not args.in_process or bag is not None:
             from .learner_node import LearnerNode
@@ -299,13 +305,18 @@ def _run(args: argparse.Namespace) -> int:
             else:
                 trainer = Trainer(cfg, env, run_dir=run_dir, **callbacks)
                 (run_dir / RUN_FILE).write_text(yaml.safe_dump(
-                    {"run_id": run_id, "bag_dir": str(bag_dir) if bag_dir else None, "namespaces": namespaces,
-                     "num_sims": len(namespaces), "attached": bool(args.attach),
-                     "from_bag": [str(b) for b in args.from_bag] if offline else None,
+                    # absolute paths, so that --resume works from any working directory
+                    {"run_id": run_id, "bag_dir": str(bag_dir.resolve()) if bag_dir else None,
+                     "namespaces": namespaces, "num_sims": len(namespaces), "attached": bool(args.attach),
+                     "from_bag": [str(Path(b).resolve()) for b in args.from_bag] if offline else None,
                      "ros": use_ros}, sort_keys=False))
         except (CheckpointError, ConfigError, ValueError) as e:
             raise TrainError(str(e)) from None
-        if episodes is not None:
+        if episodes is not None and args.resume and cfg.checkpoint_buffer:
+            # the checkpoint restored the buffers (and normaliser) filled from the bags: filling
+            # them again would double every episode and break the exact continuation
+            print(f"[train] replay buffer restored from the checkpoint ({len(args.from_bag)} bag(s))")
+        elif episodes is not None:
             n = trainer.fill_buffer_from_transitions(
                 {"obs": ep.obs, "ag": ep.achieved_goal, "g": ep.desired_goal, "actions": ep.actions,
                  "task": ep.task} for ep in episodes.items if ep.task in set(cfg.tasks))
@@ -341,6 +352,18 @@ def _run(args: argparse.Namespace) -> int:
             counts = bag.message_counts
             print(f"[train] bag {bag_dir}: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
     return 0
+
+
+def _saved_path(value, run_dir: Path) -> Path | None:
+    """A path saved in run.yaml: absolute (current runs); relative ones (older runs) are relative
+    to the working directory of the original run, taken to be the parent of runs/<run>."""
+    if not value:
+        return None
+    path = Path(value)
+    if path.is_absolute() or path.exists():
+        return path
+    candidate = run_dir.resolve().parent.parent / path
+    return candidate if candidate.exists() else path
 
 
 def _checkpoint_epoch(run_dir: Path) -> int:
