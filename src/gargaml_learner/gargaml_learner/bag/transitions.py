@@ -1,7 +1,8 @@
 """Whole episodes from the Transition messages of one or more bags (offline training).
 
 ``read_transitions(bag_paths)`` reads ``gargaml_msgs/msg/Transition`` messages
-on ``/gargaml/transition``, groups them by (run_id, task, env_index, episode),
+on ``/gargaml/transition``, groups them by (run_id, task, env_index, episode)
+(and is_eval, so evaluation and training episodes never mix),
 orders each group by ``step`` and rebuilds the episode arrays the replay buffer
 stores::
 
@@ -238,7 +239,8 @@ def read_transitions(bag_paths: str | os.PathLike | Iterable[str | os.PathLike],
                 continue
             if task_filter is not None and msg.task not in task_filter:
                 continue
-            key = (msg.run_id, msg.task, int(msg.env_index), int(msg.episode))
+            # is_eval too, so that evaluation and training episodes never mix even if numbered alike
+            key = (msg.run_id, msg.task, int(msg.env_index), int(msg.episode), bool(msg.is_eval))
             steps = groups.setdefault(key, {})
             step = int(msg.step)
             old = steps.get(step)
@@ -268,7 +270,7 @@ def read_transitions(bag_paths: str | os.PathLike | Iterable[str | os.PathLike],
         if reason is None and len(dims) != 1:
             reason = f"inconsistent observation sizes {sorted(dims)}"
         if reason is not None:
-            dropped.append(DroppedEpisode(key=key, steps=order, reason=reason))
+            dropped.append(DroppedEpisode(key=key[:4], steps=order, reason=reason))
             if not include_partial or len(dims) != 1:
                 continue
         msgs = [steps[s] for s in order]
