@@ -181,6 +181,7 @@ class FetchSimNode(Node):
                     return   # the next tick publishes
             elif op == GripperCommandArray.RESET:
                 idx = self.host.reset(msg.env_indices, seed=msg.seed if msg.seed >= 0 else None)
+                self.held[idx] = 0.0
             elif op == GripperCommandArray.QUERY:
                 idx = self.host.check_indices(msg.env_indices)
             else:
