@@ -64,6 +64,36 @@ def test_metrics_csv_columns_and_config_saved(tmp_path):
     assert (tmp_path / "m" / "config.yaml").is_file() and (tmp_path / "m" / "checkpoints" / "last.pt").is_file()
 
 
+@pytest.mark.parametrize("algorithm", ["sac_her", "mtl"])
+def test_offline_epochs_train_on_filled_buffers_without_stepping(tmp_path, algorithm):
+    src = trainer(tmp_path, "src", f"algorithm={algorithm}", "epochs=1")
+    recorded = []
+    src.on_episode_end = lambda eps: recorded.extend(
+        {"obs": eps.obs[i, :, :src.task_obs_dims[eps.task]], "ag": eps.ag[i], "g": eps.goal[i],
+         "actions": eps.actions[i], "task": eps.task} for i in range(len(eps.success)) if eps.phase == "train")
+    src.train()
+
+    class NoEnv(PointMassVecEnv):
+        def step(self, actions):
+            raise AssertionError("offline epochs must not step the env")
+
+    cfg = load_config("fast", [*TINY, f"algorithm={algorithm}", "epochs=2", "eval_episodes=0"])
+    off = Trainer(cfg, NoEnv(2, max_episode_steps=10), run_dir=tmp_path / "off", reward_fn=toy_goal_reward)
+    assert off.fill_buffer_from_transitions(recorded) == len(recorded) == 4
+    rows = [off.train_offline_epoch(3) for _ in range(2)]
+    n_tasks = 1 if algorithm == "sac_her" else len({r["task"] for r in recorded})
+    assert off.algo.grad_updates == 6 * n_tasks and rows[-1]["epoch"] == 2 and np.isnan(rows[-1]["test_success"])
+    assert (tmp_path / "off" / "checkpoints" / "last.pt").is_file()
+
+
+def test_epoch_callback_runs_before_the_checkpoint(tmp_path):
+    seen = []
+    t = trainer(tmp_path, "order", "epochs=1")
+    t.on_epoch_end = lambda row: seen.append((tmp_path / "order" / "checkpoints" / "last.pt").exists())
+    t.train()
+    assert seen == [False] and (tmp_path / "order" / "checkpoints" / "last.pt").exists()
+
+
 def test_callbacks_see_every_transition_and_episode(tmp_path):
     transitions, episodes, epochs = [], [], []
     t = trainer(tmp_path, "cb", "epochs=1", on_transition=transitions.append, on_episode_end=episodes.append,
@@ -128,5 +158,8 @@ def test_fill_buffer_from_transitions_and_offline_updates(tmp_path):
     assert t.fill_buffer_from_transitions(eps[:1], meta=True) == 1
     stats = t.offline_updates(3, task="PointSlow")
     assert np.isfinite(stats["critic_loss"])
+    row = t.train_offline_epoch(2)        # gargaml: meta-iterations on stored data only
+    assert row["epoch"] == 1 and np.isfinite(row["meta_loss"]) and t.algo.grad_updates == 3 + 2
+    assert t.env_steps == 0
     with pytest.raises(ValueError):
         t.fill_buffer_from_transitions([{**eps[0], "actions": eps[0]["actions"][:3]}])

@@ -85,6 +85,17 @@ class OffPolicyAlgorithm:
     def train_epoch(self, trainer: "Trainer") -> dict[str, float]:
         raise NotImplementedError
 
+    def train_offline_epoch(self, n_updates: int) -> dict[str, float]:
+        """``n_updates`` gradient updates per task with stored episodes (no env), e.g. after
+        ``fill_buffer_from_transitions``. SAC+HER / MTL: SAC updates on the (shared) buffer."""
+        buffer = self.buffer_for(self.cfg.tasks[0])
+        present = set(buffer.task_names[i] for i in np.unique(buffer.task[: buffer.size]))
+        tasks = [t for t in dict.fromkeys(self.cfg.tasks) if t in present]
+        if not tasks:
+            raise RuntimeError(f"offline epoch: no stored episodes for the tasks {self.cfg.tasks}")
+        stats = self.sac_updates(buffer, n_updates * len(tasks))
+        return {"task": "+".join(tasks), **mean_stats(stats)}
+
     # --- persistence ---
     def state_dict(self, include_buffers: bool = True) -> dict:
         state = {"sac": self.sac.state_dict(), "normalizer": self.normalizer.state_dict(),

@@ -236,6 +236,30 @@ class Gargaml(OffPolicyAlgorithm):
                 "alpha": float(self.sac.alpha), **mean_stats(stats), **mean_stats(meta_stats),
                 "critic_loss": float(torch.stack([m["meta_loss"] for m in meta_stats]).mean())}
 
+    def train_offline_epoch(self, n_updates: int) -> dict[str, float]:
+        """``n_updates`` meta-iterations on stored data only: inner adaptation on R_i, meta-update
+        on R_meta_i (R_i where no post-adaptation episodes are stored: there is no env to roll
+        the adapted actors out in)."""
+        c = self.cfg
+        tasks = [t for t in c.train_tasks if len(self.buffer_for(t)) > 0]
+        if not tasks:
+            raise RuntimeError(f"offline epoch: no stored episodes for the tasks {c.train_tasks}")
+        stats, meta_stats = [], []
+        for _ in range(n_updates):
+            inner = [self.td_data(self.buffer_for(t), c.inner_updates, c.batch_size, self.sac.actor) for t in tasks]
+            inner = TDData(*(torch.stack([getattr(d, f) for d in inner]) for f in ("x", "action", "y")))
+            _, actors, s = self.inner_adapt(inner)
+            stats += s
+            meta = [self.td_data(self.meta_buffer_for(t) if len(self.meta_buffer_for(t)) else self.buffer_for(t),
+                                 1, c.meta_batch_size, a) for t, a in zip(tasks, actors)]
+            meta = TDData(*(torch.stack([getattr(d, f)[0] for d in meta]) for f in ("x", "action", "y")))
+            meta_stats.append(self.meta_update_critic(inner, meta))
+            self.transfer_actor(actors)
+            self.grad_updates += 1
+        out = {"task": "+".join(tasks), "alpha": float(self.sac.alpha), **mean_stats(stats), **mean_stats(meta_stats)}
+        out["critic_loss"] = out["meta_loss"]
+        return out
+
     def state_dict(self, include_buffers: bool = True) -> dict:
         return {**super().state_dict(include_buffers), "meta_critic_opt": self.meta_critic_opt.state_dict(),
                 "alpha_opt": self.alpha_opt.state_dict()}

@@ -227,47 +227,31 @@ class Trainer:
 
     # ------------------------------------------------------------------ training
     def train_epoch(self) -> dict:
+        """One epoch of ``cfg.algorithm`` (collection + updates), evaluation, CSV row, checkpoint."""
         t0 = time.perf_counter()
-        stats = self.algo.train_epoch(self)
+        return self._finish_epoch(self.algo.train_epoch(self), t0)
+
+    def train_offline_epoch(self, n_updates: int | None = None) -> dict:
+        """An epoch without collecting: ``n_updates`` (default cycles * gradient_updates) updates
+        per task on the stored data (see :func:`fill_buffer_from_transitions`), then the usual
+        evaluation (skipped when ``cfg.eval_episodes == 0``), CSV row and checkpoint."""
+        t0 = time.perf_counter()
+        n = self.cfg.cycles * self.cfg.gradient_updates if n_updates is None else int(n_updates)
+        stats = self.algo.train_offline_epoch(n)
+        stats.setdefault("train_success", float("nan"))
+        return self._finish_epoch(stats, t0)
+
+    def _finish_epoch(self, stats: dict, t0: float) -> dict:
         test_success = self.evaluate()
         self.epoch += 1
         self.wall_time_s += time.perf_counter() - t0
         row = {"epoch": self.epoch, "env_steps": self.env_steps, "episodes": self.episodes,
                "grad_updates": self.algo.grad_updates, "wall_time_s": round(self.wall_time_s, 3),
                "test_success": test_success, **stats}
-        return self._finish_epoch(row)
-
-    def train_offline_epoch(self, updates_per_task: int | None = None) -> dict:
-        """One epoch without collecting: gradient updates on the buffers already filled
-        (:meth:`fill_buffer_from_transitions`), then the usual evaluation (skipped, NaN,
-        when ``cfg.eval_episodes`` is 0, e.g. with no simulator)."""
-        t0 = time.perf_counter()
-        n = self.cfg.cycles * self.cfg.gradient_updates if updates_per_task is None else updates_per_task
-        stats = {}
-        tasks = [t for t in self.cfg.tasks if len(self.algo.buffer_for(t)) > 0]
-        if not tasks:
-            raise ValueError(f"offline training: the replay buffers of {self.cfg.tasks} are empty")
-        for task in tasks:
-            stats = self.offline_updates(n, task)
-        test_success = self.evaluate()
-        self.epoch += 1
-        self.wall_time_s += time.perf_counter() - t0
-        row = {"epoch": self.epoch, "task": ",".join(tasks), "env_steps": self.env_steps,
-               "episodes": self.episodes, "grad_updates": self.algo.grad_updates,
-               "wall_time_s": round(self.wall_time_s, 3), "train_success": float("nan"),
-               "test_success": test_success, **stats}
-        return self._finish_epoch(row)
-
-    def _finish_epoch(self, row: dict) -> dict:
-        """Record the epoch's row, run on_epoch_end, then checkpoint.
-
-        The callback runs before the checkpoint so that whatever it makes durable
-        (the ROS layer closes the epoch's bag file) is complete when the checkpoint,
-        the commit point of a resumed run, says the epoch is done."""
         self.history.append(row)
         if self.run_dir is not None:
             self._append_metrics(row)
-        if self.on_epoch_end is not None:
+        if self.on_epoch_end is not None:  # before the checkpoint (the ROS layer closes its bag file here)
             self.on_epoch_end(row)
         if self.run_dir is not None:
             every = self.cfg.checkpoint_every
