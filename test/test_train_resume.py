@@ -1,0 +1,101 @@
+"""`gargaml train --resume` after a SIGKILL mid-epoch: same epochs, bag continued, exact metrics."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from test_train_support import (TINY, child_env, gargaml_argv, kill_sims, metrics_rows, run_gargaml, sim_pids,
+                                unique_ns)
+
+pytestmark = pytest.mark.ros
+
+EPOCHS = 3
+# a little more per epoch than TINY, so that the kill lands well inside epoch 2
+ARGS = ["--epochs", str(EPOCHS), "--seed", "11", "--run-dir", "runs/det", *TINY, "--set", "episodes_per_epoch=8"]
+
+
+def _episodes(bag_dir):
+    from gargaml_learner.bag.transitions import read_transitions
+    return read_transitions(bag_dir)
+
+
+def test_resume_after_sigkill_mid_epoch_matches_uninterrupted_run(tmp_path, children):
+    killed_cwd, ref_cwd = tmp_path / "killed", tmp_path / "reference"
+    killed_cwd.mkdir()
+    ref_cwd.mkdir()
+    ns = unique_ns("resume")
+    run_dir, bag_dir = killed_cwd / "runs" / "det", killed_cwd / "bags" / "det"
+
+    # 1. train, and SIGKILL the whole process group once epoch 1 is committed and epoch 2's file is open
+    proc = children.start(gargaml_argv("train", *ARGS, "--sim-namespace", ns), env=child_env(), cwd=killed_cwd,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not (len(metrics_rows(run_dir)) >= 1 and (bag_dir / "det_1.mcap").exists()):
+            assert proc.poll() is None, "the run ended before it could be killed"
+            assert time.monotonic() < deadline, "epoch 1 did not finish in time"
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        rows_at_kill = len(metrics_rows(run_dir))
+        # the simulator runs in its own session: SIGKILL of the train group leaves it orphaned
+        orphans = sim_pids(ns)
+    finally:
+        kill_sims(ns)
+    assert len(orphans) == 1, orphans
+    assert sim_pids(ns) == []
+    assert rows_at_kill == 1, "killed after epoch 2 had completed (machine too slow?)"
+    from gargaml_learner.core import load_checkpoint
+    assert load_checkpoint(run_dir / "checkpoints" / "last.pt")["trainer"]["epoch"] == 1
+    meta = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["relative_file_paths"] == ["det_0.mcap"]  # only the committed epoch is listed
+
+    # 2. resume: the run's own simulator namespace again, epochs 2..3
+    res = run_gargaml("train", "--resume", "runs/det", "--no-progress", cwd=killed_cwd, namespace=ns)
+    assert res.rc == 0, res.out
+    assert "Traceback" not in res.out
+    assert f"[train] simulators: {ns} (started" in res.out
+    assert f"resuming runs/det at epoch 1/{EPOCHS}" in res.out
+    rows = metrics_rows(run_dir)
+    assert [int(r["epoch"]) for r in rows] == list(range(1, EPOCHS + 1))  # each epoch exactly once
+
+    # the bag continued: one file per epoch, nothing duplicated or dropped
+    files = sorted(p.name for p in bag_dir.glob("*.mcap"))
+    assert files == [f"det_{k}.mcap" for k in range(EPOCHS)]
+    meta = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["relative_file_paths"] == files
+    assert meta["message_count"] == sum(f["message_count"] for f in meta["files"])
+    eps = _episodes(bag_dir)
+    assert eps.duplicates == 0 and eps.dropped == [], (eps.duplicates, eps.dropped[:3])
+    assert not eps.bag_reports  # not damaged
+    env_steps = int(rows[-1]["env_steps"])
+    train_eps = [e for e in eps if not e.is_eval]
+    assert sum(e.T for e in train_eps) == env_steps
+    assert len(train_eps) == int(rows[-1]["episodes"])
+    assert sorted(e.episode for e in train_eps if e.env_index == 0) == list(range(0, len(train_eps), 2))
+    # the simulator topics of the resumed epochs went under the same namespace
+    assert {t["topic_metadata"]["name"] for t in meta["topics_with_message_count"]} >= {
+        f"{ns}/command_batch", f"{ns}/observation_batch"}
+    assert not any(t["topic_metadata"]["name"].startswith("/fetch_sim/") for t in meta["topics_with_message_count"])
+
+    # 3. the same config uninterrupted: identical metrics (all but wall time) and identical experience
+    ref_ns = unique_ns("reference")
+    ref = run_gargaml("train", *ARGS, "--sim-namespace", ref_ns, cwd=ref_cwd, namespace=ref_ns)
+    assert ref.rc == 0, ref.out
+    ref_rows = metrics_rows(ref_cwd / "runs" / "det")
+    strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+    ref_strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in ref_rows]
+    assert strip == ref_strip
+    ref_eps = {e.key: e for e in _episodes(ref_cwd / "bags" / "det")}
+    assert set(ref_eps) == {e.key for e in eps}
+    for e in eps:
+        r = ref_eps[e.key]
+        assert np.array_equal(e.obs, r.obs) and np.array_equal(e.actions, r.actions), e.key
+        assert np.array_equal(e.desired_goal, r.desired_goal) and np.array_equal(e.rewards, r.rewards), e.key
+    assert sim_pids(ns) == [] and sim_pids(ref_ns) == []
