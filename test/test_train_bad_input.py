@@ -1,0 +1,118 @@
+"""`gargaml train` with bad input: clear errors, no traceback, nothing written over results."""
+from __future__ import annotations
+
+import re
+import shutil
+
+import pytest
+import yaml
+
+from test_train_support import (TINY, assert_clean_error, file_hashes, metrics_rows, run_gargaml,  # noqa: F401
+                                sim_pids, trained, unique_ns)
+
+pytestmark = pytest.mark.ros
+
+VALID_TASKS = ("FetchReach", "FetchPush", "FetchSlide", "FetchPickAndPlace")
+
+
+@pytest.fixture
+def existing(trained, tmp_path):
+    """A copy of the shared run (runs/e2e + bags/e2e) in tmp_path, and the hashes of its files."""
+    shutil.copytree(trained.run_dir, tmp_path / "runs" / "e2e")
+    shutil.copytree(trained.bag_dir, tmp_path / "bags" / "e2e")
+    info = yaml.safe_load((tmp_path / "runs" / "e2e" / "run.yaml").read_text())
+    info["bag_dir"] = str((tmp_path / "bags" / "e2e").resolve())  # point the copy at its own bag
+    (tmp_path / "runs" / "e2e" / "run.yaml").write_text(yaml.safe_dump(info, sort_keys=False))
+    dirs = (tmp_path / "runs", tmp_path / "bags")
+    return dirs, file_hashes(*dirs)
+
+
+def _truncate(path, fraction=0.5):
+    data = path.read_bytes()
+    path.write_bytes(data[:int(len(data) * fraction)])
+
+
+def test_truncated_bag_trains_from_what_is_recoverable(trained, tmp_path):
+    bag = tmp_path / "cut"
+    shutil.copytree(trained.bag_dir, bag)
+    last = sorted(bag.glob("*.mcap"))[-1]
+    _truncate(last)
+    res = run_gargaml("train", "--from-bag", str(bag), "--epochs", "1", "--run-dir", "runs/cut", *TINY, cwd=tmp_path)
+    # decided from behaviour: the tolerant reader recovers the complete files (the cut file's
+    # only chunk is lost), the run trains on those episodes and says that the bag is damaged
+    assert res.rc == 0, res.out
+    assert "Traceback" not in res.out
+    assert re.search(rf"warning: bag {re.escape(str(bag))} is damaged.*{last.name} is truncated", res.out), res.out
+    n = int(re.search(r"offline data: (\d+) episodes", res.out).group(1))
+    assert 0 < n < trained.epochs * 4
+    assert len(metrics_rows(tmp_path / "runs" / "cut")) == 1
+    assert (tmp_path / "runs" / "cut" / "checkpoints" / "last.pt").is_file()
+
+
+def test_bag_with_foreign_types_is_refused(tmp_path):
+    from gargaml_learner.bag import BagWriter
+    from gargaml_learner.bag.definitions import default_registry
+
+    reg = default_registry()
+    reg.ensure("std_msgs/msg/String")
+    String = reg.typestore.types["std_msgs/msg/String"]
+    with BagWriter(tmp_path / "foreign") as w:
+        topic = w.add_topic("/gargaml/transition", "std_msgs/msg/String")
+        for i in range(5):
+            w.write(topic, String(data=f"not a transition {i}"), 1_000_000 + i)
+    res = run_gargaml("train", "--from-bag", "foreign", "--epochs", "1", "--run-dir", "runs/f", *TINY, cwd=tmp_path)
+    assert_clean_error(res, "std_msgs/msg/String", "gargaml_msgs/msg/Transition", rc=2)
+    assert not (tmp_path / "runs").exists()
+
+
+def test_corrupt_init_checkpoint(trained, tmp_path, existing):
+    dirs, before = existing
+    bad = tmp_path / "bad.pt"
+    data = (trained.run_dir / "checkpoints" / "last.pt").read_bytes()
+    bad.write_bytes(data[:len(data) // 3])
+    ns = unique_ns("init")
+    res = run_gargaml("train", "--init", "bad.pt", "--epochs", "1", "--run-dir", "runs/fine", "--sim-namespace", ns,
+                      *TINY, cwd=tmp_path, namespace=ns)
+    assert_clean_error(res, "bad.pt", "not a readable GARGAML checkpoint", rc=2)
+    assert "[train] simulators:" not in res.out  # refused before anything was started
+    assert not (tmp_path / "runs" / "fine").exists() and not (tmp_path / "bags" / "fine").exists()
+    assert file_hashes(*dirs) == before
+
+
+def test_corrupt_resume_checkpoint_leaves_run_untouched(tmp_path, existing):
+    dirs, _ = existing
+    run = tmp_path / "runs" / "e2e"
+    ckpt = run / "checkpoints" / "last.pt"
+    _truncate(ckpt, 0.4)
+    before = file_hashes(*dirs)
+    ns = unique_ns("resume")
+    res = run_gargaml("train", "--resume", "runs/e2e", "--epochs", "3", "--sim-namespace", ns, "--no-progress",
+                      cwd=tmp_path, namespace=ns)
+    assert_clean_error(res, "--resume runs/e2e", "not a readable GARGAML checkpoint", rc=2)
+    assert "[train] simulators:" not in res.out
+    assert file_hashes(*dirs) == before  # bag files kept, metrics and logs untouched
+
+
+@pytest.mark.parametrize("args,needles", [
+    (["--task", "FetchNope"], ("unknown task 'FetchNope'", *VALID_TASKS)),
+    (["--algo", "mtl", "--tasks", "FetchReach", "FetchNope"], ("unknown task 'FetchNope'", *VALID_TASKS)),
+    (["--algo", "ppo"], ("invalid choice: 'ppo'", "sac_her", "mtl", "gargaml")),
+])
+def test_unknown_task_or_algo_lists_the_valid_ones(tmp_path, existing, args, needles):
+    dirs, before = existing
+    res = run_gargaml("train", *args, "--epochs", "1", "--run-dir", "runs/new", *TINY, cwd=tmp_path)
+    assert_clean_error(res, *needles, rc=2)
+    assert not (tmp_path / "runs" / "new").exists()
+    assert file_hashes(*dirs) == before
+
+
+@pytest.mark.parametrize("target", ["run", "bag"])
+def test_existing_run_or_bag_directory_is_refused(tmp_path, existing, target):
+    dirs, before = existing
+    ns = unique_ns("exists")
+    where = ["--run-dir", "runs/e2e"] if target == "run" else ["--run-dir", "runs/other", "--bag-dir", "bags/e2e"]
+    res = run_gargaml("train", "--epochs", "1", *where, "--sim-namespace", ns, *TINY, cwd=tmp_path, namespace=ns)
+    assert_clean_error(res, "exists and is not empty", "--resume", rc=2)
+    assert "[train] simulators:" not in res.out
+    assert not (tmp_path / "runs" / "other").exists()
+    assert file_hashes(*dirs) == before
