@@ -10,6 +10,7 @@ untouched.
 """
 from __future__ import annotations
 
+import array
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,6 +52,8 @@ class SimHost:
                                reward_type=reward_type, seed=seed)
         self.counters = Counters()
         n = self.num_envs
+        self._all = np.arange(n)
+        self._all.flags.writeable = False
         self.episode = np.full(n, -1, dtype=np.int64)   # resets so far - 1 (0 after the start-up reset)
         self.step_count = np.zeros(n, dtype=np.int64)
         self.reward = np.zeros(n, dtype=np.float64)
@@ -91,7 +94,7 @@ class SimHost:
     def check_indices(self, indices) -> np.ndarray:
         """Env indices as an int array; empty/None means all instances in order."""
         if indices is None or len(indices) == 0:
-            return np.arange(self.num_envs)
+            return self._all
         idx = np.asarray(indices, dtype=np.int64).reshape(-1)
         if idx.min() < 0 or idx.max() >= self.num_envs:
             raise CommandRejected(f"env index out of range 0..{self.num_envs - 1}: {idx.tolist()}")
@@ -101,17 +104,20 @@ class SimHost:
 
     def check_actions(self, actions, count: int) -> np.ndarray:
         """[count, 4] finite float64 actions, clipped to [-1, 1] (clipping counted)."""
-        a = np.asarray(actions, dtype=np.float64)
+        if isinstance(actions, array.array) and actions.typecode == "d":
+            a = np.frombuffer(actions, dtype=np.float64)       # the message's buffer, no copy
+        else:
+            a = np.asarray(actions, dtype=np.float64)
         if a.size != count * ACTION_SIZE:
             raise CommandRejected(
                 f"expected {count} x {ACTION_SIZE} = {count * ACTION_SIZE} action values, got {a.size}")
         a = a.reshape(count, ACTION_SIZE)
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise CommandRejected("action contains NaN or inf")
-        if np.any(np.abs(a) > 1.0):
+        if np.abs(a).max() > 1.0:
             self.counters.commands_clipped += 1
-            a = np.clip(a, -1.0, 1.0)
-        return a
+            return np.clip(a, -1.0, 1.0)
+        return a.copy() if not a.flags.writeable else a
 
     def reject(self) -> None:
         self.counters.commands_rejected += 1
@@ -121,9 +127,10 @@ class SimHost:
         """Step the addressed instances once; returns the indices stepped.
         Raises `CommandRejected` with nothing stepped on bad input (the caller
         counts rejections with `reject()`)."""
-        idx = self.check_indices(indices)
+        everyone = indices is None or len(indices) == 0
+        idx = self._all if everyone else self.check_indices(indices)
         a = self.check_actions(actions, len(idx))
-        if len(idx) == self.num_envs and np.array_equal(idx, np.arange(self.num_envs)):
+        if everyone or (len(idx) == self.num_envs and np.array_equal(idx, self._all)):
             obs, rew, suc = self.vec.step(a)
             self._store_all(obs)
             self.reward[:] = rew

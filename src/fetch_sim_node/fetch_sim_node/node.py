@@ -93,6 +93,7 @@ class FetchSimNode(Node):
         self._last_warning = ""
         self._status_dirty = True
         self._last_status = 0.0
+        self._batch_msg = ObservationArray()
 
         self.obs_pub = self.create_publisher(Observation, "observation", max(10, 2 * n))
         self.batch_pub = self.create_publisher(ObservationArray, "observation_batch", RELIABLE_10)
@@ -128,7 +129,7 @@ class FetchSimNode(Node):
                              message: str = "", per_env: bool = True) -> None:
         """The batch (a lockstep reply when command_seq is given) and, when someone
         listens, one Observation per addressed instance."""
-        batch = ObservationArray()
+        batch = self._batch_msg             # reused: publish() serialises at once
         self._stamp(batch.header)
         batch.command_seq = int(command_seq or 0)
         batch.accepted = accepted

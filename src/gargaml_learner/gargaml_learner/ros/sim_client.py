@@ -17,6 +17,7 @@ touches the process's default context or signal handlers.
 """
 from __future__ import annotations
 
+import array
 import os
 import signal
 import subprocess
@@ -38,6 +39,9 @@ from fetch_sim_node.sim import (
 
 ACTION_SIZE = 4
 GOAL_SIZE = 3
+
+
+_EMPTY_F64 = array.array("d")
 
 
 class SimulatorTimeout(TimeoutError):
@@ -66,6 +70,15 @@ class _Link:
         self.meta = None          # the last reply (task, sizes, ...)
         self.offset = 0           # first global env index
         self.num_envs = 0
+        self.cmd = None           # the reused GripperCommandArray (publish serialises at once)
+
+    def command(self, op: int, seed: int = -1, actions=None):
+        from fetch_sim_node.ros_convert import f64
+        msg = self.cmd
+        msg.op = op
+        msg.seed = seed
+        msg.actions = f64(actions) if actions is not None else _EMPTY_F64
+        return msg
 
 
 class RosSimClient:
@@ -123,6 +136,7 @@ class RosSimClient:
             self._node = rclpy.create_node(node_name or f"sim_client_{os.getpid()}", context=self._context)
             self.links = [_Link(ns) for ns in names]
             for k, link in enumerate(self.links):
+                link.cmd = GripperCommandArray()
                 link.pub = self._node.create_publisher(GripperCommandArray, f"{link.ns}/command_batch", RELIABLE_10)
                 self._node.create_subscription(ObservationArray, f"{link.ns}/observation_batch",
                                                self._make_callback(link), RELIABLE_10)
@@ -299,13 +313,10 @@ class RosSimClient:
 
     def reset(self, seed: int | None = None) -> dict:
         """Reset every instance (global instance i seeded seed + i); obs dict of [N, ...]."""
-        G = self._GripperCommandArray
+        op = self._GripperCommandArray.RESET
 
         def make(link):
-            msg = G()
-            msg.op = G.RESET
-            msg.seed = -1 if seed is None else int(seed) + link.offset
-            return msg
+            return link.command(op, -1 if seed is None else int(seed) + link.offset)
         obs, _, _ = self._gather(self._send(self.links, make))
         return obs
 
@@ -316,25 +327,19 @@ class RosSimClient:
             raise InvalidActionError(f"actions must have shape ({self._num_envs}, {ACTION_SIZE}), got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise InvalidActionError("actions contain NaN or inf")
-        G = self._GripperCommandArray
-        from fetch_sim_node.ros_convert import f64
+        op = self._GripperCommandArray.STEP
+        if len(self.links) == 1:
+            link = self.links[0]
+            return self._gather(self._send(self.links, lambda _l: link.command(op, -1, a)))
 
         def make(link):
-            msg = G()
-            msg.op = G.STEP
-            msg.actions = f64(a[link.offset:link.offset + link.num_envs])
-            return msg
+            return link.command(op, -1, a[link.offset:link.offset + link.num_envs])
         return self._gather(self._send(self.links, make))
 
     def query(self) -> dict:
         """The current observations without stepping (obs dict plus step/episode/is_first)."""
-        G = self._GripperCommandArray
-
-        def make(link):
-            msg = G()
-            msg.op = G.QUERY
-            return msg
-        replies = self._send(self.links, make)
+        op = self._GripperCommandArray.QUERY
+        replies = self._send(self.links, lambda link: link.command(op))
         from fetch_sim_node.ros_convert import observation_array_to_numpy
         parts = [observation_array_to_numpy(r) for r in replies]
         return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
