@@ -463,3 +463,23 @@ def test_ros_sim_client_equals_in_process_vec_env():
 def test_ros_sim_client_times_out_naming_the_namespace():
     with pytest.raises(SimulatorTimeout, match="/nobody_here"):
         RosSimClient("/nobody_here", connect_timeout=1.0)
+
+
+def test_ros_sim_client_reports_a_vanished_node_quickly():
+    ns = _ns("gone")
+    proc = start_sim_process(ns, task="FetchReach")
+    try:
+        with RosSimClient(ns, connect_timeout=30, timeout=30) as env:
+            env.reset()
+            # a node that exits (crash or signal) leaves the DDS graph at once, so the
+            # client stops waiting well before its 30 s timeout (a SIGKILLed one is only
+            # noticed when its DDS lease expires, ~20 s, or at the timeout)
+            proc.send_signal(signal.SIGTERM)
+            assert proc.wait(timeout=15) == 0
+            t0 = time.monotonic()
+            with pytest.raises(SimulatorTimeout, match=ns):
+                for _ in range(1000):
+                    env.step(np.zeros((1, 4)))
+            assert time.monotonic() - t0 < 10
+    finally:
+        stop_sim_process(proc)

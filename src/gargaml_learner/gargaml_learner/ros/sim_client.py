@@ -173,22 +173,28 @@ class RosSimClient:
                     return
                 raise
 
-    def _wait(self, done, timeout: float, what) -> None:
-        """Spin (or wait for the spin thread) until done() or raise SimulatorTimeout."""
-        deadline = time.monotonic() + timeout
-        if self._spin_mode == "inline":
-            spin_once = self._executor.spin_once
-            while not done():
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    raise SimulatorTimeout(what() if callable(what) else what)
-                spin_once(timeout_sec=min(remaining, 0.25))
-        else:
-            while not done():
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    raise SimulatorTimeout(what() if callable(what) else what)
-                self._event.wait(min(remaining, 0.25))
+    def _wait(self, done, timeout: float, what, gone=None) -> None:
+        """Spin (or wait for the spin thread) until done() or raise SimulatorTimeout.
+        gone(): checked once a second while waiting; a message means the peer
+        vanished (no subscriber left), raised at once instead of after `timeout`."""
+        start = time.monotonic()
+        deadline = start + timeout
+        next_check = start + 1.0
+        inline = self._spin_mode == "inline"
+        spin_once = self._executor.spin_once
+        while not done():
+            now = time.monotonic()
+            if now >= deadline:
+                raise SimulatorTimeout(what() if callable(what) else what)
+            if gone is not None and now >= next_check:
+                next_check = now + 1.0
+                reason = gone()
+                if reason:
+                    raise SimulatorTimeout(reason)
+            if inline:
+                spin_once(timeout_sec=min(deadline - now, 0.25))
+            else:
+                self._event.wait(min(deadline - now, 0.25))
 
     def _send(self, links, make_msg) -> list:
         """Publish one command per link (make_msg(link, seq)) and wait for all replies."""
@@ -207,7 +213,8 @@ class RosSimClient:
         self._wait(lambda: all(link.reply is not None for link in links), self.timeout,
                    lambda: "simulator not responding: no reply within "
                            f"{self.timeout:g} s from {', '.join(l.ns for l in links if l.reply is None)} "
-                           "(is the node running, in lockstep mode, in this ROS_DOMAIN_ID?)")
+                           "(is the node running, in lockstep mode, in this ROS_DOMAIN_ID?)",
+                   gone=lambda: self._gone(links))
         replies = []
         for link in links:
             reply = link.reply
@@ -218,6 +225,14 @@ class RosSimClient:
                 raise InvalidActionError(f"simulator {link.ns} rejected the command: {reply.message}")
             replies.append(reply)
         return replies
+
+    @staticmethod
+    def _gone(links) -> str | None:
+        lost = [l.ns for l in links if l.reply is None and l.pub.get_subscription_count() == 0]
+        if lost:
+            return (f"simulator not responding: the node on {', '.join(lost)} went away "
+                    "(nothing subscribes to its command_batch any more)")
+        return None
 
     def _connect(self, timeout: float) -> None:
         """QUERY every node until it answers (proves both directions are matched)."""
