@@ -406,7 +406,15 @@ def test_publish_images_works_or_fails_cleanly(children, probe_factory):
     if p.status[-1].images_enabled:
         p.spin_until(lambda: bool(images), 10, "an image")
         im = images[-1]
-        assert im.encoding == "rgb8" and len(im.data) == im.width * im.height * 3
+        assert im.encoding == "rgb8" and (im.width, im.height) == (320, 240)
+        assert len(im.data) == im.width * im.height * 3 and len(set(bytes(im.data[:3000]))) > 1
+        # a task switch loads another model: the renderer follows
+        res = p.call(p.set_task_cli, p.SetTask.Request(task="FetchPush", goal_split="", seed=-1))
+        assert res.success
+        images.clear()
+        p.spin_until(lambda: len(images) >= 2, 10, "images after set_task")
+        p.spin_until(lambda: bool(p.status) and p.status[-1].task == "FetchPush", 10, "status")
+        assert p.status[-1].callback_errors == 0 and p.query().accepted
     else:
         # no offscreen OpenGL on this machine: the feature is off, the node works
         assert p.query().accepted and proc.poll() is None

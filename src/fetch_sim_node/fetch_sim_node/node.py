@@ -48,6 +48,7 @@ PARAMETERS = {
     "image_rate_hz": (5.0, "image publishing rate"),
     "image_width": (320, "image width, pixels"),
     "image_height": (240, "image height, pixels"),
+    "image_camera": ("", "a camera of the model (e.g. head_camera_rgb); empty: a fixed view of the table"),
 }
 
 RELIABLE_10 = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
@@ -110,7 +111,8 @@ class FetchSimNode(Node):
         self.renderer = None
         self.image_pub = None
         if p["publish_images"]:
-            self._start_images(int(p["image_width"]), int(p["image_height"]), float(p["image_rate_hz"]))
+            self._start_images(int(p["image_width"]), int(p["image_height"]), float(p["image_rate_hz"]),
+                               str(p["image_camera"]))
         self.get_logger().info(
             f"{n} x {self.host.task} ({self.host.goal_split}, {self.host.reward_type} reward), "
             f"mode {self.mode}, seed {seed if seed >= 0 else 'none'}, namespace {self.get_namespace()}")
@@ -307,13 +309,32 @@ class FetchSimNode(Node):
             self.get_logger().error(f"status timer failed: {exc!r}", throttle_duration_sec=5.0)
 
     # ------------------------------------------------------------ images
-    def _start_images(self, width: int, height: int, rate_hz: float) -> None:
-        """Offscreen rendering of instance 0; off with a clear error if impossible."""
+    def _start_images(self, width: int, height: int, rate_hz: float, camera: str = "") -> None:
+        """Offscreen rendering of instance 0; off with a clear error if impossible.
+        Rendering runs in the executor (a 320x240 frame took ~15 ms with OSMesa
+        here), so lockstep stepping pauses that long per image."""
         try:
             import mujoco
             env = self.host.envs[0]
+            if camera:
+                if mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+                    names = [mujoco.mj_id2name(env.model, mujoco.mjtObj.mjOBJ_CAMERA, i)
+                             for i in range(env.model.ncam)]
+                    self.get_logger().error(f"image_camera {camera!r} is not a camera of the model "
+                                            f"(cameras: {', '.join(names)}); using the default view")
+                    camera = ""
+            if camera:
+                self._camera = camera
+            else:
+                cam = mujoco.MjvCamera()
+                cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+                cam.lookat[:] = [1.3, 0.75, 0.5]
+                cam.distance, cam.azimuth, cam.elevation = 1.6, 160.0, -30.0
+                self._camera = cam
+            self._image_size = (height, width)
             self.renderer = mujoco.Renderer(env.model, height, width)
-            self.renderer.update_scene(env.data)
+            self._render_model = env.model
+            self.renderer.update_scene(env.data, camera=self._camera)
             self.renderer.render()
         except Exception as exc:  # noqa: BLE001 - no OpenGL here: keep the node, drop the feature
             self.renderer = None
@@ -330,7 +351,13 @@ class FetchSimNode(Node):
     @_guarded
     def on_image_timer(self) -> None:
         env = self.host.envs[0]
-        self.renderer.update_scene(env.data)
+        if env.model is not self._render_model:      # set_task loaded another model
+            import mujoco
+            self.renderer.close()
+            self.renderer = None
+            self.renderer = mujoco.Renderer(env.model, *self._image_size)
+            self._render_model = env.model
+        self.renderer.update_scene(env.data, camera=self._camera)
         pixels = self.renderer.render()
         msg = Image()
         self._stamp(msg.header)
