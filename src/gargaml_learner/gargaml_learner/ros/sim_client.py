@@ -97,7 +97,8 @@ class RosSimClient:
     goal_size = GOAL_SIZE
     action_size = ACTION_SIZE
     #: optional tap `(topic, msg) -> None` seeing every command sent and every reply
-    #: received (the learner records them in its bag)
+    #: received (the learner records them in its bag). The command objects are reused
+    #: from step to step: serialise (or copy) them inside the tap, do not keep them.
     on_message = None
 
     def __init__(self, namespaces: str | Iterable[str] = "/fetch_sim", *, timeout: float = 10.0,
