@@ -195,6 +195,13 @@ class FetchSimNode(Node):
             self.publish_observations(np.arange(self.host.num_envs), msg.seq, accepted=False,
                                       message=str(exc), per_env=False)
             return
+        except Exception as exc:  # noqa: BLE001 - still answer, so the client does not hang
+            self.host.counters.callback_errors += 1
+            self._status_dirty = True
+            self._warn(f"command_batch failed: {exc!r}\n{traceback.format_exc(limit=4)}", error=True)
+            self.publish_observations(np.arange(self.host.num_envs), msg.seq, accepted=False,
+                                      message=f"internal error: {exc!r}", per_env=False)
+            return
         self.publish_observations(idx, msg.seq)
 
     @_guarded
