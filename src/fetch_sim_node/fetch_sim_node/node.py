@@ -92,6 +92,7 @@ class FetchSimNode(Node):
         self.held = np.zeros((n, 4))          # realtime: latest command per instance
         self.held_seq = np.zeros(n, dtype=np.int64)
         self._last_warning = ""
+        self._throttle: dict[str, tuple[float, int]] = {}
         self._status_dirty = True
         self._last_status = 0.0
         self._batch_msg = ObservationArray()
@@ -119,9 +120,20 @@ class FetchSimNode(Node):
 
     # ------------------------------------------------------------ helpers
     def _warn(self, text: str, error: bool = False) -> None:
+        """Log a warning (or error), throttled to one a second per kind (the text
+        up to its first ':'), with the number suppressed meanwhile."""
         self._last_warning = text.splitlines()[0][:300]
+        kind = text.split(":", 1)[0]
+        now = time.monotonic()
+        last, suppressed = self._throttle.get(kind, (-1e9, 0))
+        if now - last < 1.0:
+            self._throttle[kind] = (last, suppressed + 1)
+            return
+        self._throttle[kind] = (now, 0)
+        if suppressed:
+            text = f"{text} ({suppressed} more like this in the last second)"
         log = self.get_logger()
-        (log.error if error else log.warning)(text, throttle_duration_sec=1.0)
+        (log.error if error else log.warning)(text)
 
     def _stamp(self, header) -> None:
         header.stamp = self.get_clock().now().to_msg()
@@ -147,7 +159,7 @@ class FetchSimNode(Node):
 
     def _rejected(self, text: str) -> None:
         self._status_dirty = True
-        self._warn(f"rejected command ({self.host.counters.commands_rejected} so far): {text}")
+        self._warn(f"rejected command: {text} ({self.host.counters.commands_rejected} rejected so far)")
 
     # ------------------------------------------------------------ commands
     @_guarded
@@ -422,8 +434,8 @@ def run(parameter_overrides: dict | None = None, namespace: str | None = None,
     try:
         try:
             node = FetchSimNode(parameter_overrides, namespace)
-        except ValueError as exc:
-            print(f"fetch_sim_node: {exc}", file=sys.stderr)
+        except Exception as exc:  # noqa: BLE001 - bad parameters: a message, not a traceback
+            print(f"fetch_sim_node: cannot start: {exc}", file=sys.stderr)
             return 2
         ex = make_executor(executor)
         ex.add_node(node)
