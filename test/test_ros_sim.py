@@ -346,16 +346,25 @@ def test_unknown_task_fails_with_the_valid_tasks(children, probe_factory):
 
 
 # ---------------------------------------------------------------- shutdown
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_node_exits_cleanly_on_signal(children, probe_factory, sig):
+@pytest.mark.parametrize("sig, executor", [(signal.SIGINT, "events"), (signal.SIGTERM, "events"),
+                                           (signal.SIGINT, "single")])
+def test_node_exits_cleanly_on_signal(children, probe_factory, sig, executor):
     ns = _ns("sig")
-    proc = _start(children, ns, task="FetchReach", mode="realtime")
+    proc = _start(children, ns, executor=executor, task="FetchReach", mode="realtime")
     p = probe_factory(ns)
     p.wait_ready()
     proc.send_signal(sig)
     out, _ = proc.communicate(timeout=15)
     assert proc.returncode == 0, out
     assert "Traceback" not in out, out
+
+
+def test_bad_parameters_exit_2_without_traceback(children):
+    for params in ({"task": "FetchFly"}, {"num_envs": 0}, {"mode": "fast"}, {"reward_type": "dense"}):
+        proc = _start(children, _ns("param"), **params)
+        out, _ = proc.communicate(timeout=30)
+        assert proc.returncode == 2, (params, out)
+        assert "cannot start" in out and "Traceback" not in out, out
 
 
 def test_gargaml_sim_cli_runs_the_node(children):
