@@ -42,6 +42,7 @@ GOAL_SIZE = 3
 
 
 _EMPTY_F64 = array.array("d")
+_CLIENTS = [0]     # clients made in this process (unique node names)
 
 
 class SimulatorTimeout(TimeoutError):
@@ -134,7 +135,9 @@ class RosSimClient:
         self._context = Context()
         rclpy.init(context=self._context, signal_handler_options=SignalHandlerOptions.NO)
         try:
-            self._node = rclpy.create_node(node_name or f"sim_client_{os.getpid()}", context=self._context)
+            _CLIENTS[0] += 1
+            self._node = rclpy.create_node(node_name or f"sim_client_{os.getpid()}_{_CLIENTS[0]}",
+                                           context=self._context)
             self.links = [_Link(ns) for ns in names]
             for k, link in enumerate(self.links):
                 link.cmd = GripperCommandArray()
