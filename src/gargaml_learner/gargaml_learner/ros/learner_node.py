@@ -94,6 +94,8 @@ class LearnerNode:
         self.run_id, self.algo, self.epochs = run_id, algo, epochs
         self.bag = bag
         self._serialize = serialize_message
+        from ..bag.transitions import encode_transition_cdr
+        self._encode_transition = encode_transition_cdr
         self._Transition, self._EpisodeResult, self._TrainingStatus = Transition, EpisodeResult, TrainingStatus
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -121,26 +123,22 @@ class LearnerNode:
         episode_base = self._episode_base(phase)
         done = t == self._episode_length - 1
         stamp = time.time_ns()
-        msg = self._Transition()
-        msg.run_id, msg.task, msg.step, msg.done, msg.is_eval = self.run_id, batch["task"], t, done, phase == "eval"
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-        obs_size = self._obs_sizes[batch["task"]]  # the trainer zero-pads smaller observations
-        obs, next_obs = batch["obs"][:, :obs_size], batch["next_obs"][:, :obs_size]
-        ag, next_ag = batch["achieved_goal"], batch["next_achieved_goal"]
-        goal, action = batch["desired_goal"], batch["action"]
+        task, is_eval = batch["task"], phase == "eval"
+        obs_size = self._obs_sizes[task]  # the trainer zero-pads smaller observations
+        f32 = np.float32
+        obs, next_obs = batch["obs"][:, :obs_size].astype(f32), batch["next_obs"][:, :obs_size].astype(f32)
+        ag, next_ag = batch["achieved_goal"].astype(f32), batch["next_achieved_goal"].astype(f32)
+        goal, action = batch["desired_goal"].astype(f32), batch["action"].astype(f32)
         reward, success = batch["reward"], batch["success"]
+        # the bag module's CDR encoder: the bytes rclpy's serialize_message would give (tested
+        # there), 3x faster than filling an rclpy message, and with zeroed padding bytes
+        encode, write = self._encode_transition, self.bag.write
         for i in range(n):
-            msg.env_index = i
-            msg.episode = episode_base + i
-            msg.observation = obs[i].astype(np.float32)
-            msg.next_observation = next_obs[i].astype(np.float32)
-            msg.achieved_goal = ag[i].astype(np.float32)
-            msg.next_achieved_goal = next_ag[i].astype(np.float32)
-            msg.desired_goal = goal[i].astype(np.float32)
-            msg.action = action[i].astype(np.float32)
-            msg.reward = float(reward[i])
-            msg.success = bool(success[i])
-            self.bag.write(TRANSITION_TOPIC, self._serialize(msg), stamp)
+            write(TRANSITION_TOPIC, encode(
+                run_id=self.run_id, task=task, env_index=i, episode=episode_base + i, step=t,
+                observation=obs[i], achieved_goal=ag[i], desired_goal=goal[i], action=action[i],
+                reward=float(reward[i]), next_observation=next_obs[i], next_achieved_goal=next_ag[i],
+                success=bool(success[i]), done=done, is_eval=is_eval, stamp_ns=stamp), stamp)
 
     def on_episode_end(self, episodes) -> None:
         """Trainer callback: a batch of N finished episodes -> EpisodeResult messages."""
