@@ -11,8 +11,10 @@
 3. env steps/s of full SAC+HER training at one gradient step per env step:
    ours (Trainer + in-process FetchVecEnv FetchReach) vs SB3 SAC + HerReplayBuffer
    on gymnasium-robotics FetchReach-v4, same step budget.
-Runs are interleaved (ours, SB3, ours, SB3 ...) and medians reported, since the
-machine is shared. Prints ratios.
+Runs are interleaved (ours, SB3, ours, SB3 ...) in short blocks and medians
+reported, since the machine is shared; rates are given per wall-clock second and
+per CPU second of this process (``time.process_time``, robust to other
+processes taking the core). Prints ratios.
 """
 from __future__ import annotations
 
@@ -41,14 +43,24 @@ from gargaml_learner.core.sac import SAC  # noqa: E402
 B, OBS, G, A, T = 256, 10, 3, 4, 50
 
 
-def timed(fn, n: int) -> float:
-    """Calls per second of fn() over n calls (after 10 warm-up calls)."""
-    for _ in range(10):
+class Clock:
+    """Wall-clock and process CPU time since construction."""
+
+    def __init__(self) -> None:
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
+
+    def rates(self, n: float) -> tuple[float, float]:
+        return n / (time.perf_counter() - self.wall), n / (time.process_time() - self.cpu)
+
+
+def timed(fn, n: int, warmup: int = 10) -> tuple[float, float]:
+    """(calls per wall second, calls per CPU second) of fn() over n calls after warm-up."""
+    for _ in range(warmup):
         fn()
-    t0 = time.perf_counter()
+    clock = Clock()
     for _ in range(n):
         fn()
-    return n / (time.perf_counter() - t0)
+    return clock.rates(n)
 
 
 def fixed_batch() -> dict[str, torch.Tensor]:
@@ -117,15 +129,15 @@ def gargaml_costs(reps: int) -> dict[str, float]:
             cfg.second_order, cfg.vmap_tasks = second_order, vmap_tasks
             algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
             key = f"meta_update_{'second' if second_order else 'first'}_order_{'vmap' if vmap_tasks else 'loop'}_ms"
-            out[key] = 1000.0 / timed(lambda: algo.meta_update_critic(inner, meta), reps)
+            out[key] = 1000.0 / timed(lambda: algo.meta_update_critic(inner, meta), reps, 2)[1]
     cfg.vmap_tasks = True
     algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
-    out["inner_adapt_ms"] = 1000.0 / timed(lambda: algo.inner_adapt(inner), max(2, reps // 2))
+    out["inner_adapt_ms"] = 1000.0 / timed(lambda: algo.inner_adapt(inner), max(2, reps // 2), 1)[1]
     return out
 
 
 # ---------------------------------------------------------------------------------- 3. training
-def ours_training(steps: int, precision: str, num_envs: int = 1) -> tuple[float, int]:
+def ours_training(steps: int, precision: str, num_envs: int = 1) -> tuple[float, float, int]:
     from fetch_sim_node.sim import FetchVecEnv
     from gargaml_learner.core import Trainer
     per_cycle = T * num_envs
@@ -134,12 +146,12 @@ def ours_training(steps: int, precision: str, num_envs: int = 1) -> tuple[float,
                                "eval_episodes=0", f"epochs={max(1, steps // per_cycle)}", "progress=false",
                                f"precision={precision}", "batch_size=256", "hidden_sizes=[256, 256]"])
     trainer = Trainer(cfg, FetchVecEnv(num_envs, task="FetchReach", seed=0))
-    t0 = time.perf_counter()
+    clock = Clock()
     trainer.train()
-    return trainer.env_steps / (time.perf_counter() - t0), trainer.algo.grad_updates
+    return (*clock.rates(trainer.env_steps), trainer.algo.grad_updates)
 
 
-def sb3_training(steps: int) -> tuple[float, int]:
+def sb3_training(steps: int) -> tuple[float, float, int]:
     import gymnasium as gym
     import gymnasium_robotics
     from stable_baselines3 import SAC as SB3SAC
@@ -150,9 +162,9 @@ def sb3_training(steps: int) -> tuple[float, int]:
                    replay_buffer_kwargs=dict(n_sampled_goal=4, goal_selection_strategy="future"),
                    learning_starts=T, batch_size=B, train_freq=1, gradient_steps=1, gamma=0.98, tau=0.05,
                    policy_kwargs=dict(net_arch=[256, 256]), device="cpu", seed=0, verbose=0)
-    t0 = time.perf_counter()
+    clock = Clock()
     model.learn(steps)
-    return steps / (time.perf_counter() - t0), int(model._n_updates)
+    return (*clock.rates(steps), int(model._n_updates))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -160,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--updates", type=int, default=200, help="updates per timing of section 1")
     p.add_argument("--repeats", type=int, default=3, help="interleaved repeats (medians reported)")
     p.add_argument("--steps", type=int, default=1000, help="env-step budget of section 3")
+    p.add_argument("--train-repeats", type=int, default=2, help="interleaved repeats of section 3")
     p.add_argument("--meta-reps", type=int, default=5)
     p.add_argument("--no-sb3", action="store_true")
     p.add_argument("--sections", default="123")
@@ -178,15 +191,20 @@ def main(argv: list[str] | None = None) -> int:
                "ours float32 + HER sampling": ours_update_fn("float32", True)}
         if have_sb3:
             fns["SB3 SAC.train"] = sb3_update_fn()
-        res: dict[str, list[float]] = {k: [] for k in fns}
+        res: dict[str, list[tuple[float, float]]] = {k: [] for k in fns}
+        for k, fn in fns.items():
+            timed(fn, 1, 20)  # warm up all before timing
         for _ in range(args.repeats):
             for k, fn in fns.items():
-                res[k].append(timed(fn, args.updates))
-        print(f"\n[1] SAC gradient updates/s, batch {B}, [256, 256], median of {args.repeats}")
-        med = {k: statistics.median(v) for k, v in res.items()}
-        for k, v in med.items():
-            ratio = f"  ({v / med['SB3 SAC.train']:.2f}x SB3)" if have_sb3 else ""
-            print(f"  {k:32s} {v:8.1f} updates/s{ratio}")
+                res[k].append(timed(fn, args.updates, 2))
+        print(f"\n[1] SAC gradient updates/s, batch {B}, [256, 256], median of {args.repeats} interleaved blocks "
+              f"of {args.updates}")
+        print(f"  {'':32s} {'per wall s':>12s} {'per CPU s':>12s}")
+        med = {k: [statistics.median(r[i] for r in v) for i in (0, 1)] for k, v in res.items()}
+        for k, (w, c) in med.items():
+            ratio = (f"  ({w / med['SB3 SAC.train'][0]:.2f}x / {c / med['SB3 SAC.train'][1]:.2f}x SB3)"
+                     if have_sb3 else "")
+            print(f"  {k:32s} {w:12.1f} {c:12.1f}{ratio}")
 
     if "2" in args.sections:
         costs = gargaml_costs(args.meta_reps)
@@ -202,14 +220,17 @@ def main(argv: list[str] | None = None) -> int:
         if have_sb3:
             runs["SB3 SAC+HER FetchReach-v4"] = lambda: sb3_training(args.steps)
         res3: dict[str, list[tuple[float, int]]] = {k: [] for k in runs}
-        for _ in range(max(1, args.repeats // 2)):
+        for _ in range(max(1, args.train_repeats)):
             for k, fn in runs.items():
                 res3[k].append(fn())
-        print(f"\n[3] full SAC+HER training, 1 gradient step per env step, {args.steps} env steps")
-        med3 = {k: statistics.median(r[0] for r in v) for k, v in res3.items()}
-        for k, v in res3.items():
-            ratio = f"  ({med3[k] / med3['SB3 SAC+HER FetchReach-v4']:.2f}x SB3)" if have_sb3 else ""
-            print(f"  {k:32s} {med3[k]:8.1f} env steps/s  ({v[0][1]} updates){ratio}")
+        print(f"\n[3] full SAC+HER training, 1 gradient step per env step, {args.steps} env steps, "
+              f"median of {len(next(iter(res3.values())))}")
+        print(f"  {'':32s} {'steps/wall s':>12s} {'steps/CPU s':>12s}")
+        med3 = {k: [statistics.median(r[i] for r in v) for i in (0, 1)] for k, v in res3.items()}
+        sb = med3.get("SB3 SAC+HER FetchReach-v4")
+        for k, (w, c) in med3.items():
+            ratio = f"  ({w / sb[0]:.2f}x / {c / sb[1]:.2f}x SB3)" if sb else ""
+            print(f"  {k:32s} {w:12.1f} {c:12.1f}  {res3[k][0][2]} updates{ratio}")
     return 0
 
 

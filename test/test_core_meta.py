@@ -143,3 +143,34 @@ def test_meta_gradient_is_clipped():
     stats = algo.meta_update_critic(inner, meta)
     assert float(stats["meta_grad_norm"]) > 1.0       # reported: the norm before clipping
     assert seen["norm"] == pytest.approx(1e-3, rel=1e-3)
+
+
+def test_inner_adapt_adapts_task_copies_and_leaves_the_initial_params():
+    from gargaml_learner.core.config import load_config
+    from gargaml_learner.core.gargaml import Gargaml
+    from gargaml_learner.core.toy_env import toy_goal_reward
+    cfg = load_config(None, ["algorithm=gargaml", "train_tasks=[PointReach, PointSlow]", "hidden_sizes=[16, 16]",
+                             "inner_critic_lr=0.1"])
+    torch.manual_seed(0)
+    algo = Gargaml(cfg, 6, 3, 4, toy_goal_reward, np.random.default_rng(0))
+    critic0 = {k: v.detach().clone() for k, v in algo.sac.critic.named_parameters()}
+    actor0 = copy.deepcopy(algo.sac.actor.state_dict())
+    g = torch.Generator().manual_seed(0)
+    inner = TDData(torch.randn(2, 3, 8, 9, generator=g), torch.rand(2, 3, 8, 4, generator=g),
+                   torch.rand(2, 3, 8, generator=g))
+    adapted, actors, stats = algo.inner_adapt(inner)
+    assert len(adapted) == len(actors) == 2 and len(stats) == 2 * 3
+    for i in range(2):
+        expected = inner_adapt_critic(algo.sac.critic, critic0, TDData(inner.x[i], inner.action[i], inner.y[i]), 0.1)
+        for k in critic0:
+            torch.testing.assert_close(adapted[i][k], expected[k])
+            assert not torch.equal(adapted[i][k], critic0[k]) or k.startswith("bias")
+        assert any(not torch.equal(v, actor0[k]) for k, v in actors[i].state_dict().items())
+    # the initial critics and actor are untouched by the inner loop
+    for k, v in algo.sac.critic.named_parameters():
+        assert torch.equal(v, critic0[k])
+    for k, v in algo.sac.actor.state_dict().items():
+        assert torch.equal(v, actor0[k])
+    algo.transfer_actor(actors)
+    for k, v in algo.sac.actor.state_dict().items():
+        torch.testing.assert_close(v, (actors[0].state_dict()[k] + actors[1].state_dict()[k]) / 2)

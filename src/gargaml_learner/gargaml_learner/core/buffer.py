@@ -86,7 +86,7 @@ class EpisodeReplayBuffer:
     @property
     def n_transitions(self) -> int:
         """Transitions currently stored."""
-        return int(self.length[: self.size].sum()) if self.size < self.n_slots else int(self.length.sum())
+        return int(self.length[: self.size].sum())
 
     def __len__(self) -> int:
         return self.size
