@@ -500,3 +500,34 @@ def test_ros_sim_client_reports_a_vanished_node_quickly():
             assert time.monotonic() - t0 < 10
     finally:
         stop_sim_process(proc)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[1].split()[0] not in ("Z", "X")
+    except FileNotFoundError:
+        return False
+
+
+def test_simulator_exits_when_its_parent_dies(children):
+    """start_sim_process's node watches its parent: a SIGKILLed learner leaves no orphan."""
+    import os
+    import sys
+    ns = _ns("orphan")
+    code = ("import time; from gargaml_learner.ros.sim_client import start_sim_process; "
+            f"p = start_sim_process({ns!r}, task='FetchReach'); print(p.pid, flush=True); time.sleep(120)")
+    parent = children.start([sys.executable, "-c", code])
+    sim_pid = int(parent.stdout.readline())
+    try:
+        with RosSimClient(ns, connect_timeout=30) as env:    # the node is up
+            env.reset()
+        os.killpg(parent.pid, signal.SIGKILL)
+        parent.wait()
+        deadline = time.monotonic() + 15
+        while _alive(sim_pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _alive(sim_pid), "the simulator outlived its parent"
+    finally:
+        if _alive(sim_pid):
+            os.kill(sim_pid, signal.SIGKILL)

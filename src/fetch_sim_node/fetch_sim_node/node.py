@@ -11,6 +11,7 @@ namespace `/fetch_sim`). See docs/ROS_INTERFACE.md for the protocol.
 from __future__ import annotations
 
 import functools
+import os
 import signal
 import sys
 import time
@@ -357,7 +358,6 @@ class FetchSimNode(Node):
             self.renderer.render()
         except Exception as exc:  # noqa: BLE001 - no OpenGL here: keep the node, drop the feature
             self.renderer = None
-            import os
             self.get_logger().error(
                 "publish_images is on but offscreen rendering is impossible here "
                 f"(MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')}: {exc!r}); images stay OFF. "
@@ -414,6 +414,20 @@ def make_executor(kind: str = "events", context=None):
     raise ValueError(f"unknown executor {kind!r}; valid: events, single")
 
 
+PARENT_ENV = "GARGAML_SIM_PARENT_PID"
+
+
+def _watched_parent() -> int | None:
+    """The pid in $GARGAML_SIM_PARENT_PID (set by start_sim_process): the node exits
+    when it stops being its parent, so a killed learner leaves no orphan simulator."""
+    value = os.environ.get(PARENT_ENV, "")
+    try:
+        pid = int(value)
+    except ValueError:
+        return None
+    return pid if pid == os.getppid() else None
+
+
 def run(parameter_overrides: dict | None = None, namespace: str | None = None,
         args: list[str] | None = None, executor: str = "events") -> int:
     """Run the node until SIGINT/SIGTERM; returns the exit code (0 on a signal).
@@ -439,8 +453,15 @@ def run(parameter_overrides: dict | None = None, namespace: str | None = None,
             return 2
         ex = make_executor(executor)
         ex.add_node(node)
+        parent = _watched_parent()
+        next_check = time.monotonic() + 0.5
         while stop["signal"] is None and rclpy.ok():
             ex.spin_once(timeout_sec=0.1)
+            if parent is not None and time.monotonic() >= next_check:
+                next_check = time.monotonic() + 0.5
+                if os.getppid() != parent:
+                    node.get_logger().warning(f"parent process {parent} is gone: shutting down")
+                    return 0
         if stop["signal"] is not None:
             node.get_logger().info(f"signal {signal.Signals(stop['signal']).name}: shutting down")
         return 0

@@ -479,9 +479,12 @@ def start_sim_process(namespace: str = "/fetch_sim", *, executor: str = "events"
     """Start a simulator node as a child process in its own process group.
 
     params are node parameters (task, seed, goal_split, reward_type, mode,
-    num_envs, ...). Stop it with stop_sim_process (SIGINT, then SIGKILL)."""
+    num_envs, ...). Stop it with stop_sim_process (SIGINT, then SIGKILL). The
+    node also exits by itself within ~0.5 s if this process dies (it watches
+    its parent pid, passed in $GARGAML_SIM_PARENT_PID), so no orphan is left."""
     full_env = dict(os.environ if env is None else env)
     full_env.setdefault("OMP_NUM_THREADS", "1")
+    full_env["GARGAML_SIM_PARENT_PID"] = str(os.getpid())   # the node exits if we die
     return subprocess.Popen(sim_command(namespace, executor, **params), env=full_env,
                             stdout=stdout, stderr=stderr, start_new_session=True)
 
