@@ -205,11 +205,17 @@ class TrainedRun:
     leftover_sims: list[int]
 
 
+_TRAINED: list[TrainedRun] = []
+
+
 @pytest.fixture(scope="session")
 def trained(tmp_path_factory) -> TrainedRun:
     """One tiny 2-epoch SAC+HER run over ROS (simulator as a child process), with its bag.
     Shared by the end-to-end, replay, offline, bad-input and `gargaml run` tests (read-only:
-    tests that change files copy them first)."""
+    tests that change files copy them first). The modules import this fixture, and pytest
+    keeps one instance per importing module, so the run itself is cached here: once a session."""
+    if _TRAINED:
+        return _TRAINED[0]
     cwd = tmp_path_factory.mktemp("trained")
     ns = unique_ns("e2e")
     epochs = 2
@@ -219,5 +225,6 @@ def trained(tmp_path_factory) -> TrainedRun:
     leftover = sim_pids(ns)
     kill_sims(ns)
     assert res.rc == 0, res.out
-    return TrainedRun(cwd=cwd, run_dir=cwd / "runs" / "e2e", bag_dir=cwd / "bags" / "e2e", namespace=ns,
-                      epochs=epochs, result=res, leftover_sims=leftover)
+    _TRAINED.append(TrainedRun(cwd=cwd, run_dir=cwd / "runs" / "e2e", bag_dir=cwd / "bags" / "e2e",
+                               namespace=ns, epochs=epochs, result=res, leftover_sims=leftover))
+    return _TRAINED[0]
