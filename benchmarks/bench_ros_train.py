@@ -11,9 +11,12 @@ learning, the core is deterministic) as separate processes:
     ROS                 simulator child process, lockstep over ROS, --no-bag
     ROS + bag           simulator child process + the full bag (the default `gargaml train`)
 
-Env steps/s = env_steps / the trainer's wall_time_s (metrics.csv: collection,
-gradient updates and evaluation; process start-up excluded). Bag throughput =
-messages and bytes of the bag over the same wall time. The modes alternate
+Env steps/s = env steps of epochs 2..E / the trainer's wall time over them
+(metrics.csv wall_time_s: collection, gradient updates and evaluation; start-up
+and first epoch excluded); also per CPU second of the train process and its
+simulator child (/proc), which other load on shared CPUs disturbs far less.
+Bag throughput = messages and bytes (on disk, zstd chunks) of the whole bag
+over the run's wall_time_s. The modes alternate
 (order rotated each repeat) and medians are reported, because the CPUs may be
 shared. Goal: the ROS path (ROS + bag) keeps >= 75 % of in-process throughput.
 """
@@ -45,7 +48,40 @@ MODES = {
 }
 
 
+def _cpu_s(pid: int) -> float:
+    """utime + stime (s) of pid and all its live descendants (the simulator child included)."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    stats, children = {}, {}
+    for p in os.listdir("/proc"):
+        if not p.isdigit():
+            continue
+        try:
+            with open(f"/proc/{p}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        stats[int(p)] = (int(fields[11]) + int(fields[12])) / ticks
+        children.setdefault(int(fields[1]), []).append(int(p))
+    total, todo = 0.0, [pid]
+    while todo:
+        q = todo.pop()
+        total += stats.get(q, 0.0)
+        todo += children.get(q, [])
+    return total
+
+
+def _rows(path: Path) -> list[dict]:
+    try:
+        with open(path, newline="") as f:
+            return list(csv.DictReader(f))
+    except OSError:
+        return []
+
+
 def run_mode(name: str, flags: list[str], args, workdir: Path, k: int) -> dict:
+    """One `gargaml train` process. Steady state = epochs 2..E (start-up, imports and the first
+    epoch's warm-up excluded): env steps over the trainer's wall time, and over the CPU seconds
+    of the train process + its simulator child (robust to other load on shared CPUs)."""
     cwd = workdir / f"{name.replace(' ', '').replace('+', '_')}-{k}"
     cwd.mkdir(parents=True)
     ns = f"/bench_train_{os.getpid()}_{k}"
@@ -54,18 +90,40 @@ def run_mode(name: str, flags: list[str], args, workdir: Path, k: int) -> dict:
             "--sim-namespace", ns, *flags]
     for s in args.overrides:
         argv += ["--set", s]
+    metrics = cwd / "runs" / "b" / "metrics.csv"
     t0 = time.perf_counter()
-    proc = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=args.timeout)
+    log = open(cwd / "train.log", "w")
+    proc = subprocess.Popen(argv, cwd=cwd, stdout=log, stderr=subprocess.STDOUT)
+    cpu = {}
+    try:
+        while proc.poll() is None:
+            n = max(0, len(_rows(metrics)))
+            if n >= 1 and 1 not in cpu:
+                cpu[1] = _cpu_s(proc.pid)
+            if n >= args.epochs and args.epochs not in cpu:
+                cpu[args.epochs] = _cpu_s(proc.pid)
+            if time.perf_counter() - t0 > args.timeout:
+                proc.kill()
+                raise SystemExit(f"{name}: gargaml train ran over {args.timeout} s")
+            time.sleep(0.05)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        log.close()
     process_s = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise SystemExit(f"{name}: gargaml train failed ({proc.returncode}):\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-    with open(cwd / "runs" / "b" / "metrics.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    last = rows[-1]
-    out = {"mode": name, "env_steps": int(last["env_steps"]), "wall_s": float(last["wall_time_s"]),
-           "process_s": process_s, "test_success": last["test_success"],
-           "critic_loss": last["critic_loss"], "bag_msgs": 0, "bag_bytes": 0}
-    out["steps_s"] = out["env_steps"] / out["wall_s"]
+    if proc.returncode != 0 or len(cpu) < 2:
+        raise SystemExit(f"{name}: gargaml train failed ({proc.returncode}):\n"
+                         + (cwd / "train.log").read_text()[-3000:])
+    rows = _rows(metrics)
+    first, last = rows[0], rows[-1]
+    steps = int(last["env_steps"]) - int(first["env_steps"])
+    wall = float(last["wall_time_s"]) - float(first["wall_time_s"])
+    out = {"mode": name, "env_steps": int(last["env_steps"]), "steady_steps": steps, "wall_s": wall,
+           "cpu_s": cpu[args.epochs] - cpu[1], "process_s": process_s, "run_wall_s": float(last["wall_time_s"]),
+           "test_success": last["test_success"], "critic_loss": last["critic_loss"], "bag_msgs": 0, "bag_bytes": 0}
+    out["steps_s"] = steps / wall
+    out["steps_cpu_s"] = steps / out["cpu_s"]
     bag = cwd / "bags" / "b"
     if bag.is_dir():
         meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -102,9 +160,9 @@ def main(argv=None) -> int:
             res = run_mode(name, MODES[name], args, workdir, k)
             k += 1
             results[name].append(res)
-            print(f"  repeat {r + 1}: {name:<17} {res['steps_s']:8.1f} env steps/s "
-                  f"({res['env_steps']} steps in {res['wall_s']:.1f} s; process {res['process_s']:.1f} s)",
-                  flush=True)
+            print(f"  repeat {r + 1}: {name:<17} {res['steps_s']:8.1f} env steps/s, "
+                  f"{res['steps_cpu_s']:7.1f} per CPU s ({res['steady_steps']} steps in {res['wall_s']:.1f} s, "
+                  f"{res['cpu_s']:.1f} CPU s; whole process {res['process_s']:.1f} s)", flush=True)
     if not args.keep:
         shutil.rmtree(workdir, ignore_errors=True)
     print(f"# load average {os.getloadavg()[0]:.2f} at the end")
@@ -113,22 +171,28 @@ def main(argv=None) -> int:
         return statistics.median(x[key] for x in results[name])
 
     base = med("in-process", "steps_s") if "in-process" in results else None
+    base_cpu = med("in-process", "steps_cpu_s") if "in-process" in results else None
     print()
-    print(f"{'mode':<17} {'env steps':>9} {'train s':>8} {'steps/s':>8} {'vs in-proc':>10} "
+    print(f"steady state (epochs 2..{args.epochs}), medians of {args.repeats}:")
+    print(f"{'mode':<17} {'steps/s':>8} {'vs in-proc':>10} {'steps/cpu-s':>11} {'vs in-proc':>10} "
           f"{'bag msgs':>9} {'bag MB':>7} {'msgs/s':>8} {'MB/s':>6}")
     for name in args.modes:
-        wall, steps_s = med(name, "wall_s"), med(name, "steps_s")
+        steps_s, steps_cpu = med(name, "steps_s"), med(name, "steps_cpu_s")
+        # bag throughput over the whole run (all its messages, the trainer's wall time)
+        wall = med(name, "run_wall_s")
         msgs, size = med(name, "bag_msgs"), med(name, "bag_bytes")
-        ratio = f"{steps_s / base:9.1%}" if base else "n/a"
-        bag_cols = (f"{msgs:9.0f} {size / 1e6:7.2f} {msgs / wall:8.0f} {size / 1e6 / wall:6.2f}" if msgs
+        ratio = f"{steps_s / base:.1%}" if base else "n/a"
+        ratio_cpu = f"{steps_cpu / base_cpu:.1%}" if base_cpu else "n/a"
+        bag_cols = (f"{msgs:9.0f} {size / 1e6:7.2f} {msgs / wall:8.0f} {size / 1e6 / wall:6.3f}" if msgs
                     else f"{'-':>9} {'-':>7} {'-':>8} {'-':>6}")
-        print(f"{name:<17} {results[name][0]['env_steps']:9d} {wall:8.2f} {steps_s:8.1f} {ratio:>10} {bag_cols}")
+        print(f"{name:<17} {steps_s:8.1f} {ratio:>10} {steps_cpu:11.1f} {ratio_cpu:>10} {bag_cols}")
     finals = {(x["test_success"], x["critic_loss"]) for v in results.values() for x in v}
     print(f"\nidentical learning in all modes (final test_success, critic_loss): {len(finals) == 1} {sorted(finals)}")
     if base and "ROS + bag" in results:
         ratio = med("ROS + bag", "steps_s") / base
-        print(f"ROS path (sim child + bag) throughput = {ratio:.1%} of in-process: cost {1 - ratio:.1%} "
-              f"(goal < 25 %): {'MET' if ratio >= 0.75 else 'NOT MET'}")
+        ratio_cpu = med("ROS + bag", "steps_cpu_s") / base_cpu
+        print(f"ROS path (sim child + bag): {ratio:.1%} of in-process env steps/s (wall), {ratio_cpu:.1%} "
+              f"per CPU second; cost {1 - ratio:.1%} (goal < 25 %): {'MET' if ratio >= 0.75 else 'NOT MET'}")
     return 0
 
 
