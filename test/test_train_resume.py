@@ -99,3 +99,39 @@ def test_resume_after_sigkill_mid_epoch_matches_uninterrupted_run(tmp_path, chil
         assert np.array_equal(e.obs, r.obs) and np.array_equal(e.actions, r.actions), e.key
         assert np.array_equal(e.desired_goal, r.desired_goal) and np.array_equal(e.rewards, r.rewards), e.key
     assert sim_pids(ns) == [] and sim_pids(ref_ns) == []
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_interrupt_stops_simulator_and_resumes(tmp_path, children, sig):
+    """Ctrl-C / SIGTERM mid-epoch: exit 130 with the resume hint, simulator stopped, bag closed
+    (the partial epoch listed), and --resume then drops that partial epoch and finishes the run."""
+    from gargaml_learner.bag.reader import open_bag
+
+    ns = unique_ns("interrupt")
+    run_dir, bag_dir = tmp_path / "runs" / "det", tmp_path / "bags" / "det"
+    args = ["--epochs", "2", "--seed", "3", "--run-dir", "runs/det", *TINY, "--set", "episodes_per_epoch=8"]
+    proc = children.start(gargaml_argv("train", *args, "--sim-namespace", ns), env=child_env(), cwd=tmp_path)
+    try:
+        deadline = time.monotonic() + 120
+        while not (len(metrics_rows(run_dir)) >= 1 and (bag_dir / "det_1.mcap").exists()):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.01)
+        os.kill(proc.pid, sig)  # the train process only: it must stop its simulator itself
+        out = proc.communicate(timeout=60)[0]
+        leftover = sim_pids(ns)
+    finally:
+        kill_sims(ns)
+    assert proc.returncode == 130, out
+    assert "Traceback" not in out
+    assert "interrupted at epoch 1/2; continue with `gargaml train --resume runs/det`" in out
+    assert leftover == []
+    bag = open_bag(bag_dir)
+    assert not bag.damaged and [f.path.name for f in bag.files] == ["det_0.mcap", "det_1.mcap"]
+
+    res = run_gargaml("train", "--resume", "runs/det", "--no-progress", cwd=tmp_path, namespace=ns)
+    assert res.rc == 0, res.out
+    assert [int(r["epoch"]) for r in metrics_rows(run_dir)] == [1, 2]
+    eps = _episodes(bag_dir)
+    assert eps.duplicates == 0 and eps.dropped == []
+    assert sum(e.T for e in eps if not e.is_eval) == int(metrics_rows(run_dir)[-1]["env_steps"])
+    assert sorted(p.name for p in bag_dir.glob("*.mcap")) == ["det_0.mcap", "det_1.mcap"]

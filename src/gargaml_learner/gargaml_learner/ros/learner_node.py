@@ -88,7 +88,11 @@ class LearnerNode:
         from gargaml_msgs.msg import EpisodeResult, TrainingStatus, Transition
 
         if not rclpy.ok():
-            rclpy.init()
+            # no rclpy signal handlers: they would shut the context down on Ctrl-C / SIGTERM
+            # before `gargaml train` publishes its final status and closes the bag; the
+            # process's own handlers (KeyboardInterrupt) govern
+            from rclpy.signals import SignalHandlerOptions
+            rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self._rclpy = rclpy
         self.node = rclpy.create_node(node_name)
         self.run_id, self.algo, self.epochs = run_id, algo, epochs

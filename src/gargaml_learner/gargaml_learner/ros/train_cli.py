@@ -337,7 +337,10 @@ def _run(args: argparse.Namespace) -> int:
             print(f"\n[train] interrupted at epoch {trainer.epoch}/{cfg.epochs}; continue with "
                   f"`gargaml train --resume {run_dir}`", file=sys.stderr)
             if node is not None:
-                node.publish_status("failed")
+                try:
+                    node.publish_status("failed")
+                except Exception:  # noqa: BLE001 - best effort: the context may be gone already
+                    pass
             return 130
         if node is not None:
             node.publish_status("finished")
