@@ -83,3 +83,29 @@ def test_run_with_corrupt_checkpoint_is_a_clear_error(trained, tmp_path):
     assert_clean_error(res, "not a readable GARGAML checkpoint", rc=2)
     missing = run_gargaml("run", "--checkpoint", "nope.pt", "--duration", "1", cwd=tmp_path, timeout=60)
     assert_clean_error(missing, "nope.pt", rc=2)
+
+
+def test_train_attached_to_gargaml_sim_and_resume_reattaches(tmp_path, children):
+    """The walk-through: `gargaml sim` in one terminal, `gargaml train --attach NS` in another.
+    The attached simulator is used (its env count), not stopped; --resume attaches again."""
+    import yaml
+
+    from test_train_support import TINY, metrics_rows
+
+    ns = unique_ns("attach")
+    sim = children.start(gargaml_argv("sim", "--namespace", ns, "--num-envs", "2", "--seed", "5"),
+                         env=child_env(), cwd=tmp_path)
+    _wait_for_line(sim, r"mode lockstep", 60)
+    res = run_gargaml("train", "--attach", ns, "--epochs", "1", "--run-dir", "runs/att", *TINY, cwd=tmp_path)
+    assert res.rc == 0, res.out
+    assert f"[train] simulators: {ns} (attached)" in res.out
+    assert sim.poll() is None  # still running: not the run's to stop
+    info = yaml.safe_load((tmp_path / "runs" / "att" / "run.yaml").read_text())
+    assert info["attached"] is True and info["namespaces"] == [ns]
+    assert not list((tmp_path / "runs" / "att").glob("sim*.log"))
+
+    again = run_gargaml("train", "--resume", "runs/att", "--epochs", "2", "--no-progress", cwd=tmp_path)
+    assert again.rc == 0, again.out
+    assert f"[train] simulators: {ns} (attached)" in again.out
+    assert [int(r["epoch"]) for r in metrics_rows(tmp_path / "runs" / "att")] == [1, 2]
+    assert sim.poll() is None
