@@ -44,12 +44,17 @@ def test_resume_after_sigkill_mid_epoch_matches_uninterrupted_run(tmp_path, chil
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
         rows_at_kill = len(metrics_rows(run_dir))
-        # the simulator runs in its own session: SIGKILL of the train group leaves it orphaned
+        # the simulator runs in its own session: SIGKILL of the train group orphans it, and it
+        # shuts itself down when it sees its parent gone (start_sim_process's parent watch, 0.5 s)
         orphans = sim_pids(ns)
+        deadline = time.monotonic() + 5.0
+        while sim_pids(ns) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        left = sim_pids(ns)
     finally:
-        kill_sims(ns)
-    assert len(orphans) == 1, orphans
-    assert sim_pids(ns) == []
+        kill_sims(ns)  # whatever is left: a test stops what it started
+    assert len(orphans) <= 1, orphans
+    assert left == [], "the orphaned simulator did not exit after its learner was killed"
     assert rows_at_kill == 1, "killed after epoch 2 had completed (machine too slow?)"
     from gargaml_learner.core import load_checkpoint
     assert load_checkpoint(run_dir / "checkpoints" / "last.pt")["trainer"]["epoch"] == 1
