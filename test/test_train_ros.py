@@ -253,3 +253,15 @@ def test_train_from_bag_offline_without_simulator(trained, tmp_path, children):
     stop_file.touch()
     nodes = next(line for line in watcher.communicate(timeout=60)[0].splitlines() if line.startswith("NODES"))
     assert not any(n.startswith(ns + "/") for n in nodes.split()[1:]), nodes
+
+
+def test_in_process_run_learns_exactly_as_over_ros(trained, tmp_path):
+    """The same config and seed with --in-process (no ROS): the same metrics, every column but
+    wall time (the simulator behind ROS is the same simulation, re-seeded the same way)."""
+    res = run_gargaml("train", "--in-process", "--no-bag", "--epochs", str(trained.epochs), "--seed", "7",
+                      "--run-dir", "runs/e2e", *TINY, cwd=tmp_path)
+    assert res.rc == 0, res.out
+    assert "[train] simulators:" not in res.out
+    strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in metrics_rows(tmp_path / "runs" / "e2e")]
+    ref = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in metrics_rows(trained.run_dir)]
+    assert strip == ref
