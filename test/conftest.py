@@ -8,10 +8,8 @@ from __future__ import annotations
 
 import os
 import random
-import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -39,22 +37,8 @@ class ChildProcesses:
         return self.start([sys.executable, *args], **kwargs)
 
     def stop_all(self, timeout: float = 10.0) -> None:
-        for proc in self.procs:
-            if proc.poll() is None:
-                try:
-                    os.killpg(proc.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
-        deadline = time.monotonic() + timeout
-        for proc in self.procs:
-            try:
-                proc.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                try:
-                    os.killpg(proc.pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
-                proc.wait()
+        from gargaml_learner.ros.sim_client import stop_process_groups
+        stop_process_groups(self.procs, timeout)
 
 
 @pytest.fixture

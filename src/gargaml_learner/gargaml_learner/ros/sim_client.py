@@ -489,19 +489,29 @@ def start_sim_process(namespace: str = "/fetch_sim", *, executor: str = "events"
                             stdout=stdout, stderr=stderr, start_new_session=True)
 
 
-def stop_sim_process(proc: subprocess.Popen, timeout: float = 5.0) -> int:
-    """SIGINT the node's process group, SIGKILL it after `timeout` s; returns the exit code."""
-    if proc.poll() is None:
+def stop_process_groups(procs: Iterable[subprocess.Popen], timeout: float = 5.0) -> list[int]:
+    """SIGINT the process groups of `procs` (started with start_new_session), wait up to
+    `timeout` s for all of them, SIGKILL the groups still running; returns the exit codes."""
+    procs = list(procs)
+    for proc in procs:
+        if proc.poll() is None:
+            try:
+                os.killpg(proc.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + timeout
+    for proc in procs:
         try:
-            os.killpg(proc.pid, signal.SIGINT)
-        except ProcessLookupError:
-            pass
-        try:
-            proc.wait(timeout=timeout)
+            proc.wait(timeout=max(0.05, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
             try:
                 os.killpg(proc.pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
             proc.wait()
-    return proc.returncode
+    return [proc.returncode for proc in procs]
+
+
+def stop_sim_process(proc: subprocess.Popen, timeout: float = 5.0) -> int:
+    """SIGINT the node's process group, SIGKILL it after `timeout` s; returns the exit code."""
+    return stop_process_groups([proc], timeout)[0]
