@@ -121,6 +121,7 @@ def test_interrupt_stops_simulator_and_resumes(tmp_path, children, sig):
         while not (len(metrics_rows(run_dir)) >= 1 and (bag_dir / "det_1.mcap").exists()):
             assert proc.poll() is None and time.monotonic() < deadline
             time.sleep(0.01)
+        time.sleep(0.3)  # well inside epoch 2 (~2 s), its file has messages
         os.kill(proc.pid, sig)  # the train process only: it must stop its simulator itself
         out = proc.communicate(timeout=60)[0]
         leftover = sim_pids(ns)
