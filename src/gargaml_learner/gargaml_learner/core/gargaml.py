@@ -208,6 +208,31 @@ class Gargaml(OffPolicyAlgorithm):
         n = len(tasks) if self.cfg.meta_tasks is None else min(self.cfg.meta_tasks, len(tasks))
         return [tasks[i] for i in sorted(self.rng.choice(len(tasks), n, replace=False))]
 
+    def stacked_td_data(self, buffers: list[EpisodeReplayBuffer], n_batches: int, batch_size: int,
+                        actors: list[SquashedGaussianActor]) -> TDData:
+        """td_data of each task's buffer (with that task's actor) stacked: [n_tasks, n_batches, B, ...]."""
+        parts = [self.td_data(b, n_batches, batch_size, a) for b, a in zip(buffers, actors)]
+        return TDData(*(torch.stack([getattr(d, f) for d in parts]) for f in ("x", "action", "y")))
+
+    def meta_iteration(self, tasks: list[str], post_adaptation_rollouts=None) -> tuple[list[dict], dict]:
+        """Inner adaptation on R_i, optional rollouts of the adapted actors (they fill R_meta_i),
+        meta-update of the critics on R_meta_i (R_i for tasks with no post-adaptation data, as
+        offline), actor transfer. Returns (inner stats, meta stats)."""
+        c = self.cfg
+        inner = self.stacked_td_data([self.buffer_for(t) for t in tasks], c.inner_updates, c.batch_size,
+                                     [self.sac.actor] * len(tasks))
+        _, actors, stats = self.inner_adapt(inner)
+        if post_adaptation_rollouts is not None:
+            post_adaptation_rollouts(actors)
+        meta_buffers = [self.meta_buffer_for(t) if len(self.meta_buffer_for(t)) else self.buffer_for(t)
+                        for t in tasks]
+        meta = self.stacked_td_data(meta_buffers, 1, c.meta_batch_size, actors)
+        meta = TDData(meta.x[:, 0], meta.action[:, 0], meta.y[:, 0])
+        meta_stats = self.meta_update_critic(inner, meta)
+        self.transfer_actor(actors)
+        self.grad_updates += 1
+        return stats, meta_stats
+
     def train_epoch(self, trainer: "Trainer") -> dict[str, float]:
         c = self.cfg
         meta_episodes = c.meta_episodes or int(trainer.env.num_envs)
@@ -218,19 +243,15 @@ class Gargaml(OffPolicyAlgorithm):
                 eps = trainer.collect(task, c.train_goal_split, c.episodes_per_cycle, self.policy(), phase="train")
                 self.store(self.buffer_for(task), eps)
                 successes.append(eps.success)
-            inner = [self.td_data(self.buffer_for(t), c.inner_updates, c.batch_size, self.sac.actor) for t in tasks]
-            inner = TDData(*(torch.stack([getattr(d, f) for d in inner]) for f in ("x", "action", "y")))
-            adapted, actors, s = self.inner_adapt(inner)
+
+            def post_adaptation_rollouts(actors: list[SquashedGaussianActor], tasks=tasks) -> None:
+                for task, actor_i in zip(tasks, actors):  # rollouts of pi_phi_i into R_meta_i
+                    eps = trainer.collect(task, c.train_goal_split, meta_episodes, self.policy(actor_i), phase="meta")
+                    self.store(self.meta_buffer_for(task), eps)
+                    post_successes.append(eps.success)
+            s, m = self.meta_iteration(tasks, post_adaptation_rollouts)
             stats += s
-            for task, actor_i in zip(tasks, actors):  # post-adaptation rollouts into R_meta_i
-                eps = trainer.collect(task, c.train_goal_split, meta_episodes, self.policy(actor_i), phase="meta")
-                self.store(self.meta_buffer_for(task), eps)
-                post_successes.append(eps.success)
-            meta = [self.td_data(self.meta_buffer_for(t), 1, c.meta_batch_size, a) for t, a in zip(tasks, actors)]
-            meta = TDData(*(torch.stack([getattr(d, f)[0] for d in meta]) for f in ("x", "action", "y")))
-            meta_stats.append(self.meta_update_critic(inner, meta))
-            self.transfer_actor(actors)
-            self.grad_updates += 1
+            meta_stats.append(m)
         return {"task": "+".join(c.train_tasks), "train_success": float(np.concatenate(successes).mean()),
                 "post_adapt_success": float(np.concatenate(post_successes).mean()),
                 "alpha": float(self.sac.alpha), **mean_stats(stats), **mean_stats(meta_stats),
@@ -246,16 +267,9 @@ class Gargaml(OffPolicyAlgorithm):
             raise RuntimeError(f"offline epoch: no stored episodes for the tasks {c.train_tasks}")
         stats, meta_stats = [], []
         for _ in range(n_updates):
-            inner = [self.td_data(self.buffer_for(t), c.inner_updates, c.batch_size, self.sac.actor) for t in tasks]
-            inner = TDData(*(torch.stack([getattr(d, f) for d in inner]) for f in ("x", "action", "y")))
-            _, actors, s = self.inner_adapt(inner)
+            s, m = self.meta_iteration(tasks)
             stats += s
-            meta = [self.td_data(self.meta_buffer_for(t) if len(self.meta_buffer_for(t)) else self.buffer_for(t),
-                                 1, c.meta_batch_size, a) for t, a in zip(tasks, actors)]
-            meta = TDData(*(torch.stack([getattr(d, f)[0] for d in meta]) for f in ("x", "action", "y")))
-            meta_stats.append(self.meta_update_critic(inner, meta))
-            self.transfer_actor(actors)
-            self.grad_updates += 1
+            meta_stats.append(m)
         out = {"task": "+".join(tasks), "alpha": float(self.sac.alpha), **mean_stats(stats), **mean_stats(meta_stats)}
         out["critic_loss"] = out["meta_loss"]
         return out
