@@ -255,7 +255,7 @@ def _run(args: argparse.Namespace) -> int:
     else:
         namespaces = sim_namespaces(args, run_info.get("num_sims", args.num_sims) if args.resume else args.num_sims)
     with ExitStack() as stack:
-        _exit_on_sigterm(stack)
+        stop = GracefulStop(stack)
         env = OfflineEnv(cfg.tasks[0], cfg.max_episode_steps) if offline and not use_ros else None
         node = None
         if use_ros:
@@ -293,8 +293,8 @@ def _run(args: argparse.Namespace) -> int:
                 env.on_message = node.on_sim_message
         progress = ProgressReporter(cfg, enabled=cfg.progress and not args.no_progress)
         stack.callback(progress.close)
-        callbacks = dict(on_transition=_chain(node and node.on_transition, progress.on_transition),
-                         on_episode_end=_chain(node and node.on_episode_end, progress.on_episode_end),
+        callbacks = dict(on_transition=_chain(node and node.on_transition, progress.on_transition, stop.check),
+                         on_episode_end=_chain(node and node.on_episode_end, progress.on_episode_end, stop.check),
                          on_epoch_end=_chain(node and node.on_epoch_end, progress.on_epoch_end),
                          progress=False)
         try:
@@ -328,6 +328,7 @@ def _run(args: argparse.Namespace) -> int:
               + (f", bag {bag_dir}" if bag_dir else "") + f" ({cfg.epochs} epochs, {cfg.num_envs} envs)")
         try:
             while trainer.epoch < cfg.epochs:
+                stop.check()
                 if offline:
                     trainer.train_offline_epoch(args.offline_updates)
                 else:
@@ -380,12 +381,30 @@ def _checkpoint_epoch(run_dir: Path) -> int:
         raise TrainError(f"--resume {run_dir}: {path} is not a training checkpoint ({e!r})") from None
 
 
-def _exit_on_sigterm(stack: ExitStack) -> None:
-    """SIGTERM behaves like Ctrl-C, so child simulators are stopped and bags closed."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-    previous = signal.signal(signal.SIGTERM, handler)
-    stack.callback(signal.signal, signal.SIGTERM, previous)
+class GracefulStop:
+    """Ctrl-C / SIGTERM stop training at a safe point.
+
+    The first signal only sets a flag; `check()` (called after every env step and
+    episode, and between epochs) then raises KeyboardInterrupt in plain Python.
+    Raising from the signal handler itself could land inside rclpy's C++ executor
+    (pybind11 then turns it into an unrelated RuntimeError). A second signal stops
+    at once (e.g. when a simulator no longer answers).
+    """
+
+    def __init__(self, stack: ExitStack) -> None:
+        self.requested = False
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous = signal.signal(signum, self._handle)
+            stack.callback(signal.signal, signum, previous)
+
+    def _handle(self, signum, frame) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def check(self, _arg=None) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
 
 
 def _chain(*fns):
