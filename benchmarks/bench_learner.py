@@ -41,6 +41,7 @@ from gargaml_learner.core.normalizer import GoalObsNormalizer  # noqa: E402
 from gargaml_learner.core.sac import SAC  # noqa: E402
 
 B, OBS, G, A, T = 256, 10, 3, 4, 50
+EVAL_EPISODES = 50  # section 3: success after training, same budget for every learner
 
 
 class Clock:
@@ -148,7 +149,10 @@ def ours_training(steps: int, precision: str, num_envs: int = 1) -> tuple[float,
     trainer = Trainer(cfg, FetchVecEnv(num_envs, task="FetchReach", seed=0))
     clock = Clock()
     trainer.train()
-    return (*clock.rates(trainer.env_steps), trainer.algo.grad_updates)
+    rates = clock.rates(trainer.env_steps)
+    # goal split "all" = gymnasium-robotics' own goal distribution, as SB3 is evaluated on
+    success = trainer.evaluate(task="FetchReach", goal_split="all", episodes=EVAL_EPISODES)
+    return (*rates, trainer.algo.grad_updates, success)
 
 
 def sb3_training(steps: int) -> tuple[float, float, int]:
@@ -164,7 +168,14 @@ def sb3_training(steps: int) -> tuple[float, float, int]:
                    policy_kwargs=dict(net_arch=[256, 256]), device="cpu", seed=0, verbose=0)
     clock = Clock()
     model.learn(steps)
-    return (*clock.rates(steps), int(model._n_updates))
+    rates = clock.rates(steps)
+    successes = []
+    for episode in range(EVAL_EPISODES):  # deterministic policy, success at the episode's last step
+        obs, _ = env.reset(seed=10_000 + episode)
+        for _ in range(T):
+            obs, _, _, _, info = env.step(model.predict(obs, deterministic=True)[0])
+        successes.append(bool(info["is_success"]))
+    return (*rates, int(model._n_updates), float(np.mean(successes)))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -225,12 +236,13 @@ def main(argv: list[str] | None = None) -> int:
                 res3[k].append(fn())
         print(f"\n[3] full SAC+HER training, 1 gradient step per env step, {args.steps} env steps, "
               f"median of {len(next(iter(res3.values())))}")
-        print(f"  {'':32s} {'steps/wall s':>12s} {'steps/CPU s':>12s}")
-        med3 = {k: [statistics.median(r[i] for r in v) for i in (0, 1)] for k, v in res3.items()}
+        print(f"  {'':32s} {'steps/wall s':>12s} {'steps/CPU s':>12s} {'success':>8s}  (deterministic, "
+              f"{EVAL_EPISODES} episodes, goals over the whole region)")
+        med3 = {k: [statistics.median(r[i] for r in v) for i in (0, 1, 3)] for k, v in res3.items()}
         sb = med3.get("SB3 SAC+HER FetchReach-v4")
-        for k, (w, c) in med3.items():
+        for k, (w, c, succ) in med3.items():
             ratio = f"  ({w / sb[0]:.2f}x / {c / sb[1]:.2f}x SB3)" if sb else ""
-            print(f"  {k:32s} {w:12.1f} {c:12.1f}  {res3[k][0][2]} updates{ratio}")
+            print(f"  {k:32s} {w:12.1f} {c:12.1f} {succ:8.2f}  {res3[k][0][2]} updates{ratio}")
     return 0
 
 
