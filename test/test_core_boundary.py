@@ -1,7 +1,7 @@
 """Nothing under gargaml_learner/core imports rclpy or ROS message packages."""
 from __future__ import annotations
 
-import ast
+from import_scan import imported_modules
 import subprocess
 import sys
 from pathlib import Path
@@ -17,14 +17,8 @@ def test_no_ros_imports_in_core_sources():
     files = sorted(CORE.rglob("*.py"))
     assert len(files) >= 8
     for f in files:
-        for node in ast.walk(ast.parse(f.read_text(), str(f))):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                names = [node.module]
-            for n in names:
-                assert not n.startswith(FORBIDDEN), f"{f.name} imports {n}"
+        for n in imported_modules(f):
+            assert not n.startswith(FORBIDDEN), f"{f.name} imports {n}"
 
 
 def test_importing_core_loads_no_ros_module():

@@ -1,7 +1,7 @@
 """FetchEnv / FetchVecEnv: the contract of docs/ARCHITECTURE.md and the task semantics."""
 from __future__ import annotations
 
-import ast
+from import_scan import imported_modules
 import os
 import subprocess
 import sys
@@ -359,15 +359,8 @@ def test_sim_has_no_ros_imports():
     banned = ("rclpy", "rosidl", "std_msgs", "geometry_msgs", "gargaml_msgs", "sensor_msgs",
               "gymnasium_robotics", "gymnasium")
     for path in SIM_DIR.rglob("*.py"):
-        tree = ast.parse(path.read_text(), str(path))
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                names = [node.module]
-            for n in names:
-                assert n.split(".")[0] not in banned and not n.endswith("_msgs"), (path, n)
+        for n in imported_modules(path):
+            assert n.split(".")[0] not in banned and not n.endswith("_msgs"), (path, n)
     code = ("import sys; import fetch_sim_node.sim as s; e = s.FetchEnv('FetchPush', seed=0); e.reset();"
             "bad = [m for m in sys.modules if m.split('.')[0] in ('rclpy', 'gymnasium_robotics', 'gymnasium')];"
             "print(bad); sys.exit(1 if bad else 0)")

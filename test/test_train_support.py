@@ -111,19 +111,8 @@ def kill_sims(namespace: str, timeout: float = 10.0) -> list[int]:
 
 def stop_group(proc: subprocess.Popen, timeout: float = 10.0) -> None:
     """SIGINT the process group, SIGKILL it after timeout."""
-    if proc.poll() is None:
-        try:
-            os.killpg(proc.pid, signal.SIGINT)
-        except ProcessLookupError:
-            pass
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            try:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            proc.wait()
+    from gargaml_learner.ros.sim_client import stop_process_groups
+    stop_process_groups([proc], timeout)
 
 
 @dataclass
