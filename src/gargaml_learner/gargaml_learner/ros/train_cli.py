@@ -16,6 +16,7 @@ import signal
 import sys
 import time
 from contextlib import ExitStack
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -187,6 +188,69 @@ class OfflineEnv:
 
 
 # ---------------------------------------------------------------------------- the command
+@dataclass
+class RunPlan:
+    """Where a run writes (and, resuming, what it had written), settled before anything starts."""
+
+    run_dir: Path
+    run_id: str
+    bag_dir: Path | None
+    offline: bool
+    run_info: dict          # run.yaml of a resumed run ({} for a new one)
+    resume_epoch: int | None  # the checkpoint's epoch when resuming
+
+
+def plan_run(args: argparse.Namespace, cfg) -> RunPlan:
+    """Run and bag directories: fresh ones (refusing to write over results) or the resumed run's."""
+    if not args.resume:
+        run_id = Path(args.run_dir).name if args.run_dir else default_run_name(cfg)
+        run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_id
+        offline = bool(args.from_bag)
+        bag_dir = None if (args.no_bag or offline) else Path(args.bag_dir or Path("bags") / run_id)
+        _check_fresh(run_dir, "run directory")
+        if bag_dir is not None:
+            _check_fresh(bag_dir, "bag directory")
+        return RunPlan(run_dir, run_id, bag_dir, offline, {}, None)
+    run_dir = Path(args.resume)
+    run_info = yaml.safe_load((run_dir / RUN_FILE).read_text()) if (run_dir / RUN_FILE).is_file() else {}
+    bag_dir = _saved_path(run_info.get("bag_dir"), run_dir)
+    offline = bool(run_info.get("from_bag"))
+    if offline:
+        args.from_bag = [str(_saved_path(b, run_dir)) for b in run_info["from_bag"]]
+    if not (run_dir / "checkpoints" / "last.pt").is_file():
+        raise TrainError(f"--resume {run_dir}: no checkpoint yet (the run died in its first epoch); "
+                         "start it again in a new directory")
+    # Read the checkpoint before anything is started or touched (simulators, sim logs, the
+    # bag, whose files after the checkpoint's epoch open_for_resume deletes).
+    resume_epoch = _checkpoint_epoch(run_dir)
+    if bag_dir is not None and resume_epoch > 0 and not bag_dir.is_dir():
+        raise TrainError(f"--resume {run_dir}: the run's bag {bag_dir} is missing (moved?); "
+                         f"fix bag_dir in {run_dir / RUN_FILE}")
+    return RunPlan(run_dir, run_info.get("run_id", run_dir.name), bag_dir, offline, run_info, resume_epoch)
+
+
+def read_offline_episodes(bags: list[str], cfg):
+    """Complete training episodes of the bags (damaged bags: what could be recovered, with a warning)."""
+    from ..bag.errors import BagError
+    from ..bag.transitions import read_transitions
+    try:
+        episodes = read_transitions(bags, include_eval=False)
+    except (BagError, OSError) as e:
+        raise TrainError(f"cannot read --from-bag {' '.join(map(str, bags))}: {e}") from None
+    print(f"[train] offline data: {episodes.summary()}")
+    for path, report in episodes.bag_reports.items():
+        problems = [line.strip() for line in report.splitlines() if line.strip().startswith("- ")]
+        print(f"[train] warning: bag {path} is damaged; training on what could be recovered "
+              f"(`gargaml bag info {path}`): {' '.join(problems)[:500]}", file=sys.stderr)
+    if not len(episodes.items):
+        raise TrainError("the bags hold no complete training episode")
+    wanted = set(cfg.tasks)
+    if not any(ep.task in wanted for ep in episodes.items):
+        found = sorted({ep.task for ep in episodes.items})
+        raise TrainError(f"the bags hold episodes of {found}, none of the training tasks {sorted(wanted)}")
+    return episodes
+
+
 def run(args: argparse.Namespace) -> int:
     try:
         return _run(args)
@@ -200,51 +264,12 @@ def _run(args: argparse.Namespace) -> int:
     from ..bag.errors import BagError
 
     cfg = build_config(args)
-    offline = bool(args.from_bag)
-    if args.resume:
-        run_dir = Path(args.resume)
-        run_info = yaml.safe_load((run_dir / RUN_FILE).read_text()) if (run_dir / RUN_FILE).is_file() else {}
-        run_id = run_info.get("run_id", run_dir.name)
-        bag_dir = _saved_path(run_info.get("bag_dir"), run_dir)
-        offline = bool(run_info.get("from_bag"))
-        if offline:
-            args.from_bag = [str(_saved_path(b, run_dir)) for b in run_info["from_bag"]]
-        if not (run_dir / "checkpoints" / "last.pt").is_file():
-            raise TrainError(f"--resume {run_dir}: no checkpoint yet (the run died in its first epoch); "
-                             "start it again in a new directory")
-        # Read the checkpoint before anything is started or touched (simulators, sim logs, the
-        # bag, whose files after the checkpoint's epoch open_for_resume deletes).
-        resume_epoch = _checkpoint_epoch(run_dir)
-        if bag_dir is not None and resume_epoch > 0 and not bag_dir.is_dir():
-            raise TrainError(f"--resume {run_dir}: the run's bag {bag_dir} is missing (moved?); "
-                             f"fix bag_dir in {run_dir / RUN_FILE}")
-    else:
-        run_id = Path(args.run_dir).name if args.run_dir else default_run_name(cfg)
-        run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_id
-        bag_dir = None if (args.no_bag or offline) else Path(args.bag_dir or Path("bags") / run_id)
-        _check_fresh(run_dir, "run directory")
-        if bag_dir is not None:
-            _check_fresh(bag_dir, "bag directory")
-    episodes = None
-    if offline:
-        from ..bag.transitions import read_transitions
-        try:
-            episodes = read_transitions(args.from_bag, include_eval=False)
-        except (BagError, OSError) as e:
-            raise TrainError(f"cannot read --from-bag {' '.join(map(str, args.from_bag))}: {e}") from None
-        print(f"[train] offline data: {episodes.summary()}")
-        for path, report in episodes.bag_reports.items():
-            problems = [line.strip() for line in report.splitlines() if line.strip().startswith("- ")]
-            print(f"[train] warning: bag {path} is damaged; training on what could be recovered "
-                  f"(`gargaml bag info {path}`): {' '.join(problems)[:500]}", file=sys.stderr)
-        if not len(episodes.items):
-            raise TrainError("the bags hold no complete training episode")
-        wanted = set(cfg.tasks)
-        if not any(ep.task in wanted for ep in episodes.items):
-            found = sorted({ep.task for ep in episodes.items})
-            raise TrainError(f"the bags hold episodes of {found}, none of the training tasks {sorted(wanted)}")
-        if not args.eval_sim:
-            cfg.eval_episodes = 0
+    plan = plan_run(args, cfg)
+    run_dir, run_id, bag_dir, run_info = plan.run_dir, plan.run_id, plan.bag_dir, plan.run_info
+    offline = plan.offline
+    episodes = read_offline_episodes(args.from_bag, cfg) if offline else None
+    if offline and not args.eval_sim:
+        cfg.eval_episodes = 0
 
     use_ros = not args.in_process and (not offline or args.eval_sim)
     if args.resume and not args.attach and not args.sim_namespace and run_info.get("namespaces"):
@@ -278,7 +303,7 @@ def _run(args: argparse.Namespace) -> int:
             from .learner_node import ExperienceBag
             try:
                 bag = ExperienceBag(bag_dir, run_id, custom_data={"algorithm": cfg.algorithm},
-                                    resume_epochs=resume_epoch if args.resume else None)
+                                    resume_epochs=plan.resume_epoch)
             except BagError as e:
                 raise TrainError(f"bag {bag_dir}: {e}") from None
             stack.callback(bag.close)
