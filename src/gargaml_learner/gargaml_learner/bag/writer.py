@@ -370,6 +370,10 @@ class BagWriter:
         self._mcap = None
         self._closed = True
 
+    def topic_message_counts(self) -> dict[str, int]:
+        """Messages per topic so far (closed files and the open one)."""
+        return {name: t.count + t._file_count for name, t in self._topics.items()}
+
     @property
     def message_count(self) -> int:
         return self.info.message_count + self._file_count

@@ -18,18 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bag.topics import (EPISODE_TOPIC, EPISODE_TYPE, STATUS_TOPIC, STATUS_TYPE, TRANSITION_TOPIC,
-                          TRANSITION_TYPE)
-
-COMMAND_BATCH_TYPE = "gargaml_msgs/msg/GripperCommandArray"
-OBSERVATION_BATCH_TYPE = "gargaml_msgs/msg/ObservationArray"
+from ..bag.topics import (COMMAND_ARRAY_TYPE, EPISODE_TOPIC, EPISODE_TYPE, OBSERVATION_ARRAY_TYPE,
+                          SIM_COMMAND_BATCH, SIM_OBSERVATION_BATCH, STATUS_TOPIC, STATUS_TYPE,
+                          TRANSITION_TOPIC, TRANSITION_TYPE, sim_topic)
 
 
 class ExperienceBag:
     """The run's bag: transitions, episodes, status and the simulator traffic.
 
-    One file per epoch (`end_epoch()` splits). `resume_from_epoch(n)` reopens
-    the bag of an interrupted run keeping its first n files.
+    One file per epoch (`end_epoch()` splits). `resume_epochs=n` reopens the
+    bag of an interrupted run keeping its first n files (the checkpoint's epoch).
     """
 
     def __init__(self, directory: str | Path, run_id: str, *, resume_epochs: int | None = None,
@@ -53,9 +51,11 @@ class ExperienceBag:
             if name not in self.writer.topics:
                 self.writer.add_topic(name, msgtype, qos)
 
-    def tap_topic(self, name: str, msgtype: str) -> None:
-        if name not in self.writer.topics:
-            self.writer.add_topic(name, msgtype)
+    def tap_simulator(self, namespace: str) -> None:
+        """Record a simulator's lockstep traffic (see LearnerNode.on_sim_message)."""
+        for name, msgtype in ((SIM_COMMAND_BATCH, COMMAND_ARRAY_TYPE), (SIM_OBSERVATION_BATCH, OBSERVATION_ARRAY_TYPE)):
+            if sim_topic(namespace, name) not in self.writer.topics:
+                self.writer.add_topic(sim_topic(namespace, name), msgtype)
 
     def write(self, topic: str, data: bytes, stamp_ns: int | None = None) -> None:
         self.writer.write(topic, data, stamp_ns)
@@ -66,7 +66,7 @@ class ExperienceBag:
 
     @property
     def message_counts(self) -> dict[str, int]:
-        return {name: t.count + t._file_count for name, t in self.writer.topics.items()}
+        return self.writer.topic_message_counts()
 
     def close(self) -> None:
         self.writer.close()
@@ -85,7 +85,7 @@ class LearnerNode:
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rclpy.serialization import serialize_message
 
-        from gargaml_msgs.msg import EpisodeResult, TrainingStatus, Transition
+        from gargaml_msgs.msg import EpisodeResult, TrainingStatus
 
         if not rclpy.ok():
             # no rclpy signal handlers: they would shut the context down on Ctrl-C / SIGTERM
@@ -100,7 +100,7 @@ class LearnerNode:
         self._serialize = serialize_message
         from ..bag.transitions import encode_transition_cdr
         self._encode_transition = encode_transition_cdr
-        self._Transition, self._EpisodeResult, self._TrainingStatus = Transition, EpisodeResult, TrainingStatus
+        self._EpisodeResult, self._TrainingStatus = EpisodeResult, TrainingStatus
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -28,6 +28,7 @@ from typing import Iterable
 
 import numpy as np
 
+from ..bag.topics import SIM_COMMAND_BATCH, SIM_OBSERVATION_BATCH, sim_topic
 from fetch_sim_node.sim import (
     GoalOutOfWorkspaceError,
     InvalidActionError,
@@ -141,8 +142,9 @@ class RosSimClient:
             self.links = [_Link(ns) for ns in names]
             for k, link in enumerate(self.links):
                 link.cmd = GripperCommandArray()
-                link.pub = self._node.create_publisher(GripperCommandArray, f"{link.ns}/command_batch", RELIABLE_10)
-                self._node.create_subscription(ObservationArray, f"{link.ns}/observation_batch",
+                link.pub = self._node.create_publisher(GripperCommandArray, sim_topic(link.ns, SIM_COMMAND_BATCH),
+                                                       RELIABLE_10)
+                self._node.create_subscription(ObservationArray, sim_topic(link.ns, SIM_OBSERVATION_BATCH),
                                                self._make_callback(link), RELIABLE_10)
                 link.set_task_client = self._node.create_client(SetTask, f"{link.ns}/set_task")
                 link.reset_client = self._node.create_client(Reset, f"{link.ns}/reset")
@@ -213,7 +215,7 @@ class RosSimClient:
             msg.seq = self._seq
             link.pub.publish(msg)
             if self.on_message is not None:
-                self.on_message(f"{link.ns}/command_batch", msg)
+                self.on_message(sim_topic(link.ns, SIM_COMMAND_BATCH), msg)
         self._wait(lambda: all(link.reply is not None for link in links), self.timeout,
                    lambda: "simulator not responding: no reply within "
                            f"{self.timeout:g} s from {', '.join(l.ns for l in links if l.reply is None)} "
@@ -224,7 +226,7 @@ class RosSimClient:
             reply = link.reply
             link.meta = reply
             if self.on_message is not None:
-                self.on_message(f"{link.ns}/observation_batch", reply)
+                self.on_message(sim_topic(link.ns, SIM_OBSERVATION_BATCH), reply)
             if not reply.accepted:
                 raise InvalidActionError(f"simulator {link.ns} rejected the command: {reply.message}")
             replies.append(reply)

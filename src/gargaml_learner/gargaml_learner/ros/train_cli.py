@@ -313,8 +313,7 @@ def _run(args: argparse.Namespace) -> int:
             stack.callback(node.close)
             if bag is not None and use_ros:
                 for ns in env.namespaces:
-                    bag.tap_topic(f"{ns}/command_batch", "gargaml_msgs/msg/GripperCommandArray")
-                    bag.tap_topic(f"{ns}/observation_batch", "gargaml_msgs/msg/ObservationArray")
+                    bag.tap_simulator(ns)
                 env.on_message = node.on_sim_message
         progress = ProgressReporter(cfg, enabled=cfg.progress and not args.no_progress)
         stack.callback(progress.close)
