@@ -163,9 +163,7 @@ class SimHost:
     def _after_reset(self, idx) -> None:
         self.episode[idx] += 1
         self.step_count[idx] = 0
-        self.reward[idx] = self.vec.compute_reward(self.obs["achieved_goal"][idx],
-                                                   self.obs["desired_goal"][idx])
-        self.success[idx] = goal_success(self.obs["achieved_goal"][idx], self.obs["desired_goal"][idx])
+        self._score(idx)
         self.is_first[idx] = True
         self.command_seq[idx] = 0
         self.counters.resets += len(idx)
@@ -196,9 +194,14 @@ class SimHost:
             raise
         for i in idx:
             self.obs["desired_goal"][i] = self.envs[i].goal
-        ag, dg = self.obs["achieved_goal"][idx], self.obs["desired_goal"][idx]
-        self.success[idx] = goal_success(ag, dg)
+        self._score(idx)
         return idx
+
+    def _score(self, idx) -> None:
+        """Reward and success of the addressed instances for their current goals."""
+        ag, dg = self.obs["achieved_goal"][idx], self.obs["desired_goal"][idx]
+        self.reward[idx] = self.vec.compute_reward(ag, dg)
+        self.success[idx] = goal_success(ag, dg)
 
     # ------------------------------------------------------------ storage
     def _store_all(self, obs: dict) -> None:

@@ -36,7 +36,8 @@ def fill_observation_array(msg: ObservationArray, host, idx: np.ndarray) -> Obse
     msg.num_envs = host.num_envs
     msg.observation_size = host.observation_size
     msg.max_episode_steps = host.max_episode_steps
-    all_rows = len(idx) == host.num_envs
+    # fast path only for the identity order: a permutation of all rows must be reordered
+    all_rows = len(idx) == host.num_envs and bool(np.all(idx == np.arange(host.num_envs)))
     o = host.obs
     msg.env_index = u32(idx)
     if all_rows:

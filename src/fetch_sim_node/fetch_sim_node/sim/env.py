@@ -159,7 +159,10 @@ class FetchEnv:
 
     def set_goal(self, xyz) -> dict:
         """Replace the desired goal of the current episode (workspace-checked)."""
-        self.goal = self._task.check_goal(xyz)
+        goal = self._task.check_goal(xyz)
+        if not self._ready:  # the first step would reset and draw a goal over this one
+            self.reset()
+        self.goal = goal
         return self._obs()
 
     def compute_reward(self, achieved_goal, desired_goal):

@@ -180,6 +180,12 @@ class Task:
         the sampling (a test hook)."""
         if object_xy is None:
             object_xy = self.sample_object_xy(rng)
+        elif self.spec.has_object:  # checked before the physics is touched
+            object_xy = np.asarray(object_xy, dtype=np.float64)
+            if object_xy.shape != (2,) or not np.all(np.isfinite(object_xy)):
+                raise ValueError(f"object_xy must be 2 finite values, got {object_xy.tolist()}")
+        else:
+            raise ValueError(f"{self.spec.name} has no object: object_xy must be None")
         physics.reset(object_xy)
         if goal is not None:
             return np.array(goal, dtype=np.float64)
