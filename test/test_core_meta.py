@@ -116,9 +116,10 @@ def test_meta_update_steps_the_critics_only():
     for k, v in algo.sac.actor.state_dict().items():
         assert torch.equal(v, actor0[k]), f"actor parameter {k} changed by the meta-update"
     assert any(not torch.equal(v, critic0[k]) for k, v in algo.sac.critic.state_dict().items())
-    # targets Polyak-follow the meta-updated critics
+    # targets Polyak-follow the meta-updated critics at the rate of inner_updates SAC steps
+    rate = 1 - (1 - cfg.tau) ** cfg.inner_updates
     for k, v in algo.sac.critic_target.state_dict().items():
-        torch.testing.assert_close(v, (1 - cfg.tau) * target0[k] + cfg.tau * algo.sac.critic.state_dict()[k])
+        torch.testing.assert_close(v, (1 - rate) * target0[k] + rate * algo.sac.critic.state_dict()[k])
     assert all(p.grad is None for p in algo.sac.actor.parameters())
 
 

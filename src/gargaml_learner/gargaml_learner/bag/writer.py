@@ -187,14 +187,18 @@ class BagWriter:
                     t = writer._add_topic_meta(ch.topic, ch.schema_name, qos, ch.schema_encoding,
                                                ch.schema_data, ch.metadata.get("topic_type_hash"))
                 t.count += s.counts.get(cid, 0)
+        # metadata first: killed in between, the later files are merely unlisted (tolerated),
+        # never listed and missing
+        writer._index = keep_files
+        writer._write_metadata()
         for i, path in sorted(files.items()):
             if i >= keep_files:
                 path.unlink()
         for p in directory.iterdir():
             if p.name.endswith(".tmp"):
                 p.unlink()
-        writer._index = keep_files
-        writer._write_metadata()
+        for t in writer._topics.values():
+            t._seq = t.count  # sequence numbers continue as in an uninterrupted run
         return writer
 
     # -- topics ---------------------------------------------------------------

@@ -101,7 +101,10 @@ class Config:
             raise ConfigError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
         if self.reward_type not in ("binary", "negative"):
             raise ConfigError(f"reward_type must be 'binary' or 'negative', got {self.reward_type!r}")
-        for key in ("epochs", "num_envs", "batch_size", "max_episode_steps", "eval_episodes"):
+        if self.device != "cpu":
+            raise ConfigError(f"device {self.device!r} is not supported: the core runs on the CPU (device: cpu)")
+        for key in ("epochs", "num_envs", "batch_size", "max_episode_steps", "eval_episodes", "inner_updates",
+                    "meta_batch_size"):
             if int(getattr(self, key)) < (0 if key == "eval_episodes" else 1):
                 raise ConfigError(f"{key} must be positive, got {getattr(self, key)}")
         return self

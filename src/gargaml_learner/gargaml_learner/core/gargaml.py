@@ -13,7 +13,8 @@ parameters theta with the gradient of the post-adaptation TD loss
 through the inner SGD steps (``second_order``) or first-order (the gradient at
 the adapted parameters); clipped to ``meta_grad_clip``. The actor gets no
 meta-step (appendix F): its initial parameters are transferred as the mean of
-the adapted copies phi_i. Targets: Polyak towards theta after the meta-update.
+the adapted copies phi_i. Targets: Polyak towards theta after the meta-update, with
+the rate of ``inner_updates`` SAC steps, 1 - (1 - tau)^inner_updates.
 
 TD targets (inner and meta) are computed under no_grad with the target critics
 and the actor (the meta actor phi for inner batches, phi_i for meta batches),
@@ -194,7 +195,10 @@ class Gargaml(OffPolicyAlgorithm):
         grad_norm = torch.nn.utils.clip_grad_norm_(list(params.values()), self.cfg.meta_grad_clip)
         self.meta_critic_opt.step()
         self.meta_critic_opt.zero_grad(set_to_none=True)
-        polyak_update(self.sac.critic_target, critic, self.sac.tau)
+        # One meta-iteration stands for `inner_updates` critic steps: move the targets as far as
+        # that many Polyak steps would (SAC does one per gradient step). With one plain step at
+        # the paper's tau = 0.001 the targets would keep ~90 % of their random init after 50 epochs.
+        polyak_update(self.sac.critic_target, critic, 1.0 - (1.0 - self.sac.tau) ** self.cfg.inner_updates)
         return {"meta_loss": loss, "meta_grad_norm": grad_norm.detach()}
 
     @torch.no_grad()

@@ -115,7 +115,7 @@ class Trainer:
                  on_transition: Callable[[dict], None] | None = None,
                  on_episode_end: Callable[[Episodes], None] | None = None,
                  on_epoch_end: Callable[[dict], None] | None = None,
-                 progress: bool | None = None, _resuming: bool = False) -> None:
+                 progress: bool | None = None, _resuming: bool = False, _obs_dim: int | None = None) -> None:
         self.cfg = cfg.validate()
         torch.set_num_threads(cfg.torch_threads)
         self.env = make_env(cfg) if env is None else env
@@ -138,6 +138,11 @@ class Trainer:
                 raise CheckpointError(f"init checkpoint has obs_dim {init_state['obs_dim']} < {obs_dim} needed "
                                       f"by tasks {self.task_obs_dims}")
             obs_dim = int(init_state["obs_dim"])
+        if _obs_dim is not None:  # resuming: the run's own (a fine-tuning init may have set a larger one)
+            if _obs_dim < obs_dim:
+                raise CheckpointError(f"checkpoint has obs_dim {_obs_dim} < {obs_dim} needed by tasks "
+                                      f"{self.task_obs_dims}")
+            obs_dim = _obs_dim
         self.obs_dim = obs_dim
         self.algo: OffPolicyAlgorithm = make_algorithm(cfg, obs_dim, int(self.env.goal_size),
                                                        int(self.env.action_size), self.reward_fn, self.rng)
@@ -320,7 +325,9 @@ class Trainer:
 
     def load_checkpoint(self, path: str | os.PathLike) -> None:
         """Restore the full training state (networks, optimisers, buffers, RNG, counters)."""
-        state = load_checkpoint(path)
+        self._restore(load_checkpoint(path), path)
+
+    def _restore(self, state: dict, path: str | os.PathLike) -> None:
         if state.get("algorithm_name") != self.cfg.algorithm:
             raise CheckpointError(f"{path} holds a {state.get('algorithm_name')!r} run, not {self.cfg.algorithm!r}")
         if int(state["trainer"]["obs_dim"]) != self.obs_dim:
@@ -339,8 +346,14 @@ class Trainer:
         """Continue the run in ``run_dir`` from its last checkpoint (metrics.csv is rewritten up to it)."""
         run_dir = Path(run_dir)
         cfg = load_run_config(run_dir)
-        trainer = cls(cfg, env, run_dir=run_dir, _resuming=True, **kwargs)
-        trainer.load_checkpoint(checkpoint or run_dir / CHECKPOINT_NAME)
+        path = checkpoint or run_dir / CHECKPOINT_NAME
+        state = load_checkpoint(path)
+        try:
+            obs_dim = int(state["trainer"]["obs_dim"])
+        except (KeyError, TypeError, ValueError):
+            raise CheckpointError(f"{path}: not a training checkpoint (no trainer state)") from None
+        trainer = cls(cfg, env, run_dir=run_dir, _resuming=True, _obs_dim=obs_dim, **kwargs)
+        trainer._restore(state, path)
         trainer._write_metrics_csv()
         return trainer
 

@@ -48,10 +48,10 @@ def load_policy(checkpoint: str):
     try:
         cfg = Config.from_dict(state["config"])
         obs_dim = int(state["trainer"]["obs_dim"])
-    except (KeyError, TypeError, ValueError) as e:
-        raise CheckpointError(f"{checkpoint}: not a gargaml training checkpoint ({e})") from None
-    algo = make_algorithm(cfg, obs_dim, 3, 4, default_reward_fn(cfg.reward_type), np.random.default_rng(0))
-    algo.load_initialisation(state["algorithm"])
+        algo = make_algorithm(cfg, obs_dim, 3, 4, default_reward_fn(cfg.reward_type), np.random.default_rng(0))
+        algo.load_initialisation(state["algorithm"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as e:  # RuntimeError: state_dict mismatch
+        raise CheckpointError(f"{checkpoint}: not a usable gargaml training checkpoint ({e})") from None
     act = algo.policy(deterministic=True)
 
     def policy(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:

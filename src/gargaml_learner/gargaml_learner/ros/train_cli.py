@@ -149,11 +149,13 @@ def sim_namespaces(args, count: int) -> list[str]:
 
 def start_simulators(stack: ExitStack, namespaces: list[str], cfg, log_dir: Path | None) -> None:
     """Start one simulator process per namespace (envs split evenly); stopped by `stack`."""
-    from .sim_client import start_sim_process, stop_sim_process
+    from .sim_client import start_sim_process, stop_process_groups
 
     if cfg.num_envs % len(namespaces):
         raise TrainError(f"num_envs {cfg.num_envs} does not split evenly over {len(namespaces)} simulators")
     per_sim = cfg.num_envs // len(namespaces)
+    procs: list = []
+    stack.callback(stop_process_groups, procs)  # all at once, not one timeout after another
     for k, ns in enumerate(namespaces):
         log = open(log_dir / f"sim{k}.log", "ab") if log_dir is not None else None
         if log is not None:
@@ -161,7 +163,7 @@ def start_simulators(stack: ExitStack, namespaces: list[str], cfg, log_dir: Path
         proc = start_sim_process(ns, task=cfg.tasks[0], num_envs=per_sim, seed=cfg.seed + k * per_sim,
                                  goal_split=cfg.train_goal_split, reward_type=cfg.reward_type,
                                  mode="lockstep", stdout=log, stderr=log)
-        stack.callback(stop_sim_process, proc)
+        procs.append(proc)
 
 
 class OfflineEnv:
@@ -212,7 +214,14 @@ def plan_run(args: argparse.Namespace, cfg) -> RunPlan:
             _check_fresh(bag_dir, "bag directory")
         return RunPlan(run_dir, run_id, bag_dir, offline, {}, None)
     run_dir = Path(args.resume)
-    run_info = yaml.safe_load((run_dir / RUN_FILE).read_text()) if (run_dir / RUN_FILE).is_file() else {}
+    run_info = {}
+    if (run_dir / RUN_FILE).is_file():
+        try:
+            run_info = yaml.safe_load((run_dir / RUN_FILE).read_text())
+        except yaml.YAMLError as e:
+            raise TrainError(f"--resume {run_dir}: {RUN_FILE} is not valid YAML ({e})") from None
+        if not isinstance(run_info, dict):
+            raise TrainError(f"--resume {run_dir}: {RUN_FILE} is damaged (not a mapping)")
     bag_dir = _saved_path(run_info.get("bag_dir"), run_dir)
     offline = bool(run_info.get("from_bag"))
     if offline:
@@ -252,15 +261,21 @@ def read_offline_episodes(bags: list[str], cfg):
 
 
 def run(args: argparse.Namespace) -> int:
+    from .sim_client import SimulatorError, SimulatorTimeout
     try:
         return _run(args)
     except TrainError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except (SimulatorTimeout, SimulatorError) as e:  # before training started (connect, set_task)
+        print(f"error: {e}", file=sys.stderr)
+        return 1
 
 
 def _run(args: argparse.Namespace) -> int:
     from ..core import CheckpointError, ConfigError, Trainer
+    from .sim_client import SimulatorError, SimulatorTimeout
+    from fetch_sim_node.sim import SimError
     from ..bag.errors import BagError
 
     cfg = build_config(args)
@@ -328,7 +343,7 @@ def _run(args: argparse.Namespace) -> int:
                 print(f"[train] resuming {run_dir} at epoch {trainer.epoch}/{cfg.epochs}")
             else:
                 trainer = Trainer(cfg, env, run_dir=run_dir, **callbacks)
-                (run_dir / RUN_FILE).write_text(yaml.safe_dump(
+                _write_atomic(run_dir / RUN_FILE, yaml.safe_dump(
                     # absolute paths, so that --resume works from any working directory
                     {"run_id": run_id, "bag_dir": str(bag_dir.resolve()) if bag_dir else None,
                      "namespaces": namespaces, "num_sims": len(namespaces), "attached": bool(args.attach),
@@ -357,16 +372,19 @@ def _run(args: argparse.Namespace) -> int:
                     trainer.train_offline_epoch(args.offline_updates)
                 else:
                     trainer.train_epoch()
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, SimulatorTimeout, SimulatorError, SimError) as e:
             progress.close()
-            print(f"\n[train] interrupted at epoch {trainer.epoch}/{cfg.epochs}; continue with "
-                  f"`gargaml train --resume {run_dir}`", file=sys.stderr)
+            interrupted = isinstance(e, KeyboardInterrupt)
+            what = "interrupted" if interrupted else f"stopped: simulator failure: {e}\n[train] stopped"
+            hint = (f"continue with `gargaml train --resume {run_dir}`" if trainer.epoch > 0
+                    else "no epoch finished yet: start the run again in a new directory")
+            print(f"\n[train] {what} at epoch {trainer.epoch}/{cfg.epochs}; {hint}", file=sys.stderr)
             if node is not None:
                 try:
                     node.publish_status("failed")
                 except Exception:  # noqa: BLE001 - best effort: the context may be gone already
                     pass
-            return 130
+            return 130 if interrupted else 1
         if node is not None:
             node.publish_status("finished")
         progress.close()
@@ -392,6 +410,12 @@ def _saved_path(value, run_dir: Path) -> Path | None:
         return path
     candidate = run_dir.resolve().parent.parent / path
     return candidate if candidate.exists() else path
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def _checkpoint_epoch(run_dir: Path) -> int:
