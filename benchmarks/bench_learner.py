@@ -131,9 +131,14 @@ def gargaml_costs(reps: int) -> dict[str, float]:
             algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
             key = f"meta_update_{'second' if second_order else 'first'}_order_{'vmap' if vmap_tasks else 'loop'}_ms"
             out[key] = 1000.0 / timed(lambda: algo.meta_update_critic(inner, meta), reps, 2)[1]
-    cfg.vmap_tasks = True
+    cfg.vmap_tasks, cfg.second_order = True, False
     algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
     out["inner_adapt_ms"] = 1000.0 / timed(lambda: algo.inner_adapt(inner), max(2, reps // 2), 1)[1]
+    # what training runs: first order on the critic copies the inner loop has just adapted
+    adapted = algo.inner_adapt(inner)[0]
+    stacked = {k: torch.stack([a[k] for a in adapted]) for k in adapted[0]}
+    out["meta_update_first_order_vmap_reusing_inner_ms"] = 1000.0 / timed(
+        lambda: algo.meta_update_critic(inner, meta, stacked), reps, 2)[1]
     return out
 
 

@@ -84,28 +84,37 @@ def meta_objective(critic: TwinQ, params: Params, inner: TDData, meta: TDData, l
 
 
 def meta_gradient(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float,
-                  second_order: bool = False, vmap_tasks: bool = True) -> tuple[Params, Tensor]:
+                  second_order: bool = False, vmap_tasks: bool = True,
+                  adapted: Params | None = None) -> tuple[Params, Tensor]:
     """Meta-gradient of the post-adaptation TD loss w.r.t. the critics' initial ``params``.
 
     second_order: exact gradient through the inner SGD steps (Hessian-vector products via
     nested torch.func.grad). First order: mean_i grad L(theta_i, meta_i) evaluated at the
-    adapted theta_i, treating d theta_i / d theta = I. Returns (grads, meta loss).
+    adapted theta_i, treating d theta_i / d theta = I; ``adapted`` (stacked [n_tasks, ...],
+    from the inner loop that just ran) spares recomputing the theta_i. Returns (grads, meta loss).
     """
     params = {k: v.detach() for k, v in params.items()}
     if second_order:
         g, loss = torch.func.grad_and_value(lambda p: meta_objective(critic, p, inner, meta, lr, vmap_tasks))(params)
         return g, loss.detach()
+    if adapted is None:
+        def adapt(ix, ia, iy):
+            return inner_adapt_critic(critic, params, TDData(ix, ia, iy), lr)
+        if vmap_tasks:
+            adapted = vmap(adapt)(inner.x, inner.action, inner.y)
+        else:
+            outs = [adapt(inner.x[i], inner.action[i], inner.y[i]) for i in range(inner.x.shape[0])]
+            adapted = {k: torch.stack([o[k] for o in outs]) for k in params}
+    adapted = {k: v.detach() for k, v in adapted.items()}
 
-    def adapted_grad(ix, ia, iy, mx, ma, my):
-        adapted = inner_adapt_critic(critic, params, TDData(ix, ia, iy), lr)
-        adapted = {k: v.detach() for k, v in adapted.items()}
-        return torch.func.grad_and_value(lambda p: critic_td_loss(critic, p, mx, ma, my))(adapted)
+    def grad_at(theta, mx, ma, my):
+        return torch.func.grad_and_value(lambda p: critic_td_loss(critic, p, mx, ma, my))(theta)
 
-    args = (inner.x, inner.action, inner.y, meta.x, meta.action, meta.y)
     if vmap_tasks:
-        g, loss = vmap(adapted_grad)(*args)
+        g, loss = vmap(grad_at)(adapted, meta.x, meta.action, meta.y)
     else:
-        outs = [adapted_grad(*(a[i] for a in args)) for i in range(inner.x.shape[0])]
+        outs = [grad_at({k: v[i] for k, v in adapted.items()}, meta.x[i], meta.action[i], meta.y[i])
+                for i in range(meta.x.shape[0])]
         g = {k: torch.stack([o[0][k] for o in outs]) for k in params}
         loss = torch.stack([o[1] for o in outs])
     return {k: v.mean(0) for k, v in g.items()}, loss.mean().detach()
@@ -184,12 +193,13 @@ class Gargaml(OffPolicyAlgorithm):
         return adapted, actors, stats
 
     # --- outer loop ---
-    def meta_update_critic(self, inner: TDData, meta: TDData) -> dict[str, Tensor]:
-        """One meta-step on the critics' initial parameters (actor untouched), then Polyak targets."""
+    def meta_update_critic(self, inner: TDData, meta: TDData, adapted: Params | None = None) -> dict[str, Tensor]:
+        """One meta-step on the critics' initial parameters (actor untouched), then Polyak targets.
+        adapted: the inner loop's critic copies, stacked [n_tasks, ...] (used by first order)."""
         critic = self.sac.critic
         params = dict(critic.named_parameters())
         g, loss = meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr, self.cfg.second_order,
-                                self.cfg.vmap_tasks)
+                                self.cfg.vmap_tasks, adapted=adapted)
         for k, p in params.items():
             p.grad = g[k]
         grad_norm = torch.nn.utils.clip_grad_norm_(list(params.values()), self.cfg.meta_grad_clip)
@@ -225,14 +235,15 @@ class Gargaml(OffPolicyAlgorithm):
         c = self.cfg
         inner = self.stacked_td_data([self.buffer_for(t) for t in tasks], c.inner_updates, c.batch_size,
                                      [self.sac.actor] * len(tasks))
-        _, actors, stats = self.inner_adapt(inner)
+        adapted, actors, stats = self.inner_adapt(inner)
         if post_adaptation_rollouts is not None:
             post_adaptation_rollouts(actors)
         meta_buffers = [self.meta_buffer_for(t) if len(self.meta_buffer_for(t)) else self.buffer_for(t)
                         for t in tasks]
         meta = self.stacked_td_data(meta_buffers, 1, c.meta_batch_size, actors)
         meta = TDData(meta.x[:, 0], meta.action[:, 0], meta.y[:, 0])
-        meta_stats = self.meta_update_critic(inner, meta)
+        meta_stats = self.meta_update_critic(inner, meta, {k: torch.stack([a[k] for a in adapted])
+                                                            for k in adapted[0]})
         self.transfer_actor(actors)
         self.grad_updates += 1
         return stats, meta_stats

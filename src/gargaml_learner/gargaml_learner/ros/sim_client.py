@@ -94,6 +94,8 @@ class RosSimClient:
     executor: "events" (rclpy.experimental.EventsExecutor) or "single".
     spin: "inline" (the calling thread spins the executor while it waits) or
         "thread" (a background thread spins; the caller waits on an Event).
+    interrupt: optional callable run while waiting for any reply (connecting
+        included); it may raise (e.g. KeyboardInterrupt on a stop request).
     """
 
     goal_size = GOAL_SIZE
@@ -105,7 +107,7 @@ class RosSimClient:
 
     def __init__(self, namespaces: str | Iterable[str] = "/fetch_sim", *, timeout: float = 10.0,
                  connect_timeout: float = 30.0, executor: str = "events", spin: str = "inline",
-                 node_name: str | None = None):
+                 node_name: str | None = None, interrupt=None):
         import rclpy
         from rclpy.context import Context
         from rclpy.signals import SignalHandlerOptions
@@ -125,6 +127,8 @@ class RosSimClient:
         if spin not in ("inline", "thread"):
             raise ValueError(f"spin must be 'inline' or 'thread', got {spin!r}")
         self.timeout = float(timeout)
+        #: called while waiting for replies (e.g. a stop request check that raises KeyboardInterrupt)
+        self.interrupt = interrupt
         self._spin_mode = spin
         self._GripperCommandArray = GripperCommandArray
         self._seq = 0
@@ -189,6 +193,8 @@ class RosSimClient:
         inline = self._spin_mode == "inline"
         spin_once = self._executor.spin_once
         while not done():
+            if self.interrupt is not None:
+                self.interrupt()
             now = time.monotonic()
             if now >= deadline:
                 raise SimulatorTimeout(what() if callable(what) else what)

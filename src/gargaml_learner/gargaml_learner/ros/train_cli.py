@@ -305,7 +305,8 @@ def _run(args: argparse.Namespace) -> int:
                 start_simulators(stack, namespaces, cfg, run_dir)
             print(f"[train] simulators: {', '.join(namespaces)} "
                   f"({'attached' if args.attach else 'started as child processes'})")
-            env = RosSimClient(namespaces, timeout=args.sim_timeout, connect_timeout=max(30.0, args.sim_timeout))
+            env = RosSimClient(namespaces, timeout=args.sim_timeout, connect_timeout=max(30.0, args.sim_timeout),
+                               interrupt=stop.check)
             stack.callback(env.close)
             if env.num_envs != cfg.num_envs:
                 print(f"[train] note: the simulators host {env.num_envs} environments; num_envs={env.num_envs}")
