@@ -36,6 +36,11 @@ SIM_STATUS_TYPE = "gargaml_msgs/msg/SimStatus"
 GOAL_TYPE = "geometry_msgs/msg/PointStamped"
 
 
+def normalize_namespace(namespace: str) -> str:
+    """'fetch_sim/' -> '/fetch_sim': the absolute form every tool uses."""
+    return "/" + namespace.strip("/")
+
+
 def sim_topic(namespace: str, name: str) -> str:
     """Absolute topic of a simulator node: sim_topic('/sim1', SIM_OBSERVATION) == '/sim1/observation'."""
     return namespace.rstrip("/") + "/" + name

@@ -11,6 +11,8 @@ import argparse
 import math
 import time
 
+from ..bag.topics import normalize_namespace
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("goal", help="set the simulator's goal by hand (metres, world frame)")
@@ -35,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
 
     rclpy.init()
     node = rclpy.create_node("gargaml_goal")
-    ns = "/" + args.namespace.strip("/")
+    ns = normalize_namespace(args.namespace)
     seen: list[Observation] = []
     node.create_subscription(Observation, f"{ns}/observation", seen.append, 10)
     # the node's latched health counters: a refused goal increments goals_refused and sets

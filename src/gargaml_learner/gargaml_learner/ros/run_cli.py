@@ -20,6 +20,8 @@ from contextlib import ExitStack
 
 import numpy as np
 
+from ..bag.topics import normalize_namespace
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     from fetch_sim_node.sim import GOAL_SPLITS, TASKS
@@ -77,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     from gargaml_msgs.msg import GripperCommand, Observation
     from .sim_client import start_sim_process, stop_sim_process
 
-    ns = "/" + args.namespace.strip("/")
+    ns = normalize_namespace(args.namespace)
     with ExitStack() as stack:
         if not args.attach:
             proc = start_sim_process(ns, task=task, goal_split=args.goal_split, seed=args.seed, mode="realtime",

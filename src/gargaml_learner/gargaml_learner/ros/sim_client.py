@@ -28,7 +28,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..bag.topics import SIM_COMMAND_BATCH, SIM_OBSERVATION_BATCH, sim_topic
+from ..bag.topics import SIM_COMMAND_BATCH, SIM_OBSERVATION_BATCH, normalize_namespace, sim_topic
 from fetch_sim_node.sim import (
     GoalOutOfWorkspaceError,
     InvalidActionError,
@@ -52,11 +52,6 @@ class SimulatorTimeout(TimeoutError):
 
 class SimulatorError(RuntimeError):
     """A simulator node answered with an error or inconsistent data."""
-
-
-def _norm_ns(ns: str) -> str:
-    ns = "/" + ns.strip("/")
-    return ns
 
 
 class _Link:
@@ -119,7 +114,7 @@ class RosSimClient:
 
         if isinstance(namespaces, str):
             namespaces = [namespaces]
-        names = [_norm_ns(ns) for ns in namespaces]
+        names = [normalize_namespace(ns) for ns in namespaces]
         if not names:
             raise ValueError("at least one simulator namespace is needed")
         if len(set(names)) != len(names):
@@ -474,7 +469,7 @@ def _param_text(value) -> str:
 def sim_command(namespace: str = "/fetch_sim", executor: str = "events", **params) -> list[str]:
     """The argv that starts a simulator node: python -m fetch_sim_node.node --ros-args ..."""
     argv = [sys.executable, "-m", "fetch_sim_node.node", "--executor", executor,
-            "--ros-args", "-r", f"__ns:={_norm_ns(namespace)}"]
+            "--ros-args", "-r", f"__ns:={normalize_namespace(namespace)}"]
     for key, value in params.items():
         if value is None:
             continue

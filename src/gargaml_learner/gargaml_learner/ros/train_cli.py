@@ -22,6 +22,8 @@ from pathlib import Path
 
 import yaml
 
+from ..bag.topics import SIM_NAMESPACE, normalize_namespace
+
 RUN_FILE = "run.yaml"  # run_id, bag directory, simulator namespaces of a run (for --resume)
 
 
@@ -143,7 +145,7 @@ def _check_fresh(path: Path, what: str) -> None:
 def sim_namespaces(args, count: int) -> list[str]:
     if args.attach:
         return list(args.attach)
-    base = "/" + (args.sim_namespace or "/fetch_sim").strip("/")
+    base = normalize_namespace(args.sim_namespace or SIM_NAMESPACE)
     return [base] if count == 1 else [f"{base}{k}" for k in range(count)]
 
 
