@@ -135,18 +135,21 @@ class FetchEnv:
         return self._obs()
 
     def step(self, action):
-        a = validate_action(action)
-        if not self._ready:
-            self.reset()
-        p = self.physics
-        p.apply_action(a)
-        p.step()
-        p.compute_obs()
-        self.episode_step += 1
+        self.advance(validate_action(action))
         obs = self._obs()
         reward = float(goal_reward(obs["achieved_goal"], self.goal, self.reward_type))
         success = bool(goal_success(obs["achieved_goal"], self.goal))
         return obs, reward, success
+
+    def advance(self, action: np.ndarray) -> None:
+        """One control step with an already validated action [4] (FetchVecEnv steps through this)."""
+        if not self._ready:
+            self.reset()
+        p = self.physics
+        p.apply_action(action)
+        p.step()
+        p.compute_obs()
+        self.episode_step += 1
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
         """Switch task (and optionally goal split / seed); resets and returns the obs."""
@@ -240,13 +243,7 @@ class FetchVecEnv:
     def step(self, actions):
         a = validate_action(actions, batch=self.num_envs)
         for i, e in enumerate(self.envs):
-            p = e.physics
-            if not e._ready:
-                e.reset()
-            p.apply_action(a[i])
-            p.step()
-            p.compute_obs()
-            e.episode_step += 1
+            e.advance(a[i])
         obs = self._gather()
         rewards = goal_reward(obs["achieved_goal"], obs["desired_goal"], self.reward_type)
         successes = goal_success(obs["achieved_goal"], obs["desired_goal"])

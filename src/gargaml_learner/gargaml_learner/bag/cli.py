@@ -193,7 +193,7 @@ def _init_rclpy():
 # --- record ------------------------------------------------------------------------------
 def cmd_record(args) -> int:
     from .definitions import default_registry
-    from .qos import normalize_qos
+    from .qos import compatible_qos, normalize_qos
     from .writer import BagWriter
 
     if not args.topics and not args.all:
@@ -215,7 +215,6 @@ def cmd_record(args) -> int:
     rclpy = _init_rclpy()
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     node = Node("gargaml_bag_recorder")
     executor = SingleThreadedExecutor()
@@ -246,12 +245,7 @@ def cmd_record(args) -> int:
                 continue
             infos = node.get_publishers_info_by_topic(name)
             offers = [normalize_qos(i.qos_profile) for i in infos]
-            reliable = bool(offers) and all(o["reliability"] == "reliable" for o in offers)
-            latched = bool(offers) and all(o["durability"] == "transient_local" for o in offers)
-            qos = QoSProfile(
-                history=HistoryPolicy.KEEP_LAST, depth=args.depth,
-                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            qos = compatible_qos(offers, args.depth)
             handle = writer.add_topic(name, msgtype, qos=offers or None)
 
             def callback(data, handle=handle, name=name):

@@ -140,14 +140,19 @@ def to_rclpy_qos(profiles: list[dict[str, Any]], depth: int = 100):
     Like `ros2 bag play`: reliable only if every recorded publisher was reliable,
     transient_local only if every one was; keep_last with a generous depth.
     """
+    recorded_depth = max([int(p.get("depth", 0)) for p in profiles] or [0])
+    return compatible_qos(profiles, max(depth, recorded_depth))
+
+
+def compatible_qos(profiles: list[dict[str, Any]], depth: int):
+    """keep_last(depth), reliable / transient_local only if every profile offers it: a
+    subscription matching all those publishers, or a publisher replaying them."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     reliable = bool(profiles) and all(p.get("reliability") == "reliable" for p in profiles)
     latched = bool(profiles) and all(p.get("durability") == "transient_local" for p in profiles)
-    recorded_depth = max([int(p.get("depth", 0)) for p in profiles] or [0])
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=max(depth, recorded_depth),
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )

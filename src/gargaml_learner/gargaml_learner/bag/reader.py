@@ -309,11 +309,7 @@ class Bag:
                 if raw:
                     yield BagMessage(conn.topic, conn.msgtype, ts, bytes(data))
                 else:
-                    try:
-                        msg = reader.deserialize(data, conn.msgtype)
-                    except Exception as exc:
-                        raise BagError(f"{path}: cannot decode a {conn.msgtype} message on "
-                                       f"{conn.topic} at {ts}: {exc}") from None
+                    msg = _decode(reader.deserialize, data, conn.msgtype, path, conn.topic, ts)
                     yield BagMessage(conn.topic, conn.msgtype, ts, msg)
         except BagError:
             raise
@@ -360,11 +356,7 @@ class Bag:
             if raw:
                 yield BagMessage(ch.topic, ch.schema_name, ts, data)
             else:
-                try:
-                    msg = store.deserialize_cdr(data, ch.schema_name)
-                except Exception as exc:
-                    raise BagError(f"{rep.path}: cannot decode a {ch.schema_name} message on "
-                                   f"{ch.topic} at {ts}: {exc}") from None
+                msg = _decode(store.deserialize_cdr, data, ch.schema_name, rep.path, ch.topic, ts)
                 yield BagMessage(ch.topic, ch.schema_name, ts, msg)
 
     # -- reporting ---------------------------------------------------------------------
@@ -409,6 +401,14 @@ class Bag:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _decode(deserialize, data, msgtype: str, path, topic: str, ts: int):
+    """deserialize(data, msgtype), any failure a BagError naming the file, topic and time."""
+    try:
+        return deserialize(data, msgtype)
+    except Exception as exc:
+        raise BagError(f"{path}: cannot decode a {msgtype} message on {topic} at {ts}: {exc}") from None
 
 
 def open_bag(path: str | os.PathLike, registry: TypeRegistry | None = None) -> Bag:

@@ -179,9 +179,7 @@ class Gargaml(OffPolicyAlgorithm):
             opt = torch.optim.Adam(actor_i.parameters(), lr=c.inner_actor_lr, fused=True)
             for j in range(inner.x.shape[1]):
                 loss, logp = actor_loss(actor_i, critic, theta_i, inner.x[i, j], self.sac.alpha)
-                total = loss
-                if self.sac.learn_alpha:
-                    total = total - (self.sac.log_alpha * (logp.detach() + self.sac.target_entropy)).mean()
+                total = loss + self.sac.temperature_loss(logp)
                 opt.zero_grad(set_to_none=True)
                 self.alpha_opt.zero_grad(set_to_none=True)
                 total.backward()

@@ -109,11 +109,11 @@ class SAC:
     def inputs(self, obs: Tensor, goal: Tensor) -> Tensor:
         return self.normalizer.inputs(obs, goal)
 
-    @torch.no_grad()
-    def act(self, obs, goal, deterministic: bool = False):
-        """obs [N, obs_dim], goal [N, goal_dim] (numpy or tensors) -> numpy actions [N, A]."""
-        x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
-        return self.actor.act(x, deterministic).numpy()
+    def temperature_loss(self, logp: Tensor) -> Tensor | float:
+        """Moves the entropy towards target_entropy (0 when the temperature is fixed); logp detached."""
+        if not self.learn_alpha:
+            return 0.0
+        return -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
 
     def update(self, batch: dict[str, Tensor]) -> dict[str, Tensor]:
         """One SAC gradient step on batch {'obs','action','reward','next_obs','goal'}.
@@ -138,9 +138,7 @@ class SAC:
         with torch.autocast("cpu", torch.bfloat16, enabled=self.autocast):
             pi_loss, logp = actor_loss(self.actor, self.critic, {k: v.detach() for k, v in critic_params.items()},
                                        x, alpha)
-        loss = pi_loss
-        if self.learn_alpha:
-            loss = loss - (self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+        loss = pi_loss + self.temperature_loss(logp)
         self.actor_opt.zero_grad(set_to_none=True)
         loss.backward()
         self.actor_opt.step()

@@ -45,6 +45,16 @@ METRIC_COLUMNS = ("epoch", "task", "env_steps", "episodes", "grad_updates", "wal
 CHECKPOINT_NAME = "checkpoints/last.pt"
 
 
+def pad_obs(obs: np.ndarray, obs_dim: int) -> np.ndarray:
+    """Zero-pad observations [..., d] to obs_dim (tasks with smaller observations share a learner)."""
+    d = obs.shape[-1]
+    if d == obs_dim:
+        return obs
+    out = np.zeros((*obs.shape[:-1], obs_dim), np.float32)
+    out[..., :d] = obs
+    return out
+
+
 def episode_success(step_successes: np.ndarray) -> np.ndarray:
     """Success of episodes from their per-step success flags [N, T]: reached at the last step."""
     return np.asarray(step_successes, bool)[:, -1]
@@ -167,15 +177,6 @@ class Trainer:
             dims[task] = int(self.env.observation_size)
         return dims
 
-    def _pad(self, obs: np.ndarray) -> np.ndarray:
-        """Zero-pad observations [N, d] to the learner's obs_dim (tasks with smaller observations)."""
-        d = obs.shape[-1]
-        if d == self.obs_dim:
-            return obs
-        out = np.zeros((*obs.shape[:-1], self.obs_dim), np.float32)
-        out[..., :d] = obs
-        return out
-
     def _env_seed(self, phase: str) -> int:
         key = [self.cfg.seed, 0x5EED] if phase == "eval" else [self.cfg.seed, self.collections]
         return int(np.random.SeedSequence(key).generate_state(1)[0] % (2 ** 31 - 2 ** 16))
@@ -196,11 +197,11 @@ class Trainer:
             successes = np.zeros((N, T), bool)
             od = env.reset()
             goal = np.asarray(od["desired_goal"], np.float32).copy()
-            obs[:, 0], ag[:, 0] = self._pad(np.asarray(od["observation"])), od["achieved_goal"]
+            obs[:, 0], ag[:, 0] = pad_obs(np.asarray(od["observation"]), self.obs_dim), od["achieved_goal"]
             for t in range(T):
                 a = policy(obs[:, t], goal)
                 od, r, s = env.step(a)
-                obs[:, t + 1], ag[:, t + 1] = self._pad(np.asarray(od["observation"])), od["achieved_goal"]
+                obs[:, t + 1], ag[:, t + 1] = pad_obs(np.asarray(od["observation"]), self.obs_dim), od["achieved_goal"]
                 actions[:, t], rewards[:, t], successes[:, t] = a, r, s
                 if phase != "eval":
                     self.env_steps += N
@@ -376,8 +377,7 @@ def fill_buffer_from_transitions(algo: OffPolicyAlgorithm, episodes: Iterable[Ma
         obs = np.asarray(ep["obs"], np.float32)
         if obs.shape[-1] > algo.obs_dim:
             raise ValueError(f"episode obs_dim {obs.shape[-1]} > learner obs_dim {algo.obs_dim}")
-        if obs.shape[-1] < algo.obs_dim:
-            obs = np.concatenate([obs, np.zeros((obs.shape[0], algo.obs_dim - obs.shape[-1]), np.float32)], -1)
+        obs = pad_obs(obs, algo.obs_dim)
         ag = np.asarray(ep["ag"], np.float32)
         goal = np.asarray(ep["g"], np.float32).reshape(-1)
         actions = np.asarray(ep["actions"], np.float32)
