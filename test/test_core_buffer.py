@@ -118,3 +118,86 @@ def test_shape_errors_and_state_round_trip():
     assert other.size == 2 and other.task_names == ["X"] and np.array_equal(other.obs, buf.obs)
     a, b = buf.sample(50, np.random.default_rng(1)), other.sample(50, np.random.default_rng(1))
     assert np.array_equal(a.goal, b.goal) and np.array_equal(a.reward, b.reward)
+
+
+def future_offsets(buf, episode, t, n=20000, seed=0):
+    """Offsets goal_t - t of the relabelled goals of n draws of her_relabel for one fixed (episode, t)."""
+    goal, goal_t, relabelled = buf.her_relabel(np.full(n, episode), np.full(n, t), np.random.default_rng(seed))
+    assert relabelled.mean() > 0.7  # k_her=4: 80 % relabelled
+    assert np.all(goal_t[~relabelled] == -1)
+    # the relabelled goal is the achieved goal at goal_t (ag[..., 1] encodes the step)
+    assert np.array_equal(np.round(goal[relabelled, 1] / 0.01), goal_t[relabelled])
+    return goal_t[relabelled] - t
+
+
+def assert_uniform_on(offsets, n_values):
+    """offsets cover exactly {1, ..., n_values}, each with frequency ~1/n_values (chi-square, p ~ 1e-4)."""
+    values, counts = np.unique(offsets, return_counts=True)
+    assert values.tolist() == list(range(1, n_values + 1)), values
+    expected = len(offsets) / n_values
+    chi2 = float(((counts - expected) ** 2 / expected).sum())
+    # chi-square critical value at p = 1e-4 is below 2 * df + 20 for df <= 10
+    assert chi2 < 2 * (n_values - 1) + 20, (chi2, counts)
+    assert np.abs(counts / len(offsets) - 1 / n_values).max() < 0.02
+
+
+@pytest.mark.parametrize("t", [0, 3, T - 2, T - 1])
+def test_her_future_index_is_uniform_up_to_and_including_the_final_step(t):
+    """'future' HER: for a transition at step t the goal is ag[t'] with t' uniform on {t+1, ..., T},
+    so the final achieved goal ag[T] is drawn with probability 1/(T-t) like every other step."""
+    buf = make_buffer()
+    buf.add_episodes(*episodes(3))
+    offsets = future_offsets(buf, 1, t)
+    assert_uniform_on(offsets, T - t)
+    assert np.any(t + offsets == T)
+
+
+@pytest.mark.parametrize("t", [0, 2, 5, 6])
+def test_her_future_index_of_short_episodes_stops_at_their_own_final_step(t):
+    """Episodes shorter than T (``lengths`` of add_episodes): t' uniform on {t+1, ..., length},
+    never past the episode's last step, the last step included."""
+    buf = make_buffer()
+    buf.add_episodes(*episodes(3), lengths=np.array([T, 7, 4]))
+    assert list(buf.length[:3]) == [T, 7, 4]
+    assert_uniform_on(future_offsets(buf, 1, t), 7 - t)
+    if t < 4:
+        assert_uniform_on(future_offsets(buf, 2, t, seed=1), 4 - t)
+    # through sample(): relabelled goal steps of the short episodes stay within and reach their length
+    b = buf.sample(20000)
+    for e, length in ((1, 7), (2, 4)):
+        sel = (b.episode == e) & b.relabelled
+        assert np.all(b.goal_t[sel] <= length) and np.any(b.goal_t[sel] == length)
+        assert np.all(b.goal_t[sel] > b.t[sel])
+
+
+def test_n_step_return_sums_discounted_rewards_and_truncates_at_the_episode_end():
+    """n-step batches: reward = sum_k gamma^k r(ag[t+k+1], g) over n' = min(n, L - t) steps,
+    next_obs = o_{t+n'} and discount = gamma^n' (what the TD target bootstraps with)."""
+    gamma, n = 0.9, 3
+    buf = EpisodeReplayBuffer(8 * T, T, OBS, G, A, toy_goal_reward, 4, True, np.random.default_rng(0),
+                              gamma=gamma, n_step=n)
+    buf.add_episodes(*episodes(4))
+    obs, ag, goal, actions = episodes(1, start=9, T_=6)
+    buf.add_episodes(obs, ag, goal, actions)
+    b = buf.sample(4000)
+    L = buf.length[b.episode]
+    steps = np.minimum(n, L - b.t)
+    assert steps.min() == 1 and steps.max() == n          # truncated near the end, full elsewhere
+    assert np.array_equal(b.next_obs[:, 1], b.t + steps)  # o_{t+n'} of the same episode
+    assert np.array_equal(b.next_obs[:, 0], b.obs[:, 0])
+    np.testing.assert_allclose(b.discount, gamma ** steps, rtol=1e-6)
+    expected = np.zeros(len(b.t))
+    for k in range(n):
+        r = toy_goal_reward(buf.ag[b.episode, np.minimum(b.t + 1 + k, L)], b.goal)
+        expected += np.where(k < steps, gamma ** k * r, 0.0)
+    np.testing.assert_allclose(b.reward, expected, rtol=1e-6)
+    # relabelled to the achieved goal at t+1 (distance 0): the first steps within 5 cm all pay
+    near = b.goal_t == b.t + 1
+    assert np.all(b.reward[near] >= 1.0) and np.any(b.reward[near] > 1.0 + gamma - 1e-6)
+    # n_step = 1 is the one-step transition with discount gamma
+    one = EpisodeReplayBuffer(8 * T, T, OBS, G, A, toy_goal_reward, 4, True, np.random.default_rng(0), gamma=gamma)
+    one.add_episodes(*episodes(4))
+    b1 = one.sample(500)
+    assert np.array_equal(b1.next_obs[:, 1], b1.t + 1) and np.allclose(b1.discount, gamma)
+    with pytest.raises(ValueError):
+        EpisodeReplayBuffer(8 * T, T, OBS, G, A, toy_goal_reward, n_step=0)

@@ -175,3 +175,133 @@ def test_inner_adapt_adapts_task_copies_and_leaves_the_initial_params():
     algo.transfer_actor(actors)
     for k, v in algo.sac.actor.state_dict().items():
         torch.testing.assert_close(v, (actors[0].state_dict()[k] + actors[1].state_dict()[k]) / 2)
+
+
+def make_gargaml(*extra, obs_dim=9):
+    from gargaml_learner.core.config import load_config
+    from gargaml_learner.core.gargaml import Gargaml
+    from gargaml_learner.core.toy_env import toy_goal_reward
+    cfg = load_config(None, ["algorithm=gargaml", "train_tasks=[PointReach, PointSlow]", "hidden_sizes=[16, 16]",
+                             *extra])
+    torch.manual_seed(0)
+    return Gargaml(cfg, obs_dim, 3, 4, toy_goal_reward, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("second_order", [False, True])
+def test_meta_step_lowers_the_post_adaptation_td_loss(second_order):
+    """The meta-update is a descent step: with a small meta_lr, the post-adaptation TD loss
+    mean_i L(theta_i(theta), meta_i) of the updated initial critics is lower on the same data."""
+    algo = make_gargaml("meta_lr=1e-4", "inner_critic_lr=0.01", f"second_order={str(second_order).lower()}")
+    assert algo.cfg.second_order is second_order
+    critic, lr = algo.sac.critic, algo.cfg.inner_critic_lr
+    g = torch.Generator().manual_seed(0)
+    inner = TDData(torch.randn(2, 3, 32, 12, generator=g), torch.rand(2, 3, 32, 4, generator=g) * 2 - 1,
+                   3 * torch.rand(2, 3, 32, generator=g))
+    meta = TDData(torch.randn(2, 32, 12, generator=g), torch.rand(2, 32, 4, generator=g) * 2 - 1,
+                  3 * torch.rand(2, 32, generator=g))
+
+    def objective():
+        with torch.no_grad():
+            return float(meta_objective(critic, {k: v.detach() for k, v in critic.named_parameters()},
+                                        inner, meta, lr))
+
+    before = objective()
+    stats = algo.meta_update_critic(inner, meta)
+    assert float(stats["meta_loss"]) == pytest.approx(before, rel=1e-5)
+    after = objective()
+    assert after < before
+    # a second step keeps descending
+    algo.meta_update_critic(inner, meta)
+    assert objective() < after
+
+
+def fill_tagged(buffer, tag, task_code, n=3, T=50):
+    """Episodes whose obs[..., 0] is the buffer tag and obs[..., 1] the task code."""
+    obs = np.zeros((n, T + 1, 9), np.float32)
+    obs[..., 0], obs[..., 1] = tag, task_code
+    ag = np.random.default_rng(0).uniform(-0.1, 0.1, (n, T + 1, 3)).astype(np.float32)
+    buffer.add_episodes(obs, ag, ag[:, -1], np.zeros((n, T, 4), np.float32))
+
+
+def test_meta_batch_is_drawn_from_the_post_adaptation_buffers():
+    """Algorithm 1: the inner loop adapts on R_i, the meta-update evaluates the adapted critics on
+    R_meta_i (the post-adaptation episodes), falling back to R_i only where R_meta_i is empty."""
+    algo = make_gargaml("inner_updates=2", "batch_size=16", "meta_batch_size=8")
+    assert algo.cfg.max_episode_steps == 50
+    codes = {"PointReach": 0.5, "PointSlow": -0.5}
+    for task, code in codes.items():
+        fill_tagged(algo.buffer_for(task), 1.0, code)          # R_i: tag +1
+        fill_tagged(algo.meta_buffer_for(task), -1.0, code)    # R_meta_i: tag -1
+    seen, orig = [], algo.meta_update_critic
+
+    def spy(inner, meta, adapted=None):  # records the data of each meta-update
+        seen.append((inner, meta))
+        return orig(inner, meta, adapted)
+    algo.meta_update_critic = spy
+    tasks = ["PointReach", "PointSlow"]
+    algo.meta_iteration(tasks)
+    inner, meta = seen[-1]
+    assert inner.x.shape[:3] == (2, 2, 16) and meta.x.shape[:2] == (2, 8)
+    for i, task in enumerate(tasks):  # unnormalised inputs (normaliser never updated): x[..., :2] = obs[:2]
+        assert torch.all(inner.x[i, ..., 0] == 1.0) and torch.all(inner.x[i, ..., 1] == codes[task])
+        assert torch.all(meta.x[i, :, 0] == -1.0) and torch.all(meta.x[i, :, 1] == codes[task])
+    # a task without post-adaptation data: its meta batch comes from R_i
+    algo.buffers["meta/PointSlow"] = algo.make_buffer()
+    algo.meta_iteration(tasks)
+    _, meta = seen[-1]
+    assert torch.all(meta.x[0, :, 0] == -1.0) and torch.all(meta.x[1, :, 0] == 1.0)
+
+
+def test_post_adaptation_rollouts_act_with_the_adapted_actors(tmp_path):
+    """train_epoch: episodes of phase 'meta' (stored in R_meta_i) are collected with pi_phi_i, the
+    actor adapted to task i, not with the meta actor pi_phi; phase 'train' episodes use pi_phi."""
+    from gargaml_learner.core import Trainer, load_config
+    from gargaml_learner.core.toy_env import PointMassVecEnv, toy_goal_reward
+    cfg = load_config("fast", ["algorithm=gargaml", "task=PointReach", "train_tasks=[PointReach, PointSlow]",
+                               "eval_task=PointReach", "max_episode_steps=5", "episodes_per_epoch=4",
+                               "batch_size=16", "meta_batch_size=8", "inner_updates=2", "hidden_sizes=[16, 16]",
+                               "inner_actor_lr=0.05", "eval_episodes=0", "progress=false", "buffer_size=500"])
+    t = Trainer(cfg, PointMassVecEnv(2, max_episode_steps=5), run_dir=None, reward_fn=toy_goal_reward)
+    algo = t.algo
+    g = np.random.default_rng(0)
+    probe_obs, probe_goal = g.normal(size=(8, t.obs_dim)), g.normal(size=(8, 3)) * 0.1
+
+    def act(policy):  # the policy's (stochastic) actions on a probe batch, with a fixed noise draw
+        rng_state = algo.rng.bit_generator.state  # (any exploration noise drawn from algo.rng)
+        with torch.random.fork_rng():
+            torch.manual_seed(123)
+            a = policy(probe_obs, probe_goal)
+        algo.rng.bit_generator.state = rng_state
+        return a
+
+    state = {}
+    orig_sample_tasks, orig_inner_adapt, orig_collect = algo.sample_tasks, algo.inner_adapt, t.collect
+
+    def sample_tasks():
+        state["tasks"] = orig_sample_tasks()
+        return state["tasks"]
+
+    def inner_adapt(inner):
+        out = orig_inner_adapt(inner)
+        state["actors"] = out[1]
+        return out
+
+    checked = []
+
+    def collect(task, goal_split, n, policy, phase="train"):
+        got = act(policy)
+        meta_actor = act(algo.policy())
+        if phase == "meta":
+            adapted = act(algo.policy(state["actors"][state["tasks"].index(task)]))
+            assert not np.allclose(adapted, meta_actor)  # the adaptation changed the policy
+            np.testing.assert_array_equal(got, adapted)
+        else:
+            np.testing.assert_array_equal(got, meta_actor)
+        checked.append(phase)
+        return orig_collect(task, goal_split, n, policy, phase)
+
+    algo.sample_tasks, algo.inner_adapt, t.collect = sample_tasks, inner_adapt, collect
+    row = algo.train_epoch(t)
+    assert checked.count("meta") == 2 * cfg.cycles and checked.count("train") == 2 * cfg.cycles
+    assert np.isfinite(row["post_adapt_success"])
+    assert all(len(algo.meta_buffer_for(task)) > 0 for task in cfg.train_tasks)

@@ -83,3 +83,65 @@ def test_td_target_has_no_grad_and_is_clipped():
     y = td_target(sac.actor, sac.critic_target, x, b["reward"], sac.alpha, 0.98, clip_return=1 / (1 - 0.98))
     assert not y.requires_grad and y.shape == (B,)
     assert float(y.min()) >= 0.0 and float(y.max()) <= 50.0
+
+
+class StubActor:
+    """Policy stub: sample(x) returns fixed next actions and fixed log-probs."""
+
+    def __init__(self, action, logp):
+        self.action, self.logp, self.seen = action, logp, []
+
+    def sample(self, x):
+        self.seen.append(x)
+        return self.action, self.logp
+
+
+class StubTwinQ(torch.nn.Module):
+    """Critic stub: returns fixed twin values [2, B] and records the (x, a) it was queried with."""
+
+    def __init__(self, q):
+        super().__init__()
+        self.q, self.seen = q, []
+
+    def forward(self, x, a):
+        self.seen.append((x, a))
+        return self.q
+
+
+def stub_td_problem():
+    # twin critics that disagree, with the smaller one alternating between Q_1 and Q_2,
+    # non-zero log-probs of both signs, alpha != 0 and gamma != 1
+    x_next = torch.randn(4, OBS + G, generator=torch.Generator().manual_seed(0))
+    action = torch.tensor([[0.1] * A, [-0.2] * A, [0.3] * A, [0.0] * A])
+    q = torch.tensor([[2.0, -1.0, 10.0, 0.5],
+                      [3.0, -4.0, 6.0, 0.5]])
+    logp = torch.tensor([0.5, -1.5, 2.0, -0.25])
+    reward = torch.tensor([0.0, 1.0, 1.0, 0.0])
+    return x_next, action, q, logp, reward
+
+
+def test_td_target_is_reward_plus_discounted_min_q_minus_entropy_term():
+    """y = r + gamma * (min_j Qbar_j(s', a') - alpha * log pi(a'|s')) with a' and log pi from the actor."""
+    x_next, action, q, logp, reward = stub_td_problem()
+    actor, critic = StubActor(action, logp), StubTwinQ(q)
+    alpha, gamma = torch.tensor(0.3), 0.9
+    y = td_target(actor, critic, x_next, reward, alpha, gamma)
+    expected = torch.tensor([r + gamma * (min(q1, q2) - 0.3 * lp) for r, q1, q2, lp
+                             in zip(reward.tolist(), q[0].tolist(), q[1].tolist(), logp.tolist())])
+    torch.testing.assert_close(y, expected)
+    # the actor and the target critics are evaluated at s' and the sampled a'
+    assert actor.seen[0] is x_next and critic.seen[0][0] is x_next and critic.seen[0][1] is action
+    # no clipping unless asked
+    assert float(y.max()) > 1.0 and float(y.min()) < 0.0
+
+
+def test_td_target_clip_return_positive_and_negative():
+    """clip_return > 0 clips y to [0, clip_return]; clip_return < 0 clips y to [clip_return, 0]."""
+    x_next, action, q, logp, reward = stub_td_problem()
+    alpha, gamma = torch.tensor(0.3), 0.9
+    raw = reward + gamma * (q.min(0).values - alpha * logp)
+    assert float(raw.min()) < -2.0 and float(raw.max()) > 4.0  # both bounds are hit below
+    for clip, lo, hi in ((4.0, 0.0, 4.0), (-2.0, -2.0, 0.0)):
+        y = td_target(StubActor(action, logp), StubTwinQ(q), x_next, reward, alpha, gamma, clip_return=clip)
+        torch.testing.assert_close(y, raw.clamp(lo, hi))
+        assert float(y.min()) == lo and float(y.max()) == hi

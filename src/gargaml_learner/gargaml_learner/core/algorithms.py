@@ -48,7 +48,8 @@ class OffPolicyAlgorithm:
     def make_buffer(self) -> EpisodeReplayBuffer:
         c = self.cfg
         return EpisodeReplayBuffer(c.buffer_size, c.max_episode_steps, self.obs_dim, self.goal_dim,
-                                   self.action_dim, self.reward_fn, c.k_her, c.her, self.rng)
+                                   self.action_dim, self.reward_fn, c.k_her, c.her, self.rng,
+                                   gamma=c.gamma, n_step=c.n_step)
 
     def buffer_for(self, task: str) -> EpisodeReplayBuffer:
         """The buffer that episodes of ``task`` go to (offline fill uses this too)."""
@@ -66,14 +67,22 @@ class OffPolicyAlgorithm:
     # --- acting ---
     def policy(self, actor: torch.nn.Module | None = None, deterministic: bool = False
                ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
-        """(obs [N, obs_dim], goal [N, goal_dim]) -> actions [N, A] with ``actor`` (default: the agent's)."""
+        """(obs [N, obs_dim], goal [N, goal_dim]) -> actions [N, A] with ``actor`` (default: the agent's).
+
+        Stochastic (training) policies replace each env's action by a uniform random one with
+        probability ``cfg.random_eps`` (HER baselines' exploration; 0 = pure SAC)."""
         actor = self.sac.actor if actor is None else actor
+        random_eps = 0.0 if deterministic else float(self.cfg.random_eps)
 
         @torch.no_grad()
         def act(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
             x = self.normalizer.inputs(torch.as_tensor(obs, dtype=torch.float32),
                                        torch.as_tensor(goal, dtype=torch.float32))
-            return actor.act(x, deterministic).numpy().astype(np.float64)
+            a = actor.act(x, deterministic).numpy().astype(np.float64)
+            if random_eps > 0.0:
+                explore = self.rng.random(a.shape[0]) < random_eps
+                a[explore] = self.rng.uniform(-1.0, 1.0, (int(explore.sum()), a.shape[1]))
+            return a
         return act
 
     def sac_updates(self, buffer: EpisodeReplayBuffer, n: int) -> list[dict[str, torch.Tensor]]:

@@ -15,6 +15,13 @@ A transition (e, t) is (o_t, a_t, o_{t+1}, goal); with probability
 ``[t+1, length_e]`` (an achieved goal later in the same episode) and the reward
 is recomputed as ``reward_fn(ag[e, t+1], goal)``. No terminal flags: Fetch
 episodes end only by the time limit, so TD targets always bootstrap.
+
+n-step returns (``n_step`` > 1): the sampled transition carries the discounted
+reward sum ``sum_{k<n'} gamma^k reward_fn(ag[e, t+k+1], goal)`` over
+``n' = min(n_step, length_e - t)`` steps, ``next_obs = o_{t+n'}`` and
+``discount = gamma^n'`` for the bootstrap. With HER goals this is the usual
+(slightly off-policy-biased) n-step HER; it propagates the sparse reward n
+times faster per update, which is what matters on Push/PickAndPlace/Slide.
 """
 from __future__ import annotations
 
@@ -31,8 +38,9 @@ RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 class TransitionBatch:
     """A sampled minibatch (numpy, float32). Shapes with B = batch size.
 
-    obs [B, obs_dim], action [B, A], reward [B], next_obs [B, obs_dim],
-    goal [B, goal_dim] (possibly relabelled), plus bookkeeping:
+    obs [B, obs_dim], action [B, A], reward [B] (n-step discounted sum), next_obs [B, obs_dim]
+    (o_{t+n'}), goal [B, goal_dim] (possibly relabelled), discount [B] (gamma^n', the
+    bootstrap factor of the TD target), plus bookkeeping:
     episode [B], t [B], goal_t [B] (index of the achieved goal used, -1 if not
     relabelled), relabelled [B] bool.
     """
@@ -46,11 +54,12 @@ class TransitionBatch:
     t: np.ndarray
     goal_t: np.ndarray
     relabelled: np.ndarray
+    discount: np.ndarray
 
     def to_torch(self, device: str | torch.device = "cpu") -> dict[str, torch.Tensor]:
-        """{'obs','action','reward','next_obs','goal'} as float32 tensors."""
+        """{'obs','action','reward','next_obs','goal','discount'} as float32 tensors."""
         return {k: torch.from_numpy(getattr(self, k)).to(device)
-                for k in ("obs", "action", "reward", "next_obs", "goal")}
+                for k in ("obs", "action", "reward", "next_obs", "goal", "discount")}
 
 
 class EpisodeReplayBuffer:
@@ -58,8 +67,11 @@ class EpisodeReplayBuffer:
 
     def __init__(self, capacity: int, max_episode_steps: int, obs_dim: int, goal_dim: int,
                  action_dim: int, reward_fn: RewardFn, k_her: int = 4, her: bool = True,
-                 rng: np.random.Generator | None = None) -> None:
+                 rng: np.random.Generator | None = None, *, gamma: float = 0.98, n_step: int = 1) -> None:
+        if int(n_step) < 1:
+            raise ValueError(f"n_step must be >= 1, got {n_step}")
         self.T = int(max_episode_steps)
+        self.gamma, self.n_step = float(gamma), int(n_step)
         self.n_slots = max(1, int(capacity) // self.T)
         self.obs_dim, self.goal_dim, self.action_dim = obs_dim, goal_dim, action_dim
         self.reward_fn = reward_fn
@@ -163,10 +175,24 @@ class EpisodeReplayBuffer:
             episode = rng.choice(self.size, batch_size, p=lengths / lengths.sum())
         t = (rng.random(batch_size) * self.length[episode]).astype(np.int64)
         goal, goal_t, relabelled = self.her_relabel(episode, t, rng)
-        reward = np.asarray(self.reward_fn(self.ag[episode, t + 1], goal), np.float32)
+        reward, steps = self.n_step_return(episode, t, goal)
         return TransitionBatch(obs=self.obs[episode, t], action=self.actions[episode, t], reward=reward,
-                               next_obs=self.obs[episode, t + 1], goal=goal.astype(np.float32),
-                               episode=episode, t=t, goal_t=goal_t, relabelled=relabelled)
+                               next_obs=self.obs[episode, t + steps], goal=goal.astype(np.float32),
+                               episode=episode, t=t, goal_t=goal_t, relabelled=relabelled,
+                               discount=(self.gamma ** steps).astype(np.float32))
+
+    def n_step_return(self, episode: np.ndarray, t: np.ndarray, goal: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """(sum_{k<n'} gamma^k r_{t+k} [B] float32, n' [B]) with n' = min(n_step, length - t) and
+        r_{t+k} = reward_fn(ag[e, t+k+1], goal)."""
+        steps = np.minimum(self.n_step, self.length[episode] - t)
+        if self.n_step == 1:
+            return np.asarray(self.reward_fn(self.ag[episode, t + 1], goal), np.float32), steps
+        k = np.arange(self.n_step)
+        idx = np.minimum(t[:, None] + 1 + k[None], self.length[episode][:, None])  # [B, n]
+        r = np.asarray(self.reward_fn(self.ag[episode[:, None], idx], goal[:, None]), np.float64)
+        weights = np.where(k[None] < steps[:, None], self.gamma ** k[None], 0.0)
+        return (r * weights).sum(1).astype(np.float32), steps
 
     # --- persistence (tensors + plain data, loadable with torch.load(weights_only=True)) ---
     def state_dict(self) -> dict:

@@ -63,6 +63,8 @@ class Config:
     # --- HER ---
     her: bool = True
     k_her: int = 4                        # 'future' strategy, relabel prob 1 - 1/(1+k)
+    n_step: int = 1                       # n-step returns from the buffer (1: the paper's one-step TD)
+    random_eps: float = 0.0               # training episodes: prob. of a uniform random action (HER baselines 0.3)
     # --- observation/goal normaliser (HER baselines; not in the paper) ---
     normalize: bool = True
     norm_clip: float = 5.0
@@ -70,6 +72,7 @@ class Config:
     clip_obs: float = 200.0
     # --- GARGAML ---
     inner_updates: int = 10               # inner SGD steps of the task-specific copies
+    meta_iterations: int = 1              # inner adaptation + critic meta-step rounds per cycle (paper: 1)
     inner_critic_lr: float = 1e-3         # inner step size of the critic copies (plain SGD, differentiable)
     inner_actor_lr: float = 1e-3          # inner Adam step size of the actor copies
     meta_lr: float = 5e-3                 # Adam step size of the meta-update of the critics' initial params
@@ -103,8 +106,10 @@ class Config:
             raise ConfigError(f"reward_type must be 'binary' or 'negative', got {self.reward_type!r}")
         if self.device != "cpu":
             raise ConfigError(f"device {self.device!r} is not supported: the core runs on the CPU (device: cpu)")
+        if not 0.0 <= self.random_eps <= 1.0:
+            raise ConfigError(f"random_eps must be in [0, 1], got {self.random_eps}")
         for key in ("epochs", "num_envs", "batch_size", "max_episode_steps", "eval_episodes", "inner_updates",
-                    "meta_batch_size"):
+                    "meta_batch_size", "n_step", "meta_iterations"):
             if int(getattr(self, key)) < (0 if key == "eval_episodes" else 1):
                 raise ConfigError(f"{key} must be positive, got {getattr(self, key)}")
         return self

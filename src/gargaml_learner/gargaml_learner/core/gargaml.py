@@ -1,20 +1,22 @@
 """GARGAML (paper Algorithm 1, section 4.4): MAML-style meta-learning of the critics'
 initial parameters on top of SAC + GCP + HER.
 
-Per cycle, for each sampled train task T_i:
-  1. collect episodes with the meta actor pi_phi into the task buffer R_i;
+Per cycle, for the sampled train tasks T_i:
+  1. collect episodes with the meta actor pi_phi into each task buffer R_i;
   2. ``inner_adapt``: task-specific copies theta_i (critics: ``inner_updates`` plain
      SGD steps on the TD loss, a pure differentiable function of theta) and phi_i
      (actor: Adam steps against the adapted critics) on HER batches of R_i;
-  3. collect post-adaptation episodes with pi_phi_i into R_meta_i.
-Then ``meta_update_critic``: one Adam step (meta_lr) on the critics' initial
-parameters theta with the gradient of the post-adaptation TD loss
-``mean_i L(theta_i(theta), R_meta_i)`` (meta batch 128), either differentiated
-through the inner SGD steps (``second_order``) or first-order (the gradient at
-the adapted parameters); clipped to ``meta_grad_clip``. The actor gets no
-meta-step (appendix F): its initial parameters are transferred as the mean of
-the adapted copies phi_i. Targets: Polyak towards theta after the meta-update, with
-the rate of ``inner_updates`` SAC steps, 1 - (1 - tau)^inner_updates.
+  3. collect post-adaptation episodes with pi_phi_i into R_meta_i;
+  4. ``meta_update_critic``: one Adam step (meta_lr) on the critics' initial
+     parameters theta with the gradient of the post-adaptation TD loss
+     ``mean_i L(theta_i(theta), R_meta_i)`` (meta batch 128), either differentiated
+     through the inner SGD steps (``second_order``) or first-order (the gradient at
+     the adapted parameters); clipped to ``meta_grad_clip``. The actor gets no
+     meta-step (appendix F): its initial parameters are transferred as the mean of
+     the adapted copies phi_i. Targets: Polyak towards theta after the meta-update,
+     with the rate of ``inner_updates`` SAC steps, 1 - (1 - tau)^inner_updates.
+Steps 2-4 are a meta-iteration. A cycle runs ``meta_iterations`` of them (the paper:
+one); only the first rolls its adapted actors out (step 3), the others reuse R_meta_i.
 
 TD targets (inner and meta) are computed under no_grad with the target critics
 and the actor (the meta actor phi for inner batches, phi_i for meta batches),
@@ -150,7 +152,7 @@ class Gargaml(OffPolicyAlgorithm):
             x = self.normalizer.inputs(b["obs"], b["goal"])
             x_next = self.normalizer.inputs(b["next_obs"], b["goal"])
             ys.append(td_target(actor, self.sac.critic_target, x_next, b["reward"], self.sac.alpha,
-                                self.sac.gamma, self.sac.clip_return))
+                                b["discount"], self.sac.clip_return))
             xs.append(x)
             acts.append(b["action"])
         return TDData(torch.stack(xs), torch.stack(acts), torch.stack(ys))
@@ -262,9 +264,13 @@ class Gargaml(OffPolicyAlgorithm):
                     eps = trainer.collect(task, c.train_goal_split, meta_episodes, self.policy(actor_i), phase="meta")
                     self.store(self.meta_buffer_for(task), eps)
                     post_successes.append(eps.success)
-            s, m = self.meta_iteration(tasks, post_adaptation_rollouts)
-            stats += s
-            meta_stats.append(m)
+            # The first meta-iteration of a cycle rolls its adapted actors out into R_meta_i
+            # (Algorithm 1); the others reuse R_meta_i, as offline epochs do. One meta-step per
+            # cycle would give the critics ~40x fewer Adam steps than SAC+HER at equal env steps.
+            for m in range(c.meta_iterations):
+                s, ms = self.meta_iteration(tasks, post_adaptation_rollouts if m == 0 else None)
+                stats += s
+                meta_stats.append(ms)
         return {"task": "+".join(c.train_tasks), "train_success": float(np.concatenate(successes).mean()),
                 "post_adapt_success": float(np.concatenate(post_successes).mean()),
                 "alpha": float(self.sac.alpha), **mean_stats(stats), **mean_stats(meta_stats),

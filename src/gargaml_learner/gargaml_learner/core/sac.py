@@ -26,11 +26,12 @@ Params = Mapping[str, Tensor]
 
 @torch.no_grad()
 def td_target(actor: SquashedGaussianActor, critic_target: TwinQ, x_next: Tensor, reward: Tensor,
-              alpha: Tensor, gamma: float, clip_return: float | None = None) -> Tensor:
+              alpha: Tensor, gamma: float | Tensor, clip_return: float | None = None) -> Tensor:
     """Soft TD target y [B] = r + gamma * (min_j Qbar_j(s', a') - alpha log pi(a'|s')), a' ~ pi(.|s').
 
-    No terminal mask (time-limit-only episodes). ``clip_return`` clips y to
-    [0, clip_return] (rewards in {0, 1}: 1/(1-gamma)) or [-clip_return, 0] when negative.
+    ``gamma`` is a float or a per-sample discount [B] (n-step returns: gamma^n'). No terminal
+    mask (time-limit-only episodes). ``clip_return`` clips y to [0, clip_return]
+    (rewards in {0, 1}: 1/(1-gamma)) or [-clip_return, 0] when negative.
     """
     next_action, next_logp = actor.sample(x_next)
     q_next = critic_target(x_next, next_action).min(0).values
@@ -116,7 +117,8 @@ class SAC:
         return -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
 
     def update(self, batch: dict[str, Tensor]) -> dict[str, Tensor]:
-        """One SAC gradient step on batch {'obs','action','reward','next_obs','goal'}.
+        """One SAC gradient step on batch {'obs','action','reward','next_obs','goal'[,'discount']}
+        (tensors [B, ...]; 'discount' [B] defaults to gamma).
 
         Returns detached scalar tensors (no .item() sync in the hot loop).
         """
@@ -126,8 +128,8 @@ class SAC:
         # critic: TD regression towards the soft target of the Polyak-averaged critics
         critic_params = dict(self.critic.named_parameters())
         with torch.autocast("cpu", torch.bfloat16, enabled=self.autocast):
-            y = td_target(self.actor, self.critic_target, x_next, batch["reward"], alpha, self.gamma,
-                          self.clip_return)
+            y = td_target(self.actor, self.critic_target, x_next, batch["reward"], alpha,
+                          batch.get("discount", self.gamma), self.clip_return)
             q_loss = critic_td_loss(self.critic, critic_params, x, batch["action"], y)
         self.critic_opt.zero_grad(set_to_none=True)
         q_loss.backward()
