@@ -134,6 +134,7 @@ class Gargaml(OffPolicyAlgorithm):
             self.buffers[f"meta/{task}"] = self.make_buffer()
         self.meta_critic_opt = torch.optim.Adam(self.sac.critic.parameters(), lr=self.cfg.meta_lr, foreach=True)
         self.alpha_opt = torch.optim.Adam([self.sac.log_alpha], lr=self.cfg.alpha_lr, foreach=True)
+        self.inner_actor_opt_states: dict[str, dict] = {}  # task -> Adam state of its actor copies
 
     def buffer_for(self, task: str) -> EpisodeReplayBuffer:
         return self.buffer_for_key(task)
@@ -158,13 +159,18 @@ class Gargaml(OffPolicyAlgorithm):
         return TDData(torch.stack(xs), torch.stack(acts), torch.stack(ys))
 
     # --- inner loop ---
-    def inner_adapt(self, inner: TDData) -> tuple[list[Params], list[SquashedGaussianActor], list[dict]]:
+    def inner_adapt(self, inner: TDData, tasks: list[str] | None = None
+                    ) -> tuple[list[Params], list[SquashedGaussianActor], list[dict]]:
         """Task-specific copies for each task of ``inner`` [n_tasks, k, B, ...].
 
         Critics: inner_adapt_critic (vmapped over tasks). Actors: copies of phi, Adam
         (inner_actor_lr) for k steps against the adapted critics; the temperature is
         updated alongside (shared, like the actor it is transferred, not meta-learned).
+        The actor copies' Adam moments persist per task (``tasks``) across meta-iterations:
+        with fresh moments every inner step is a sign step of size lr on every weight, a
+        random walk that kept the policy from learning even FetchReach.
         """
+        tasks = tasks or [f"task{i}" for i in range(inner.x.shape[0])]
         critic, c = self.sac.critic, self.cfg
         params = {k: v.detach() for k, v in critic.named_parameters()}
         with torch.no_grad():
@@ -179,6 +185,8 @@ class Gargaml(OffPolicyAlgorithm):
         for i, theta_i in enumerate(adapted):
             actor_i = copy.deepcopy(self.sac.actor)
             opt = torch.optim.Adam(actor_i.parameters(), lr=c.inner_actor_lr, fused=True)
+            if tasks[i] in self.inner_actor_opt_states:
+                opt.load_state_dict(self.inner_actor_opt_states[tasks[i]])
             for j in range(inner.x.shape[1]):
                 loss, logp = actor_loss(actor_i, critic, theta_i, inner.x[i, j], self.sac.alpha)
                 total = loss + self.sac.temperature_loss(logp)
@@ -189,6 +197,7 @@ class Gargaml(OffPolicyAlgorithm):
                 if self.sac.learn_alpha:
                     self.alpha_opt.step()
                 stats.append({"actor_loss": loss.detach(), "entropy": -logp.detach().mean()})
+            self.inner_actor_opt_states[tasks[i]] = opt.state_dict()
             actors.append(actor_i)
         return adapted, actors, stats
 
@@ -235,7 +244,7 @@ class Gargaml(OffPolicyAlgorithm):
         c = self.cfg
         inner = self.stacked_td_data([self.buffer_for(t) for t in tasks], c.inner_updates, c.batch_size,
                                      [self.sac.actor] * len(tasks))
-        adapted, actors, stats = self.inner_adapt(inner)
+        adapted, actors, stats = self.inner_adapt(inner, tasks)
         if post_adaptation_rollouts is not None:
             post_adaptation_rollouts(actors)
         meta_buffers = [self.meta_buffer_for(t) if len(self.meta_buffer_for(t)) else self.buffer_for(t)
@@ -295,9 +304,10 @@ class Gargaml(OffPolicyAlgorithm):
 
     def state_dict(self, include_buffers: bool = True) -> dict:
         return {**super().state_dict(include_buffers), "meta_critic_opt": self.meta_critic_opt.state_dict(),
-                "alpha_opt": self.alpha_opt.state_dict()}
+                "alpha_opt": self.alpha_opt.state_dict(), "inner_actor_opt": dict(self.inner_actor_opt_states)}
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
         self.meta_critic_opt.load_state_dict(state["meta_critic_opt"])
         self.alpha_opt.load_state_dict(state["alpha_opt"])
+        self.inner_actor_opt_states = dict(state.get("inner_actor_opt", {}))
