@@ -281,8 +281,8 @@ def test_post_adaptation_rollouts_act_with_the_adapted_actors(tmp_path):
         state["tasks"] = orig_sample_tasks()
         return state["tasks"]
 
-    def inner_adapt(inner):
-        out = orig_inner_adapt(inner)
+    def inner_adapt(inner, tasks=None):
+        out = orig_inner_adapt(inner, tasks)
         state["actors"] = out[1]
         return out
 
