@@ -48,3 +48,32 @@ def test_saved_config_round_trips(tmp_path):
     c = load_config("paper_gargaml", ["second_order=true", "epochs=7"])
     c.save(tmp_path / "config.yaml")
     assert load_config(str(tmp_path / "config.yaml")) == c
+
+
+def test_budget_preset_resolves_per_algorithm_and_per_task_values():
+    """`--preset budget` holds per-task schedules: the run's task picks them, flags win."""
+    reach = load_config("budget", [], algorithm="sac_her", task="FetchReach")
+    push = load_config("budget", [], algorithm="sac_her", task="FetchPush")
+    assert (reach.epochs, reach.batch_size, reach.n_step) == (10, 256, 1)
+    assert (push.epochs, push.batch_size, push.n_step, push.reward_type) == (100, 512, 3, "negative")
+    assert push.train_goal_split == "train" and push.eval_goal_split == "test"
+    # gargaml on one task: the task's schedule plus gargaml's values; meta-iterations derived
+    g = load_config("budget", [], algorithm="gargaml", train_tasks=["FetchPush"])
+    assert (g.epochs, g.inner_updates, g.meta_lr) == (100, 2, 0.002)
+    assert g.meta_iterations is None and g.meta_iterations_per_cycle == push.gradient_updates // 2
+    multi = load_config("budget", [], algorithm="mtl", train_tasks=["FetchReach", "FetchPush", "FetchPickAndPlace"])
+    assert multi.epochs == 300 and multi.inner_updates == 10  # no gargaml values for mtl
+    # user values override every section; the saved config is flat and loads back the same
+    assert load_config("budget", ["epochs=3"], algorithm="sac_her", task="FetchPush").epochs == 3
+    assert load_config("budget", [], algorithm="sac_her", task="FetchPush", epochs=4).epochs == 4
+    assert load_config("paper_gargaml").meta_iterations_per_cycle == 1
+
+
+def test_malformed_preset_sections_are_clear_errors(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("per_task: [FetchPush]\n")
+    with pytest.raises(ConfigError, match="per_task"):
+        load_config(str(bad))
+    bad.write_text("per_task: {FetchPush: {epochz: 3}}\n")
+    with pytest.raises(ConfigError, match="unknown config key"):
+        load_config(str(bad), [], task="FetchPush")

@@ -57,3 +57,33 @@ def test_multitask_algorithms_run_end_to_end_and_fine_tune(tmp_path, algorithm):
     ft.train()
     with open(tmp_path / "ft" / "metrics.csv") as f:
         assert len(list(csv.DictReader(f))) == 1
+
+
+@pytest.mark.slow
+def test_gargaml_budget_learns_fetch_reach_test_zone(tmp_path):
+    """Experiment 1 protocol (train zones A-C, test zone D) with GARGAML's budget schedule:
+    critic-only meta-updates must learn Reach, not only run (the paper's one meta-step per
+    cycle did not learn it in 20 epochs)."""
+    cfg = load_config("budget", ["progress=false", "seed=1"], algorithm="gargaml", train_tasks=["FetchReach"],
+                      eval_task="FetchReach")
+    assert cfg.meta_iterations_per_cycle > 1 and cfg.train_goal_split == "train" and cfg.eval_goal_split == "test"
+    trainer = Trainer(cfg, run_dir=tmp_path / "gargaml")
+    rows = trainer.train()
+    final = trainer.evaluate(episodes=40)
+    print(f"GARGAML FetchReach: test success per epoch {[r['test_success'] for r in rows]}, final {final:.2f}")
+    assert final >= 0.8
+    assert trainer.algo.meta_buffer_for("FetchReach").size > 0
+
+
+@pytest.mark.slow
+def test_mtl_learns_fetch_reach_while_sharing_its_buffer_with_push(tmp_path):
+    """MTL (one buffer, a task per epoch) on Reach + Push: the Reach part is learnt."""
+    cfg = load_config("fast", ["algorithm=mtl", "train_tasks=[FetchReach, FetchPush]", "eval_task=FetchReach",
+                               "epochs=16", "progress=false", "seed=1"])
+    trainer = Trainer(cfg, run_dir=tmp_path / "mtl")
+    rows = trainer.train()
+    tasks = [r["task"] for r in rows]
+    assert {"FetchReach", "FetchPush"} <= set(tasks)
+    final = trainer.evaluate(episodes=40)
+    print(f"MTL: tasks {tasks}, Reach test success per epoch {[r['test_success'] for r in rows]}, final {final:.2f}")
+    assert final >= 0.8

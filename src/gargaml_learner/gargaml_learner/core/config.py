@@ -72,7 +72,7 @@ class Config:
     clip_obs: float = 200.0
     # --- GARGAML ---
     inner_updates: int = 10               # inner SGD steps of the task-specific copies
-    meta_iterations: int = 1              # inner adaptation + critic meta-step rounds per cycle (paper: 1)
+    meta_iterations: int | None = None    # meta-iterations per cycle (paper: 1; None: gradient_updates // inner_updates)
     inner_critic_lr: float = 1e-3         # inner step size of the critic copies (plain SGD, differentiable)
     inner_actor_lr: float = 1e-3          # inner Adam step size of the actor copies
     meta_lr: float = 5e-3                 # Adam step size of the meta-update of the critics' initial params
@@ -106,13 +106,22 @@ class Config:
             raise ConfigError(f"reward_type must be 'binary' or 'negative', got {self.reward_type!r}")
         if self.device != "cpu":
             raise ConfigError(f"device {self.device!r} is not supported: the core runs on the CPU (device: cpu)")
+        if self.meta_iterations is not None and self.meta_iterations < 1:
+            raise ConfigError(f"meta_iterations must be >= 1 or null, got {self.meta_iterations}")
         if not 0.0 <= self.random_eps <= 1.0:
             raise ConfigError(f"random_eps must be in [0, 1], got {self.random_eps}")
         for key in ("epochs", "num_envs", "batch_size", "max_episode_steps", "eval_episodes", "inner_updates",
-                    "meta_batch_size", "n_step", "meta_iterations"):
+                    "meta_batch_size", "n_step"):
             if int(getattr(self, key)) < (0 if key == "eval_episodes" else 1):
                 raise ConfigError(f"{key} must be positive, got {getattr(self, key)}")
         return self
+
+    @property
+    def meta_iterations_per_cycle(self) -> int:
+        """GARGAML rounds per cycle; by default as many inner actor steps as SAC+HER's updates."""
+        if self.meta_iterations is not None:
+            return int(self.meta_iterations)
+        return max(1, self.gradient_updates // self.inner_updates)
 
     @property
     def episodes_per_cycle(self) -> int:
@@ -218,12 +227,41 @@ def load_config(preset: str | None = "paper_sac_her", overrides: Iterable[str] =
     """Config from a preset (name or YAML path, None = dataclass defaults), then
     ``key=value`` overrides (strings), then keyword overrides."""
     values = load_preset(preset) if preset else {}
-    values.update(parse_overrides(overrides))
+    user = parse_overrides(overrides)
     unknown = sorted(set(kwargs) - set(Config.valid_keys()))
     if unknown:
         raise ConfigError(f"unknown config key(s) {', '.join(unknown)}; valid keys: {', '.join(Config.valid_keys())}")
-    values.update(kwargs)
+    user.update(kwargs)
+    values = resolve_sections(values, user)
+    values.update(user)
     return Config.from_dict(_coerce(values))
+
+
+def resolve_sections(values: dict[str, Any], user: dict[str, Any]) -> dict[str, Any]:
+    """Flatten a preset's ``per_algorithm`` / ``per_task`` sections for the run at hand.
+
+    Order (later wins): the preset's top level, ``per_algorithm[<algorithm>]``,
+    ``per_task[<task>]`` (sac_her's task, or the single train task of mtl/gargaml) or
+    ``per_task["multitask"]`` (mtl/gargaml on several tasks), then the user's values.
+    """
+    values = dict(values)
+    per_algorithm = values.pop("per_algorithm", None) or {}
+    per_task = values.pop("per_task", None) or {}
+    for name, section in (("per_algorithm", per_algorithm), ("per_task", per_task)):
+        if not isinstance(section, dict) or not all(isinstance(v, dict) for v in section.values()):
+            raise ConfigError(f"preset section {name!r} must map names to mappings of config values")
+    merged = {**values, **user}
+    algorithm = merged.get("algorithm", Config.algorithm)
+    values.update(per_algorithm.get(algorithm, {}))
+    merged = {**values, **user}
+    if algorithm == "sac_her":
+        tasks = [merged.get("task", Config.task)]
+    else:
+        tasks = merged.get("train_tasks") or Config().train_tasks
+        tasks = [tasks] if isinstance(tasks, str) else list(tasks)
+    key = str(tasks[0]) if len(tasks) == 1 else "multitask"
+    values.update(per_task.get(key, {}))
+    return values
 
 
 def load_run_config(run_dir: str | os.PathLike) -> Config:

@@ -16,7 +16,9 @@ Per cycle, for the sampled train tasks T_i:
      the adapted copies phi_i. Targets: Polyak towards theta after the meta-update,
      with the rate of ``inner_updates`` SAC steps, 1 - (1 - tau)^inner_updates.
 Steps 2-4 are a meta-iteration. A cycle runs ``meta_iterations`` of them (the paper:
-one); only the first rolls its adapted actors out (step 3), the others reuse R_meta_i.
+one; default ``gradient_updates // inner_updates``, so the actor gets as many steps as
+SAC+HER's per cycle); only the first rolls its adapted actors out (step 3), the others
+reuse R_meta_i.
 
 TD targets (inner and meta) are computed under no_grad with the target critics
 and the actor (the meta actor phi for inner batches, phi_i for meta batches),
@@ -276,7 +278,7 @@ class Gargaml(OffPolicyAlgorithm):
             # The first meta-iteration of a cycle rolls its adapted actors out into R_meta_i
             # (Algorithm 1); the others reuse R_meta_i, as offline epochs do. One meta-step per
             # cycle would give the critics ~40x fewer Adam steps than SAC+HER at equal env steps.
-            for m in range(c.meta_iterations):
+            for m in range(c.meta_iterations_per_cycle):
                 s, ms = self.meta_iteration(tasks, post_adaptation_rollouts if m == 0 else None)
                 stats += s
                 meta_stats.append(ms)

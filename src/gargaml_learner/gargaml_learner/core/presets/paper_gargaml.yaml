@@ -10,6 +10,7 @@ episodes_per_epoch: 50
 max_episode_steps: 50
 num_envs: 1
 inner_updates: 10
+meta_iterations: 1           # Algorithm 1: one inner adaptation + meta-update per cycle
 actor_lr: 0.001
 critic_lr: 0.001
 alpha_lr: 0.001

@@ -1,0 +1,51 @@
+# Learn the Fetch tasks on 2 CPU cores (not a paper setting; see docs/LEARNER.md "budget").
+#   gargaml train --algo sac_her --task FetchPush --preset budget --seed 1
+#   gargaml train --algo gargaml --tasks FetchPush --preset budget --seed 1      (experiment 1)
+#   gargaml train --algo mtl --tasks FetchReach FetchPush FetchPickAndPlace --preset budget
+# Levers over paper_sac_her, each measured in docs/LEARNER.md: -1/0 rewards (an optimistic
+# zero-initialised critic), 3-step returns, 30% uniform random actions while training,
+# tau 0.05, initial temperature 0.1, 4 envs per cycle, bf16 batches of 512.
+# per_algorithm, then per_task (or `multitask` for several train tasks) override the top level;
+# --set and the command-line flags override everything.
+algorithm: sac_her
+task: FetchPush
+train_goal_split: train        # experiment 1 protocol: train on zones A, B, C ...
+eval_goal_split: test          # ... evaluate on zone D
+reward_type: negative
+gamma: 0.98
+tau: 0.05
+init_alpha: 0.1
+n_step: 3
+random_eps: 0.3
+num_envs: 4
+cycles: 10
+episodes_per_epoch: 40         # 4 per cycle = 200 env steps, then gradient_updates updates
+gradient_updates: 50
+batch_size: 512
+precision: bfloat16
+eval_episodes: 20
+buffer_size: 1000000
+epochs: 100
+per_algorithm:
+  gargaml:                     # as many inner actor steps per cycle as SAC+HER's updates
+    inner_updates: 2           # meta_iterations = gradient_updates // inner_updates
+    meta_lr: 0.002
+per_task:
+  FetchReach:                  # the `fast` schedule: learnt in about 5k env steps
+    epochs: 10
+    cycles: 2
+    episodes_per_epoch: 16
+    gradient_updates: 100
+    batch_size: 256
+    precision: float32
+    reward_type: binary
+    n_step: 1
+    random_eps: 0.0
+  FetchPush:
+    epochs: 100                # 200k env steps
+  FetchPickAndPlace:
+    epochs: 200
+  FetchSlide:
+    epochs: 250
+  multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace (<= 3 Push budgets)
+    epochs: 300
