@@ -87,3 +87,33 @@ def test_mtl_learns_fetch_reach_while_sharing_its_buffer_with_push(tmp_path):
     final = trainer.evaluate(episodes=40)
     print(f"MTL: tasks {tasks}, Reach test success per epoch {[r['test_success'] for r in rows]}, final {final:.2f}")
     assert final >= 0.8
+
+
+def random_play_success(task: str, goal_split: str, episodes: int = 40, seed: int = 7) -> float:
+    """Success at the last step of uniform random actions (the floor a learner must beat)."""
+    import numpy as np
+    env = sim.FetchVecEnv(4, task=task, goal_split=goal_split, seed=seed)
+    rng = np.random.default_rng(seed)
+    successes = []
+    for _ in range(episodes // 4):
+        env.reset()
+        for _ in range(env.max_episode_steps):
+            _, _, s = env.step(rng.uniform(-1, 1, (4, 4)))
+        successes.extend(np.asarray(s, bool).tolist())
+    return float(np.mean(successes))
+
+
+@pytest.mark.slow
+def test_sac_her_budget_learns_fetch_push_beyond_random_play(tmp_path):
+    """A few minutes of the budget Push schedule (30 of its 100 epochs, 60k env steps) push the
+    block onto test-zone goals, which random play does not."""
+    cfg = load_config("budget", ["progress=false", "seed=1", "epochs=30"], algorithm="sac_her", task="FetchPush")
+    random_success = random_play_success("FetchPush", cfg.eval_goal_split)
+    trainer = Trainer(cfg, run_dir=tmp_path / "push")
+    rows = trainer.train()
+    final = trainer.evaluate(episodes=40)
+    late_train = sum(r["train_success"] for r in rows[-10:]) / 10
+    print(f"FetchPush budget: random play {random_success:.2f}; train success of the last 10 epochs "
+          f"{late_train:.3f}; test per epoch {[r['test_success'] for r in rows]}; final {final:.2f}")
+    assert random_success <= 0.05
+    assert late_train >= 0.05 and final >= 0.1

@@ -145,3 +145,31 @@ def test_td_target_clip_return_positive_and_negative():
         y = td_target(StubActor(action, logp), StubTwinQ(q), x_next, reward, alpha, gamma, clip_return=clip)
         torch.testing.assert_close(y, raw.clamp(lo, hi))
         assert float(y.min()) == lo and float(y.max()) == hi
+
+
+def test_bfloat16_updates_agree_with_float32():
+    """Mixed bf16 (AMX matmuls) must follow the float32 update: same Q-values within bf16
+    resolution after one step, and the same trend of the critic loss over 100 steps."""
+    f32, b16 = make_sac(precision="float32"), make_sac(precision="bfloat16")
+    b16.actor.load_state_dict(f32.actor.state_dict())
+    b16.critic.load_state_dict(f32.critic.state_dict())
+    b16.critic_target.load_state_dict(f32.critic_target.state_dict())
+    batch = fixed_batch()
+    x = f32.inputs(batch["obs"], batch["goal"])
+    with torch.no_grad():
+        q32 = f32.critic(x, batch["action"])
+        with torch.autocast("cpu", torch.bfloat16):
+            q16 = b16.critic(x, batch["action"])
+    assert q16.dtype == torch.float32  # output layers stay float32
+    torch.testing.assert_close(q16, q32, rtol=0.05, atol=0.02)
+    torch.manual_seed(3)
+    s32 = [f32.update(batch) for _ in range(100)]
+    torch.manual_seed(3)
+    s16 = [b16.update(batch) for _ in range(100)]
+    l32 = torch.stack([s["critic_loss"] for s in s32])
+    l16 = torch.stack([s["critic_loss"] for s in s16])
+    assert float(l16[-10:].mean()) < 0.5 * float(l16[:10].mean())
+    assert abs(float(l16[-10:].mean()) - float(l32[-10:].mean())) <= 0.25 * float(l32[-10:].mean()) + 1e-3
+    with torch.no_grad():
+        q32, q16 = f32.critic(x, batch["action"]), b16.critic(x, batch["action"])
+    assert float((q16 - q32).abs().mean()) <= 0.1 * float(q32.abs().mean()) + 0.02
