@@ -163,3 +163,21 @@ def test_fill_buffer_from_transitions_and_offline_updates(tmp_path):
     assert t.env_steps == 0
     with pytest.raises(ValueError):
         t.fill_buffer_from_transitions([{**eps[0], "actions": eps[0]["actions"][:3]}])
+
+
+def test_eval_tasks_add_one_success_column_per_task(tmp_path):
+    """Multitask runs report each training task's test success per epoch (metrics.csv columns)."""
+    cfg = load_config("paper_mtl", ["epochs=2", "cycles=1", "episodes_per_epoch=2", "num_envs=2",
+                                    "gradient_updates=2", "batch_size=16", "hidden_sizes=[16, 16]",
+                                    "eval_episodes=2", "progress=false", "buffer_size=2000", "max_episode_steps=5",
+                                    "train_tasks=[FetchReach, FetchPush]", "eval_tasks=[FetchReach, FetchPush]"])
+    trainer = Trainer(cfg, run_dir=tmp_path / "run")
+    rows = trainer.train()
+    assert all(0.0 <= r["test_success_FetchReach"] <= 1.0 and 0.0 <= r["test_success_FetchPush"] <= 1.0 for r in rows)
+    with open(tmp_path / "run" / "metrics.csv") as f:
+        reader = csv.DictReader(f)
+        assert reader.fieldnames[-2:] == ["test_success_FetchReach", "test_success_FetchPush"]
+        assert len(list(reader)) == 2
+    resumed = Trainer.resume(tmp_path / "run")  # the rewritten CSV keeps the columns
+    with open(tmp_path / "run" / "metrics.csv") as f:
+        assert csv.DictReader(f).fieldnames == list(resumed.metric_columns)

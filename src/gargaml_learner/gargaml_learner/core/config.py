@@ -36,6 +36,7 @@ class Config:
     train_goal_split: str = "all"         # goal split for training episodes
     eval_task: str | None = None          # None: `task` (sac_her) / first train task (mtl, gargaml)
     eval_goal_split: str = "test"         # paper protocol: evaluate on the test zone D
+    eval_tasks: list | None = None        # also evaluated each epoch (metrics column test_success_<task>)
     reward_type: str = "binary"           # binary (0/1, paper) | negative (-1/0)
     # --- schedule (paper: epochs of 2 cycles; episodes, then gradient updates) ---
     epochs: int = 200

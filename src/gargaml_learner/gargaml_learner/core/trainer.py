@@ -10,7 +10,8 @@ success alike.
 Run directory layout::
 
     run_dir/config.yaml           effective config
-    run_dir/metrics.csv           one row per epoch (METRIC_COLUMNS)
+    run_dir/metrics.csv           one row per epoch (METRIC_COLUMNS, then test_success_<task>
+                                  for each of cfg.eval_tasks)
     run_dir/checkpoints/last.pt   latest checkpoint (resume / fine-tuning init)
 
 Determinism: torch / numpy are seeded from ``cfg.seed`` and the environment is
@@ -172,7 +173,7 @@ class Trainer:
     # ------------------------------------------------------------------ environment
     def _probe_obs_dims(self) -> dict[str, int]:
         dims = {}
-        for task in dict.fromkeys([*self.cfg.tasks, self.cfg.evaluation_task]):
+        for task in dict.fromkeys([*self.cfg.tasks, self.cfg.evaluation_task, *(self.cfg.eval_tasks or ())]):
             self.env.set_task(task)
             dims[task] = int(self.env.observation_size)
         return dims
@@ -247,13 +248,19 @@ class Trainer:
         stats.setdefault("train_success", float("nan"))
         return self._finish_epoch(stats, t0)
 
+    @property
+    def metric_columns(self) -> tuple[str, ...]:
+        """metrics.csv columns: METRIC_COLUMNS, then one test-success column per ``cfg.eval_tasks``."""
+        return METRIC_COLUMNS + tuple(f"test_success_{task}" for task in self.cfg.eval_tasks or ())
+
     def _finish_epoch(self, stats: dict, t0: float) -> dict:
         test_success = self.evaluate()
+        per_task = {f"test_success_{task}": self.evaluate(task=task) for task in self.cfg.eval_tasks or ()}
         self.epoch += 1
         self.wall_time_s += time.perf_counter() - t0
         row = {"epoch": self.epoch, "env_steps": self.env_steps, "episodes": self.episodes,
                "grad_updates": self.algo.grad_updates, "wall_time_s": round(self.wall_time_s, 3),
-               "test_success": test_success, **stats}
+               "test_success": test_success, **per_task, **stats}
         self.history.append(row)
         if self.run_dir is not None:
             self._append_metrics(row)
@@ -298,14 +305,14 @@ class Trainer:
     # ------------------------------------------------------------------ metrics / checkpoints
     def _write_metrics_csv(self) -> None:
         with open(self.run_dir / "metrics.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, METRIC_COLUMNS, extrasaction="ignore")
+            w = csv.DictWriter(f, self.metric_columns, extrasaction="ignore")
             w.writeheader()
             for row in self.history:
                 w.writerow(_fmt(row))
 
     def _append_metrics(self, row: dict) -> None:
         with open(self.run_dir / "metrics.csv", "a", newline="") as f:
-            csv.DictWriter(f, METRIC_COLUMNS, extrasaction="ignore").writerow(_fmt(row))
+            csv.DictWriter(f, self.metric_columns, extrasaction="ignore").writerow(_fmt(row))
 
     def checkpoint_state(self) -> dict:
         return {"config": self.cfg.to_dict(), "algorithm_name": self.cfg.algorithm,

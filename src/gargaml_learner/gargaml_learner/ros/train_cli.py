@@ -111,7 +111,7 @@ def build_config(args: argparse.Namespace):
         cfg = load_config(args.preset, args.overrides, **kwargs)
     except ConfigError as e:
         raise TrainError(str(e)) from None
-    for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task]):
+    for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task, *(cfg.eval_tasks or ())]):
         if task not in TASKS:
             raise TrainError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
     if cfg.init_checkpoint and not Path(cfg.init_checkpoint).is_file():
@@ -517,7 +517,9 @@ class ProgressReporter:
         self._epoch_t0 = time.perf_counter()
         line = (f"epoch {row['epoch']:>3}/{self.cfg.epochs} task {row.get('task', '')} "
                 f"train {_pct(row.get('train_success'))} test {_pct(row.get('test_success'))} "
-                f"env_steps {row['env_steps']} updates {row['grad_updates']} "
+                + "".join(f"{k.removeprefix('test_success_Fetch')} {_pct(v)} " for k, v in row.items()
+                          if k.startswith("test_success_"))
+                + f"env_steps {row['env_steps']} updates {row['grad_updates']} "
                 f"critic_loss {row.get('critic_loss', float('nan')):.4f} alpha {row.get('alpha', float('nan')):.4f} "
                 f"({elapsed:.1f} s)")
         if self.bar is not None:

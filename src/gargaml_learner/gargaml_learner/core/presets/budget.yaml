@@ -49,3 +49,4 @@ per_task:
     epochs: 250
   multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace (<= 3 Push budgets)
     epochs: 300
+    eval_tasks: [FetchReach, FetchPush, FetchPickAndPlace]   # each train task's zone-D success per epoch
