@@ -63,6 +63,9 @@ def test_budget_preset_resolves_per_algorithm_and_per_task_values():
     assert g.meta_iterations is None and g.meta_iterations_per_cycle == push.gradient_updates // 2
     multi = load_config("budget", [], algorithm="mtl", train_tasks=["FetchReach", "FetchPush", "FetchPickAndPlace"])
     assert multi.epochs == 300 and multi.inner_updates == 10  # no gargaml values for mtl
+    gmulti = load_config("budget", [], algorithm="gargaml",
+                         train_tasks=["FetchReach", "FetchPush", "FetchPickAndPlace"])
+    assert gmulti.epochs == 50 and gmulti.inner_updates == 2  # multitask section's own per_algorithm
     # user values override every section; the saved config is flat and loads back the same
     assert load_config("budget", ["epochs=3"], algorithm="sac_her", task="FetchPush").epochs == 3
     assert load_config("budget", [], algorithm="sac_her", task="FetchPush", epochs=4).epochs == 4

@@ -243,7 +243,8 @@ def resolve_sections(values: dict[str, Any], user: dict[str, Any]) -> dict[str, 
 
     Order (later wins): the preset's top level, ``per_algorithm[<algorithm>]``,
     ``per_task[<task>]`` (sac_her's task, or the single train task of mtl/gargaml) or
-    ``per_task["multitask"]`` (mtl/gargaml on several tasks), then the user's values.
+    ``per_task["multitask"]`` (mtl/gargaml on several tasks), then that task section's own
+    ``per_algorithm[<algorithm>]``, then the user's values.
     """
     values = dict(values)
     per_algorithm = values.pop("per_algorithm", None) or {}
@@ -261,7 +262,12 @@ def resolve_sections(values: dict[str, Any], user: dict[str, Any]) -> dict[str, 
         tasks = merged.get("train_tasks") or Config().train_tasks
         tasks = [tasks] if isinstance(tasks, str) else list(tasks)
     key = str(tasks[0]) if len(tasks) == 1 else "multitask"
-    values.update(per_task.get(key, {}))
+    task_values = dict(per_task.get(key, {}))
+    nested = task_values.pop("per_algorithm", None) or {}  # e.g. multitask epochs per algorithm
+    if not isinstance(nested, dict) or not all(isinstance(v, dict) for v in nested.values()):
+        raise ConfigError(f"preset section per_task.{key}.per_algorithm must map names to mappings")
+    values.update(task_values)
+    values.update(nested.get(algorithm, {}))
     return values
 
 

@@ -47,6 +47,9 @@ per_task:
     epochs: 200
   FetchSlide:
     epochs: 250
-  multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace (<= 3 Push budgets)
-    epochs: 300
+  multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace: 3 Push budgets (600k env steps)
+    epochs: 300                # mtl: one task per epoch, 2k env steps an epoch
+    per_algorithm:
+      gargaml:                 # every task each cycle, plus post-adaptation episodes: 12k env steps an epoch
+        epochs: 50
     eval_tasks: [FetchReach, FetchPush, FetchPickAndPlace]   # each train task's zone-D success per epoch
