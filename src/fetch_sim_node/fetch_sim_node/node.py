@@ -31,6 +31,7 @@ from gargaml_msgs.srv import Reset, SetTask
 from .host import MODES, CommandRejected, SimHost
 from .ros_convert import fill_observation, fill_observation_array
 from .sim import GOAL_SPLITS, TASKS
+from .sim.render import NO_GL_HINT, table_camera
 
 NODE_NAME = "sim"
 DEFAULT_NAMESPACE = "/fetch_sim"
@@ -346,11 +347,7 @@ class FetchSimNode(Node):
             if camera:
                 self._camera = camera
             else:
-                cam = mujoco.MjvCamera()
-                cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-                cam.lookat[:] = [1.3, 0.75, 0.5]
-                cam.distance, cam.azimuth, cam.elevation = 1.6, 160.0, -30.0
-                self._camera = cam
+                self._camera = table_camera()
             self._image_size = (height, width)
             self.renderer = mujoco.Renderer(env.model, height, width)
             self._render_model = env.model
@@ -361,7 +358,7 @@ class FetchSimNode(Node):
             self.get_logger().error(
                 "publish_images is on but offscreen rendering is impossible here "
                 f"(MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')}: {exc!r}); images stay OFF. "
-                "Install EGL (libegl1) or OSMesa (libosmesa6) and set MUJOCO_GL=egl or osmesa.")
+                f"To get images: {NO_GL_HINT}.")
             return
         self.image_pub = self.create_publisher(Image, "image", qos_profile_sensor_data)
         self.create_timer(1.0 / max(rate_hz, 0.1), self.on_image_timer)
