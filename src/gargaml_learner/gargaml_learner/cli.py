@@ -19,6 +19,7 @@ SUBCOMMANDS = {
     "goal": "gargaml_learner.ros.goal_cli",
     "run": "gargaml_learner.ros.run_cli",
     "demo": "fetch_sim_node.demo",
+    "experiment": "gargaml_learner.experiment.cli",
 }
 
 

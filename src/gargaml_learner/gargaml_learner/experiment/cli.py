@@ -1,0 +1,366 @@
+"""`gargaml experiment`: the paper's two experiments as resumable, parallel sweeps of `gargaml train`.
+
+    gargaml experiment goals --tasks FetchReach             # experiment 1 (Figure 2): sac_her vs gargaml
+    gargaml experiment tasks                                # experiment 2 (Figure 3): pre-train, fine-tune
+    gargaml experiment plot results/<sweep>                 # tables, statistics, figures from committed data
+    gargaml experiment status experiments/<sweep>
+    gargaml experiment video runs/<run>/checkpoints/last.pt --out run.gif
+    gargaml experiment tensorboard runs/<run> ...           # TensorBoard events from metrics.csv
+
+A sweep lives in experiments/<name>/ (run directories, logs, manifest) and
+copies each finished run's metrics to results/<name>/ (commit them: --commit).
+Rerunning the same command continues a killed or interrupted sweep; finished
+runs are never repeated. See docs/EXPERIMENTS.md.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+from pathlib import Path
+
+from .spec import HELD_OUT_TASK, INITS, TRAIN_TASKS
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("experiment", help="the paper's experiments as sweeps: run, resume, plot, videos",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+    sub = p.add_subparsers(dest="experiment_command", metavar="SUBCOMMAND")
+
+    g = sub.add_parser("goals", help="experiment 1: sac_her and gargaml per task, train zones A-C, test zone D",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    g.add_argument("--tasks", nargs="+", default=list(TRAIN_TASKS), metavar="TASK")
+    g.add_argument("--algos", nargs="+", default=["sac_her", "gargaml"], metavar="ALGO",
+                   help="sac_her, gargaml (mtl on one task is possible too)")
+    _sweep_args(g, "goals")
+    g.set_defaults(func=cmd_goals)
+
+    t = sub.add_parser("tasks", help="experiment 2: pre-train gargaml / mtl, fine-tune sac_her from each init",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    t.add_argument("--train-tasks", nargs="+", default=list(TRAIN_TASKS), metavar="TASK")
+    t.add_argument("--test-task", default=HELD_OUT_TASK, help="the held-out task")
+    t.add_argument("--finetune-tasks", nargs="*", metavar="TASK", default=None,
+                   help="training tasks also fine-tuned on from each init (default: all of --train-tasks; "
+                        "give none to fine-tune on the held-out task only)")
+    t.add_argument("--inits", nargs="+", default=list(INITS), choices=INITS)
+    t.add_argument("--pretrain-epochs", type=int, help="epochs of the gargaml / mtl runs (default: --epochs or preset)")
+    t.add_argument("--finetune-epochs", type=int, help="epochs of the fine-tuning runs")
+    t.add_argument("--pretrain-set", action="append", default=[], metavar="KEY=VALUE")
+    t.add_argument("--finetune-set", action="append", default=[], metavar="KEY=VALUE")
+    _sweep_args(t, "tasks")
+    t.set_defaults(func=cmd_tasks)
+
+    pl = sub.add_parser("plot", help="statistics and figures of a sweep from its results folder (or sweep dir)")
+    pl.add_argument("dir", help="results/<sweep> (or experiments/<sweep>)")
+    pl.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
+    pl.add_argument("--no-plots", action="store_true", help="tables only")
+    pl.set_defaults(func=cmd_plot)
+
+    st = sub.add_parser("status", help="what a sweep has run, is running and has left")
+    st.add_argument("dir", help="experiments/<sweep> (or results/<sweep>)")
+    st.set_defaults(func=cmd_status)
+
+    v = sub.add_parser("video", help="evaluation episodes of a checkpoint (or of each method of a sweep) to GIF/MP4")
+    v.add_argument("source", help="a checkpoint (checkpoints/last.pt), a run directory, or experiments/<sweep>")
+    v.add_argument("--task", help="task (default: the checkpoint's evaluation task)")
+    v.add_argument("--out", help="output .gif/.mp4 (default: next to the checkpoint; a sweep: "
+                                 "results/<sweep>/videos/)")
+    v.add_argument("--episodes", type=int, default=2)
+    v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--goal-split", default="test")
+    v.add_argument("--width", type=int, default=320)
+    v.add_argument("--height", type=int, default=240)
+    v.set_defaults(func=cmd_video)
+
+    tb = sub.add_parser("tensorboard", help="write TensorBoard scalars next to metrics.csv of run directories")
+    tb.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
+    tb.add_argument("--rewrite", action="store_true", help="write every epoch again (hides earlier events)")
+    tb.set_defaults(func=cmd_tensorboard)
+
+
+def _sweep_args(p: argparse.ArgumentParser, experiment: str) -> None:
+    # (no fetch_sim_node.sim import here: it imports mujoco, which fixes MUJOCO_GL for `video`)
+    p.add_argument("--name", help=f"sweep name (default: {experiment}-<preset>)")
+    p.add_argument("--sweep-dir", help="working directory (default: experiments/<name>)")
+    p.add_argument("--results-dir", help="results folder (default: results/<name>)")
+    p.add_argument("--preset", default="budget", help="`gargaml train --preset` of every run")
+    p.add_argument("--seeds", nargs="+", type=int, default=[1, 2, 3, 4, 5])
+    p.add_argument("--epochs", type=int, help="override the preset's epochs for every run")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="`gargaml train --set` passthrough for every run (repeatable)")
+    p.add_argument("--train-split", default="train", help="goal zone of training episodes (train = A-C)")
+    p.add_argument("--eval-split", default="test", help="goal zone of evaluation episodes (test = D)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at once")
+    p.add_argument("--in-process", action="store_true", help="runs step the simulator in-process (no ROS)")
+    p.add_argument("--bags", action="store_true", help="record each run's bag (experiments/<name>/bags/<run>)")
+    p.add_argument("--commit", action="store_true", help="git add + commit each finished run's metrics")
+    p.add_argument("--sim-timeout", type=float, help="`gargaml train --sim-timeout`")
+    p.add_argument("--no-tensorboard", action="store_true", help="no TensorBoard events in the run directories")
+    p.add_argument("--no-report", action="store_true", help="no statistics / figures at the end")
+    p.add_argument("--reps", type=int, default=2000, help="bootstrap resamples of the statistics")
+    p.add_argument("--videos", action="store_true",
+                   help="at the end, render evaluation episodes of each method and task to results/<name>/videos")
+    p.add_argument("--dry-run", action="store_true", help="print the plan (and what is finished) and exit")
+
+
+# ---------------------------------------------------------------------------- commands
+def cmd_goals(args) -> int:
+    from .spec import goals_runs
+    err = _check_tasks(args.tasks) or _check_algos(args.algos) or _check_splits(args.train_split, args.eval_split)
+    if err:
+        return _error(err)
+    runs = goals_runs(args.tasks, args.algos, args.seeds, preset=args.preset, epochs=args.epochs,
+                      sets=args.overrides, train_split=args.train_split, eval_split=args.eval_split)
+    return _run_sweep(args, "goals", runs)
+
+
+def cmd_tasks(args) -> int:
+    from .spec import tasks_runs
+    finetune = list(args.train_tasks) if args.finetune_tasks is None else list(args.finetune_tasks)
+    if finetune in (["none"], ["None"]):
+        finetune = []
+    err = _check_tasks([*args.train_tasks, args.test_task, *finetune]) or \
+        _check_splits(args.train_split, args.eval_split)
+    if err:
+        return _error(err)
+    runs = tasks_runs(args.train_tasks, args.test_task, finetune, args.inits, args.seeds, preset=args.preset,
+                      epochs=args.epochs, pretrain_epochs=args.pretrain_epochs,
+                      finetune_epochs=args.finetune_epochs, sets=args.overrides, pretrain_sets=args.pretrain_set,
+                      finetune_sets=args.finetune_set, train_split=args.train_split, eval_split=args.eval_split)
+    return _run_sweep(args, "tasks", runs)
+
+
+def _check_tasks(tasks) -> str | None:
+    from fetch_sim_node.sim import TASKS
+    bad = [t for t in tasks if t not in TASKS]
+    return f"unknown task(s) {', '.join(bad)}; valid tasks: {', '.join(TASKS)}" if bad else None
+
+
+def _check_splits(*splits) -> str | None:
+    from fetch_sim_node.sim import GOAL_SPLITS
+    bad = [s for s in splits if s not in GOAL_SPLITS]
+    return f"unknown goal split(s) {', '.join(bad)}; valid: {', '.join(GOAL_SPLITS)}" if bad else None
+
+
+def _check_algos(algos) -> str | None:
+    from ..core.config import ALGORITHMS
+    bad = [a for a in algos if a not in ALGORITHMS]
+    return f"unknown algorithm(s) {', '.join(bad)}; valid: {', '.join(ALGORITHMS)}" if bad else None
+
+
+def _error(msg: str) -> int:
+    print(f"error: {msg}", file=sys.stderr)
+    return 2
+
+
+def _run_sweep(args, experiment: str, runs) -> int:
+    from ..core.config import ConfigError
+    from .runner import Runner, RunnerOptions, log, try_lock
+    from .sweep import Sweep, SweepError, utc_now
+
+    if args.jobs < 1:
+        return _error(f"--jobs must be >= 1, got {args.jobs}")
+    if not args.seeds or any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
+        return _error(f"--seeds must be distinct non-negative integers, got {args.seeds}")
+    try:
+        for spec in runs:
+            spec.resolve()
+    except ConfigError as e:
+        return _error(str(e))
+    preset_tag = Path(args.preset).stem
+    name = args.name or f"{experiment}-{preset_tag}"
+    if not name.replace("-", "").replace("_", "").replace(".", "").isalnum():
+        return _error(f"--name {name!r}: use letters, digits, '-', '_' and '.' only")
+    work = Path(args.sweep_dir or Path("experiments") / name)
+    results = Path(args.results_dir or Path("results") / name)
+    options = {"command": shlex.join(["gargaml", *sys.argv[1:]]) if sys.argv[1:2] == ["experiment"] else None,
+               "in_process": bool(args.in_process), "bags": bool(args.bags), "jobs": args.jobs,
+               "updated": utc_now()}
+    sweep = Sweep(name, experiment, work, results, runs, options)
+    work.mkdir(parents=True, exist_ok=True)
+    lock = try_lock(work / "locks" / "sweep.lock")
+    if lock is None:
+        holder = (work / "locks" / "sweep.lock").read_text().strip()
+        return _error(f"sweep {work} is being run by another process (pid {holder}); "
+                      "wait for it or stop it (Ctrl-C), then run this again")
+    try:
+        try:
+            sweep.open()
+        except SweepError as e:
+            return _error(str(e))
+        if args.dry_run:
+            print_plan(sweep)
+            return 0
+        runner = Runner(sweep, RunnerOptions(jobs=args.jobs, in_process=args.in_process, bags=args.bags,
+                                             commit=args.commit, tensorboard=not args.no_tensorboard,
+                                             sim_timeout=args.sim_timeout))
+        rc = runner.run()
+        if rc == 130:
+            return rc
+        if not args.no_report:
+            rc = max(rc, _report(sweep.results_dir, args.reps, commit=args.commit, sweep_name=name))
+        if args.videos:
+            _videos(sweep, sweep.results_dir / "videos", commit=args.commit)
+        log(f"results: {sweep.results_dir}")
+        return rc
+    finally:
+        os.close(lock)
+
+
+def print_plan(sweep) -> None:
+    from .sweep import completed_epochs
+    print(f"sweep {sweep.name} ({sweep.experiment}): work dir {sweep.work_dir}, results {sweep.results_dir}")
+    for name, spec in sweep.runs.items():
+        if sweep.is_finished(name):
+            what = "finished"
+        elif sweep.has_checkpoint(name):
+            what = f"resume at epoch {completed_epochs(sweep.run_dir(name) / 'metrics.csv')}"
+        else:
+            what = "new" + (f" (after {spec.init_from})" if spec.init_from else "")
+        print(f"  {name:<40} {spec.planned_epochs:>4} epochs  {what:<28} gargaml train {' '.join(spec.train_args())}"
+              + (f" --init <{spec.init_from}>" if spec.init_from else ""))
+
+
+def _report(results_dir: Path, reps: int, commit: bool = False, sweep_name: str = "") -> int:
+    from .report import make_report
+    from .runner import log
+    from .sweep import git_commit
+    try:
+        res, out, written = make_report(results_dir, reps=reps)
+    except Exception as e:  # noqa: BLE001 - the runs are safe; say what failed
+        log(f"error: statistics / figures of {results_dir} failed: {e!r}")
+        return 1
+    log(f"report: {len(res.finished)}/{len(res.specs)} runs finished; wrote "
+        + ", ".join(p.name for p in written))
+    for r in out["stats"]:
+        log(f"  {r['figure']:<14} {r['panel']:<18} {r['method']:<8} n={r['n_runs']} final IQM "
+            f"{100 * r['final_iqm']:.1f}% [{100 * r['final_ci_low']:.1f}, {100 * r['final_ci_high']:.1f}]  "
+            f"AUC IQM {100 * r['auc_iqm']:.1f}% [{100 * r['auc_ci_low']:.1f}, {100 * r['auc_ci_high']:.1f}]")
+    if commit:
+        why = git_commit([*written, results_dir / "sweep.yaml"], f"results: {sweep_name} statistics and figures")
+        if why:
+            log(f"warning: could not commit the report: {why}")
+    return 0
+
+
+def _videos(sweep, out_dir: Path, commit: bool = False) -> None:
+    from .runner import log
+    from .sweep import git_commit
+    from .video import VideoOff, sweep_videos
+    try:
+        made = sweep_videos(sweep, out_dir)
+    except VideoOff as e:
+        log(str(e))
+        return
+    for v in made:
+        log(f"video {v['path']}: {v['task']} from {v['run']}, success {v['success']}, {v['frames']} frames, "
+            f"{v['bytes'] // 1024} KiB, rendering {v['render_fps']} fps ({v['backend']})")
+    if commit and made:
+        why = git_commit([Path(v["path"]) for v in made], f"results: {sweep.name} videos")
+        if why:
+            log(f"warning: could not commit the videos: {why}")
+
+
+def _results_dir_of(path: Path) -> Path:
+    from .sweep import DEFINITION, MANIFEST, load_yaml
+    if (path / DEFINITION).is_file():
+        return path
+    manifest = load_yaml(path / MANIFEST)
+    if manifest.get("results_dir"):
+        return Path(manifest["results_dir"])
+    return path
+
+
+def cmd_plot(args) -> int:
+    from .runner import log
+    results = _results_dir_of(Path(args.dir))
+    from .report import make_report
+    try:
+        res, out, written = make_report(results, reps=args.reps, plots=not args.no_plots)
+    except FileNotFoundError as e:
+        return _error(str(e))
+    log(f"{results}: {len(res.finished)}/{len(res.specs)} runs finished; wrote {', '.join(p.name for p in written)}")
+    return 0
+
+
+def cmd_status(args) -> int:
+    from .spec import RunSpec
+    from .sweep import DEFINITION, MANIFEST, Sweep, completed_epochs, load_yaml
+    path = Path(args.dir)
+    manifest = load_yaml(path / MANIFEST)
+    if manifest:
+        work, results = path, Path(manifest.get("results_dir") or path)
+    elif (path / DEFINITION).is_file():
+        manifest, work, results = load_yaml(path / DEFINITION), None, path
+    else:
+        return _error(f"{path}: neither a sweep directory ({MANIFEST}) nor a results folder ({DEFINITION})")
+    specs = [RunSpec.from_dict(d) for d in manifest.get("runs", [])]
+    sweep = Sweep(manifest.get("name", path.name), manifest.get("experiment", "?"), work or path, results, specs, {})
+    sweep.state = manifest.get("state") or {}
+    counts: dict[str, int] = {}
+    print(f"sweep {sweep.name} ({sweep.experiment}): {len(specs)} runs")
+    for spec in specs:
+        st = sweep.state.get(spec.name, {})
+        if sweep.is_finished(spec.name):
+            status = "finished"
+        else:
+            status = st.get("status", "pending")
+        counts[status] = counts.get(status, 0) + 1
+        metrics = (work / "runs" / spec.name if work else results / spec.name) / "metrics.csv"
+        done = max(completed_epochs(metrics), completed_epochs(results / spec.name / "metrics.csv"))
+        walls = [a.get("wall_s") or 0 for a in st.get("attempts", [])]
+        print(f"  {spec.name:<40} {status:<12} {done:>4}/{spec.planned_epochs} epochs  "
+              f"{len(walls)} attempt(s) {sum(walls):.0f} s" + (f"  {st['error']}" if st.get("error") else ""))
+    print("  " + ", ".join(f"{v} {k}" for k, v in counts.items()))
+    return 0
+
+
+def cmd_video(args) -> int:
+    from .runner import log
+    from .video import VideoOff, render_episodes
+    src = Path(args.source)
+    try:
+        if (src / "manifest.yaml").is_file():
+            from .spec import RunSpec
+            from .sweep import Sweep, load_yaml
+            from .video import sweep_videos
+            m = load_yaml(src / "manifest.yaml")
+            sweep = Sweep(m["name"], m["experiment"], src, Path(m["results_dir"]),
+                          [RunSpec.from_dict(d) for d in m["runs"]], {})
+            made = sweep_videos(sweep, Path(args.out) if args.out else sweep.results_dir / "videos",
+                                episodes=args.episodes, seed=args.seed)
+        else:
+            ckpt = src / "checkpoints" / "last.pt" if src.is_dir() else src
+            if not ckpt.is_file():
+                return _error(f"{src}: no checkpoint there")
+            out = Path(args.out) if args.out else ckpt.parent.parent / f"video-{args.task or 'eval'}.gif"
+            made = [render_episodes(ckpt, out, task=args.task, episodes=args.episodes, seed=args.seed,
+                                    goal_split=args.goal_split, width=args.width, height=args.height)]
+    except VideoOff as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 3
+    except Exception as e:  # noqa: BLE001 - e.g. a corrupt checkpoint
+        from ..core import CheckpointError
+        if isinstance(e, (CheckpointError, FileNotFoundError)):
+            return _error(str(e))
+        raise
+    for v in made:
+        log(f"video {v['path']}: {v['task']}, {v['episodes']} episodes, success {v['success']}, "
+            f"{v['frames']} frames, {v['bytes'] // 1024} KiB, rendering {v['render_fps']} fps ({v['backend']})")
+    return 0
+
+
+def cmd_tensorboard(args) -> int:
+    from .runner import log
+    from .tensorboard import write_run
+    rc = 0
+    for d in args.run_dirs:
+        if not (Path(d) / "metrics.csv").is_file():
+            print(f"error: {d}: no metrics.csv", file=sys.stderr)
+            rc = 2
+            continue
+        n = write_run(d, rewrite=args.rewrite)
+        log(f"{d}: {n} epoch(s) written")
+    return rc
