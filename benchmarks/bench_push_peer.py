@@ -7,11 +7,12 @@ Both run in this process, one after the other (1 torch thread each), with the
 same schedule: 200 env steps, then 50 updates of batch 512; gamma 0.98, tau
 0.05, lr 1e-3, [256, 256], HER future k = 4, initial temperature 0.1. SB3 keeps
 its own defaults elsewhere (one env, 1-step returns, no random actions,
-float32). Every ``--eval-every`` env steps both are evaluated with the
-deterministic policy on 20 episodes of the reference goal distribution
-(our goal split "all"); success = goal reached at the last step. Prints both
-success-vs-steps curves, the wall time of each, and the wall time to 90 %
-(or that the budget ran out first), and the ratio.
+float32). Both train on the reference goal distribution (our goal split "all",
+not the zones A-C of experiment 1). Every ``--eval-every`` env steps both are
+evaluated with the deterministic policy on 20 episodes of that distribution;
+success = goal reached at the last step. Prints both success-vs-steps curves,
+the wall time of each, the wall time to 90 % (or that the budget ran out
+first), and the ratio.
 """
 from __future__ import annotations
 
@@ -33,8 +34,9 @@ EVAL_EPISODES, TARGET = 20, 0.9
 
 def run_ours(steps: int, eval_every: int, seed: int) -> list[tuple[int, float, float]]:
     from gargaml_learner.core import Trainer, load_config
-    cfg = load_config("budget", ["progress=false", f"seed={seed}", "eval_episodes=0"], algorithm="sac_her",
-                      task="FetchPush")
+    # the peer trains and is evaluated on gymnasium-robotics' own goal distribution: so do we here
+    cfg = load_config("budget", ["progress=false", f"seed={seed}", "eval_episodes=0", "train_goal_split=all"],
+                      algorithm="sac_her", task="FetchPush")
     per_epoch = cfg.episodes_per_epoch * cfg.max_episode_steps
     cfg.epochs = max(1, steps // per_epoch)
     trainer = Trainer(cfg)
