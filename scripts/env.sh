@@ -7,6 +7,10 @@ source "$_gargaml_root/.venv/bin/activate"
 if [ "${ROS_DISTRO:-}" != "jazzy" ]; then
   export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 fi
+# Offscreen rendering (videos, camera images) through OSMesa where it is installed (scripts/setup.sh).
+if [ -z "${MUJOCO_GL:-}" ] && { ldconfig -p || /sbin/ldconfig -p; } 2>/dev/null | grep -q 'libOSMesa\.so'; then
+  export MUJOCO_GL=osmesa
+fi
 # colcon's setup scripts read unset variables; keep them quiet under `set -u`.
 set +u
 source "$_gargaml_root/install/setup.bash"

@@ -54,6 +54,26 @@ else
   log "dependencies up to date"
 fi
 
+# Offscreen OpenGL for MuJoCo (videos of `gargaml experiment video`, the node's camera images):
+# OSMesa (software, any machine). Installed through apt when this runs as root; otherwise say so.
+have_osmesa() { { ldconfig -p || /sbin/ldconfig -p; } 2>/dev/null | grep -q 'libOSMesa\.so'; }
+if have_osmesa; then
+  log "offscreen rendering: OSMesa found (videos on; scripts/env.sh sets MUJOCO_GL=osmesa)"
+elif [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+  log "installing Debian's libosmesa6 (offscreen rendering for videos and camera images)"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get install -y -q libosmesa6 >/dev/null 2>&1 \
+    || { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q libosmesa6 >/dev/null 2>&1; } || true
+  if have_osmesa; then
+    log "offscreen rendering: OSMesa installed (videos on)"
+  else
+    log "videos OFF: 'apt-get install libosmesa6' failed (no package index or network?); training is unaffected"
+  fi
+else
+  log "videos OFF: no OSMesa (libOSMesa.so) here and not root, so setup cannot install it;" \
+      "'sudo apt-get install libosmesa6' (or an EGL driver with MUJOCO_GL=egl) turns them on; training is unaffected"
+fi
+
 log "colcon build"
 if [ "$mode" = wheels ]; then
   export AMENT_PREFIX_PATH="$venv" CMAKE_PREFIX_PATH="$venv"

@@ -402,9 +402,24 @@ def test_realtime_mode_steps_at_25_hz_with_the_held_command(children, probe_fact
     assert got[-1].achieved_goal[0] > first.achieved_goal[0] + 0.02     # moving in +x
 
 
-def test_publish_images_works_or_fails_cleanly(children, probe_factory):
+@pytest.fixture(scope="module")
+def offscreen_gl():
+    """(a MUJOCO_GL backend that renders here or None, {backend: why it does not})."""
+    from fetch_sim_node.offscreen_gl import probe_offscreen_gl
+    return probe_offscreen_gl()
+
+
+def test_publish_images_works_or_fails_cleanly(children, probe_factory, offscreen_gl):
+    """With an offscreen OpenGL (scripts/setup.sh installs OSMesa as root), real frames of the
+    table; without one the test is skipped and says why (the off branch is the next test)."""
+    import os
+    from fetch_sim_node.offscreen_gl import explain_no_gl
+    backend, reasons = offscreen_gl
+    if backend is None:
+        pytest.skip(f"cannot test images: {explain_no_gl(reasons)}")
     ns = _ns("img")
-    proc = _start(children, ns, task="FetchReach", publish_images=True, image_rate_hz=5.0)
+    children.start(sim_command(ns, task="FetchReach", publish_images=True, image_rate_hz=5.0),
+                   env=dict(os.environ, MUJOCO_GL=backend))
     p = probe_factory(ns)
     from sensor_msgs.msg import Image
     from rclpy.qos import qos_profile_sensor_data
@@ -412,25 +427,42 @@ def test_publish_images_works_or_fails_cleanly(children, probe_factory):
     p.node.create_subscription(Image, f"{ns}/image", images.append, qos_profile_sensor_data)
     p.wait_ready()
     p.spin_until(lambda: bool(p.status), 10, "status")
-    if p.status[-1].images_enabled:
-        p.spin_until(lambda: bool(images), 10, "an image")
-        im = images[-1]
-        assert im.encoding == "rgb8" and (im.width, im.height) == (320, 240)
-        assert len(im.data) == im.width * im.height * 3 and len(set(bytes(im.data[:3000]))) > 1
-        # a task switch loads another model: the renderer follows
-        res = p.call(p.set_task_cli, p.SetTask.Request(task="FetchPush", goal_split="", seed=-1))
-        assert res.success
-        images.clear()
-        p.spin_until(lambda: len(images) >= 2, 10, "images after set_task")
-        p.spin_until(lambda: bool(p.status) and p.status[-1].task == "FetchPush", 10, "status")
-        assert p.status[-1].callback_errors == 0 and p.query().accepted
-    else:
-        # no offscreen OpenGL on this machine: the feature is off, the node works
-        assert p.query().accepted and proc.poll() is None
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=15)
-        assert "images stay OFF" in out, out
-        assert proc.returncode == 0
+    assert p.status[-1].images_enabled, f"MUJOCO_GL={backend} renders in a probe, yet the node's images are off"
+    p.spin_until(lambda: bool(images), 10, "an image")
+    im = images[-1]
+    assert im.encoding == "rgb8" and (im.width, im.height) == (320, 240)
+    assert len(im.data) == im.width * im.height * 3
+    pixels = np.frombuffer(bytes(im.data), np.uint8).reshape(im.height, im.width, 3)
+    # a real frame: many colours, the table (white-grey) and the floor/background both present
+    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50
+    assert (pixels.min(axis=2) > 180).mean() > 0.05 and (pixels.max(axis=2) < 150).mean() > 0.05
+    # a task switch loads another model: the renderer follows
+    res = p.call(p.set_task_cli, p.SetTask.Request(task="FetchPush", goal_split="", seed=-1))
+    assert res.success
+    images.clear()
+    p.spin_until(lambda: len(images) >= 2, 10, "images after set_task")
+    p.spin_until(lambda: bool(p.status) and p.status[-1].task == "FetchPush", 10, "status")
+    assert p.status[-1].callback_errors == 0 and p.query().accepted
+
+
+def test_publish_images_off_cleanly_without_gl(children, probe_factory):
+    """No usable OpenGL (EGL with no vendor library): images stay off with the reason, the node works."""
+    import os
+    from fetch_sim_node.offscreen_gl import probe_backend
+    no_gl = dict(os.environ, MUJOCO_GL="egl", __EGL_VENDOR_LIBRARY_FILENAMES="/nonexistent/egl_vendor.json")
+    if probe_backend("egl", env=no_gl) is None:
+        pytest.skip("EGL renders even without a vendor library here: no failing backend to test")
+    ns = _ns("noimg")
+    proc = children.start(sim_command(ns, task="FetchReach", publish_images=True, image_rate_hz=5.0), env=no_gl)
+    p = probe_factory(ns)
+    p.wait_ready()
+    p.spin_until(lambda: bool(p.status), 10, "status")
+    assert not p.status[-1].images_enabled
+    assert p.query().accepted and proc.poll() is None
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=15)
+    assert "images stay OFF" in out and "libosmesa6" in out, out
+    assert proc.returncode == 0
 
 
 # ---------------------------------------------------------------- RosSimClient

@@ -31,7 +31,8 @@ from gargaml_msgs.srv import Reset, SetTask
 from .host import MODES, CommandRejected, SimHost
 from .ros_convert import fill_observation, fill_observation_array
 from .sim import GOAL_SPLITS, TASKS
-from .sim.render import NO_GL_HINT, table_camera
+from .offscreen_gl import NO_GL_HINT
+from .sim.render import table_camera
 
 NODE_NAME = "sim"
 DEFAULT_NAMESPACE = "/fetch_sim"
