@@ -80,3 +80,22 @@ def test_malformed_preset_sections_are_clear_errors(tmp_path):
     bad.write_text("per_task: {FetchPush: {epochz: 3}}\n")
     with pytest.raises(ConfigError, match="unknown config key"):
         load_config(str(bad), [], task="FetchPush")
+
+
+@pytest.mark.parametrize("override, key", [
+    ("actor_lr=.nan", "actor_lr"), ("tau=nan", "tau"), ("gamma=inf", "gamma"), ("gamma=1.0", "gamma"),
+    ("critic_lr=-1", "critic_lr"), ("buffer_size=0", "buffer_size"), ("torch_threads=0", "torch_threads"),
+    ("hidden_sizes=[-1]", "hidden_sizes"), ("hidden_sizes=[]", "hidden_sizes"), ("k_her=-1", "k_her"),
+    ("seed=-1", "seed"), (f"seed={2 ** 70}", "seed"), ("meta_iterations=0", "meta_iterations"),
+    ("random_eps=1.5", "random_eps"), ("log_std_min=3", "log_std_min"), ("n_step=0", "n_step"),
+    ("eval_tasks=[1, 2]", "eval_tasks"),
+])
+def test_nonsensical_hyper_parameters_are_refused_naming_the_key(override, key):
+    """Bad values are refused when the config is built (before any simulator or file exists)."""
+    with pytest.raises(ConfigError, match=f"^{key} must be"):
+        load_config("fast", [override])
+
+
+def test_every_preset_passes_validation():
+    for name in available_presets():
+        load_config(name)

@@ -106,6 +106,30 @@ def test_unknown_task_or_algo_lists_the_valid_ones(tmp_path, existing, args, nee
     assert file_hashes(*dirs) == before
 
 
+@pytest.mark.parametrize("args,needles", [
+    (["--seed", "-1"], ("--seed: seed must be",)),
+    (["--set", "actor_lr=.nan"], ("actor_lr must be a finite number",)),
+    (["--set", "tau=nan"], ("tau must be",)),
+    (["--set", "gamma=inf"], ("gamma must be",)),
+    (["--set", "buffer_size=0"], ("buffer_size must be",)),
+    (["--set", "critic_lr=-1"], ("critic_lr must be > 0",)),
+    (["--set", "max_episode_steps=1000"], ("max_episode_steps 1000 > the simulator's 50",)),
+    (["--set", "k_her=-1"], ("k_her must be",)),
+    (["--set", "torch_threads=0"], ("torch_threads must be",)),
+    (["--set", "hidden_sizes=[-1]"], ("hidden_sizes must be",)),
+    (["--num-sims", "0"], ("--num-sims must be >= 1",)),
+    (["--sim-timeout", "-1"], ("--sim-timeout must be a positive number",)),
+])
+def test_nonsensical_values_are_refused_before_anything_starts(tmp_path, args, needles):
+    """Refused with rc 2 before a simulator starts or a run/bag file is written (a retry of
+    the corrected command is then not refused as an existing directory)."""
+    res = run_gargaml("train", *args, "--epochs", "1", "--run-dir", "runs/new", "--bag-dir", "bags/new", *TINY,
+                      cwd=tmp_path)
+    assert_clean_error(res, *needles, rc=2)
+    assert "[train] simulators:" not in res.out
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "bags").exists()
+
+
 @pytest.mark.parametrize("target", ["run", "bag"])
 def test_existing_run_or_bag_directory_is_refused(tmp_path, existing, target):
     dirs, before = existing

@@ -10,6 +10,7 @@ file works too. Override values are parsed with YAML typing (``1e-3`` -> float,
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -107,15 +108,55 @@ class Config:
             raise ConfigError(f"reward_type must be 'binary' or 'negative', got {self.reward_type!r}")
         if self.device != "cpu":
             raise ConfigError(f"device {self.device!r} is not supported: the core runs on the CPU (device: cpu)")
-        if self.meta_iterations is not None and self.meta_iterations < 1:
-            raise ConfigError(f"meta_iterations must be >= 1 or null, got {self.meta_iterations}")
-        if not 0.0 <= self.random_eps <= 1.0:
-            raise ConfigError(f"random_eps must be in [0, 1], got {self.random_eps}")
-        for key in ("epochs", "num_envs", "batch_size", "max_episode_steps", "eval_episodes", "inner_updates",
-                    "meta_batch_size", "n_step"):
-            if int(getattr(self, key)) < (0 if key == "eval_episodes" else 1):
-                raise ConfigError(f"{key} must be positive, got {getattr(self, key)}")
+        self._validate_numbers()
         return self
+
+    def _validate_numbers(self) -> None:
+        """Ranges of every numeric value, checked before anything is started or written."""
+        def bad(key: str, rule: str) -> ConfigError:
+            return ConfigError(f"{key} must be {rule}, got {getattr(self, key)!r}")
+
+        floats = ("actor_lr", "critic_lr", "alpha_lr", "gamma", "tau", "init_alpha", "log_std_min",
+                  "log_std_max", "norm_clip", "norm_eps", "clip_obs", "inner_critic_lr", "inner_actor_lr",
+                  "meta_lr", "meta_grad_clip", "random_eps")
+        for key in floats + (("target_entropy",) if self.target_entropy is not None else ()):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise bad(key, "a finite number")
+        for key in ("actor_lr", "critic_lr", "alpha_lr", "init_alpha", "norm_clip", "norm_eps", "clip_obs",
+                    "inner_critic_lr", "inner_actor_lr", "meta_lr", "meta_grad_clip"):
+            if getattr(self, key) <= 0:
+                raise bad(key, "> 0")
+        if not 0.0 < self.gamma < 1.0:
+            raise bad("gamma", "in (0, 1)")
+        if not 0.0 < self.tau <= 1.0:
+            raise bad("tau", "in (0, 1]")
+        if not 0.0 <= self.random_eps <= 1.0:
+            raise bad("random_eps", "in [0, 1]")
+        if self.log_std_min >= self.log_std_max:
+            raise bad("log_std_min", f"< log_std_max ({self.log_std_max})")
+        minimum = {"epochs": 1, "num_envs": 1, "batch_size": 1, "max_episode_steps": 1, "eval_episodes": 0,
+                   "inner_updates": 1, "meta_batch_size": 1, "n_step": 1, "gradient_updates": 0, "k_her": 0,
+                   "torch_threads": 1, "checkpoint_every": 0, "episodes_per_epoch": 1}
+        for key, low in minimum.items():
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise bad(key, f"an integer >= {low}")
+        for key in ("meta_iterations", "meta_tasks", "meta_episodes"):
+            value = getattr(self, key)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+                raise bad(key, "an integer >= 1 or null")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2 ** 32:
+            raise bad("seed", "an integer in [0, 2**32 - 1]")
+        if not isinstance(self.buffer_size, int) or self.buffer_size < self.max_episode_steps:
+            raise bad("buffer_size", f"an integer >= max_episode_steps ({self.max_episode_steps})")
+        if not self.hidden_sizes or not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1
+                                            for h in self.hidden_sizes):
+            raise bad("hidden_sizes", "a non-empty list of positive integers")
+        for key in ("train_tasks", "eval_tasks"):
+            value = getattr(self, key)
+            if value is not None and not all(isinstance(t, str) for t in value):
+                raise bad(key, "a list of task names")
 
     @property
     def meta_iterations_per_cycle(self) -> int:

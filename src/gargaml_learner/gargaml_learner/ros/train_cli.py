@@ -79,6 +79,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 # ---------------------------------------------------------------------------- configuration
+# command-line flag -> config key
+FLAG_KEYS = (("algo", "algorithm"), ("task", "task"), ("tasks", "train_tasks"), ("train_split", "train_goal_split"),
+             ("eval_task", "eval_task"), ("eval_split", "eval_goal_split"), ("epochs", "epochs"), ("seed", "seed"),
+             ("num_envs", "num_envs"), ("init", "init_checkpoint"))
+
+
 def build_config(args: argparse.Namespace):
     """The run's Config from preset + flags + --set overrides (or the saved one with --resume)."""
     from ..core.config import ConfigError, load_config, load_run_config
@@ -99,21 +105,30 @@ def build_config(args: argparse.Namespace):
                 raise TrainError(f"--epochs {args.epochs} < the run's {cfg.epochs}")
             cfg.epochs = args.epochs
         return cfg
+    import math
+    if args.num_sims is not None and args.num_sims < 1:
+        raise TrainError(f"--num-sims must be >= 1, got {args.num_sims}")
+    if args.sim_timeout is not None and not (math.isfinite(args.sim_timeout) and args.sim_timeout > 0):
+        raise TrainError(f"--sim-timeout must be a positive number of seconds, got {args.sim_timeout}")
     kwargs = {}
-    for flag, key in (("algo", "algorithm"), ("task", "task"), ("tasks", "train_tasks"),
-                      ("train_split", "train_goal_split"), ("eval_task", "eval_task"),
-                      ("eval_split", "eval_goal_split"), ("epochs", "epochs"), ("seed", "seed"),
-                      ("num_envs", "num_envs"), ("init", "init_checkpoint")):
+    for flag, key in FLAG_KEYS:
         value = getattr(args, flag)
         if value is not None:
             kwargs[key] = value
     try:
         cfg = load_config(args.preset, args.overrides, **kwargs)
     except ConfigError as e:
-        raise TrainError(str(e)) from None
+        message = str(e)
+        for flag, key in FLAG_KEYS:  # name the flag the user typed, not only the config key
+            if key in kwargs and message.startswith(f"{key} "):
+                message = f"--{flag.replace('_', '-')}: {message}"
+        raise TrainError(message) from None
     for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task, *(cfg.eval_tasks or ())]):
         if task not in TASKS:
             raise TrainError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+    from fetch_sim_node.sim import MAX_EPISODE_STEPS
+    if cfg.max_episode_steps > MAX_EPISODE_STEPS:
+        raise TrainError(f"max_episode_steps {cfg.max_episode_steps} > the simulator's {MAX_EPISODE_STEPS}")
     if cfg.init_checkpoint and not Path(cfg.init_checkpoint).is_file():
         raise TrainError(f"--init {cfg.init_checkpoint}: no such file")
     if cfg.init_checkpoint:
