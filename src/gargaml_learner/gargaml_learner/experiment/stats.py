@@ -15,7 +15,7 @@ Scores are arrays [runs x tasks] (rliable's layout; one task: [runs x 1]).
 - curves: the mean over runs at each epoch with a pointwise 95% stratified-bootstrap
   CI (rliable's sample-efficiency-curve recipe).
 
-Bootstrap draws use `np.random.RandomState(seed)`, so every figure is reproducible.
+Bootstrap draws are seeded (`seed`, default 0), so every interval is reproducible.
 """
 from __future__ import annotations
 
@@ -56,10 +56,17 @@ def area_under_curve(curves: np.ndarray) -> np.ndarray:
 
 
 def _interval(rly, score_dict, func, reps, seed):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")   # arch: random_state is deprecated (still honoured)
-        return rly.get_interval_estimates(score_dict, func, reps=reps, confidence_interval_size=CI_SIZE,
-                                          random_state=np.random.RandomState(seed))
+    # rliable 1.2's StratifiedBootstrap draws its indices from numpy's global RNG (np.random.choice),
+    # whatever random_state says: seed that for reproducible intervals, and put it back afterwards
+    saved = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # arch: random_state is deprecated
+            return rly.get_interval_estimates(score_dict, func, reps=reps, confidence_interval_size=CI_SIZE,
+                                              random_state=np.random.RandomState(seed))
+    finally:
+        np.random.set_state(saved)
 
 
 def iqm(values) -> float:

@@ -1,0 +1,274 @@
+"""`gargaml experiment`: sweeps of real (tiny) `gargaml train` runs on FetchReach.
+
+Each sweep is a child process of the test (the `children` fixture stops it); its
+train processes die with it (parent-death signal), which one test checks by
+SIGKILLing the runner. Runs are in-process (no ROS) except in the ROS test.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import ChildProcesses
+
+TINY = ["--preset", "fast", "--epochs", "1", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=5",
+        "--set", "eval_episodes=2", "--reps", "200"]
+CLI = [sys.executable, "-m", "gargaml_learner.cli", "experiment"]
+
+
+def _experiment(children, *args, timeout=300) -> tuple[int, str]:
+    proc = children.start([*CLI, *args])
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        children.stop_all()
+        out, _ = proc.communicate()
+        pytest.fail(f"gargaml experiment {' '.join(args)} did not finish in {timeout} s:\n{out}")
+    return proc.returncode, out
+
+
+def _rows(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _manifest(work: Path) -> dict:
+    return yaml.safe_load((work / "manifest.yaml").read_text())
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state not in ("Z", "X")
+
+
+@pytest.fixture(scope="module")
+def reach_sweep(tmp_path_factory):
+    """Experiment 1 on FetchReach, 2 seeds x {sac_her, gargaml}, 1 tiny epoch, 2 jobs, in-process."""
+    base = tmp_path_factory.mktemp("goals")
+    work, results = base / "work", base / "results"
+    args = ["goals", "--tasks", "FetchReach", "--seeds", "1", "2", *TINY, "--jobs", "2", "--in-process",
+            "--sweep-dir", str(work), "--results-dir", str(results), "--name", "reach-tiny"]
+    group = ChildProcesses()
+    try:
+        t0 = time.monotonic()
+        rc, out = _experiment(group, *args)
+        wall = time.monotonic() - t0
+    finally:
+        group.stop_all()
+    return {"args": args, "work": work, "results": results, "rc": rc, "out": out, "wall": wall}
+
+
+# ---------------------------------------------------------------------------- experiment 1
+def test_goals_sweep_produces_runs_table_plots_and_summary(reach_sweep):
+    assert reach_sweep["rc"] == 0, reach_sweep["out"]
+    results, work = reach_sweep["results"], reach_sweep["work"]
+    names = [f"{a}-Reach-s{s}" for s in (1, 2) for a in ("sac_her", "gargaml")]
+    for name in names:
+        rows = _rows(results / name / "metrics.csv")
+        assert [r["epoch"] for r in rows] == ["1"], name
+        cfg = yaml.safe_load((results / name / "config.yaml").read_text())
+        assert cfg["algorithm"] == name.split("-")[0] and cfg["seed"] == int(name[-1])
+        assert (cfg["train_goal_split"], cfg["eval_goal_split"]) == ("train", "test")     # zones A-C / D
+        info = json.loads((results / name / "run.json").read_text())
+        assert info["epochs"] == 1 and info["process_wall_time_s"] > 0 and info["machine"]["cores"]
+        # small files only: no checkpoint or bag in the results folder
+        assert sorted(p.name for p in (results / name).iterdir()) == ["config.yaml", "metrics.csv", "run.json"]
+        # TensorBoard events next to the run's metrics.csv
+        assert list((work / "runs" / name).glob("events.out.tfevents.*")), name
+    assert cfg["algorithm"] == "gargaml" and cfg["train_tasks"] == ["FetchReach"]
+    stats = {(r["figure"], r["panel"], r["method"]): r for r in _rows(results / "stats.csv")}
+    assert set(stats) == {("fig2", "FetchReach", "sac_her"), ("fig2", "FetchReach", "gargaml")}
+    for r in stats.values():
+        assert r["n_runs"] == "2" and 0 <= float(r["final_ci_low"]) <= float(r["final_iqm"]) <= float(r["final_ci_high"]) <= 1
+    imp = _rows(results / "improvement.csv")
+    assert {(r["x"], r["y"], r["metric"]) for r in imp} == {("gargaml", "sac_her", "final"), ("gargaml", "sac_her", "auc")}
+    assert len(_rows(results / "curves.csv")) == 2           # 2 methods x 1 epoch
+    assert (results / "fig2.png").stat().st_size > 10_000 and (results / "fig2_iqm.png").is_file()
+    summary = (results / "summary.md").read_text()
+    assert "4 of 4 runs finished" in summary and "| FetchReach | SAC+HER | 2 |" in summary
+    assert "gargaml experiment goals" in summary                     # the exact command
+    # each concurrently running run had its own ROS domain, none the test session's own
+    m = _manifest(work)
+    domains = [a["domain"] for n in names for a in m["state"][n]["attempts"]]
+    assert domains[0] != domains[1] and domains[2] != domains[3]
+    assert int(os.environ["ROS_DOMAIN_ID"]) not in domains
+
+
+def test_rerun_skips_finished_runs_also_from_committed_results_only(reach_sweep, children):
+    assert reach_sweep["rc"] == 0, reach_sweep["out"]
+    work, results = reach_sweep["work"], reach_sweep["results"]
+    metrics = results / "sac_her-Reach-s1" / "metrics.csv"
+    before = metrics.stat().st_mtime_ns
+    rc, out = _experiment(children, *reach_sweep["args"], "--no-report")
+    assert rc == 0, out
+    assert "4 finished, 0 to run" in out and out.count("skip ") == 4 and "start " not in out
+    assert all(len(s["attempts"]) == 1 for s in _manifest(work)["state"].values())
+    assert metrics.stat().st_mtime_ns == before
+    # another session: only the committed results folder is there (no working directory)
+    moved = work.with_name("work-gone")
+    work.rename(moved)
+    try:
+        rc, out = _experiment(children, *reach_sweep["args"], "--no-report")
+        assert rc == 0 and "4 finished, 0 to run" in out and "start " not in out, out
+    finally:
+        shutil.rmtree(work)
+        moved.rename(work)
+    # the same sweep name with other settings is refused, nothing started
+    other = [a if a != "gradient_updates=5" else "gradient_updates=6" for a in reach_sweep["args"]]
+    rc, out = _experiment(children, *other)
+    assert rc == 2 and "defined with other settings" in out and "start " not in out, out
+
+
+def test_killed_sweep_continues_without_repeating_finished_runs(tmp_path, children):
+    work, results = tmp_path / "work", tmp_path / "results"
+    args = ["goals", "--tasks", "FetchReach", "--algos", "sac_her", "--seeds", "1", "2", "--preset", "fast",
+            "--epochs", "3", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=100",
+            "--set", "eval_episodes=2", "--jobs", "1", "--in-process", "--no-report",
+            "--sweep-dir", str(work), "--results-dir", str(results)]
+    runner = children.start([*CLI, *args])
+    ckpt = work / "runs" / "sac_her-Reach-s2" / "checkpoints" / "last.pt"
+    deadline = time.monotonic() + 180
+    while not ckpt.is_file():          # run 1 finished, run 2 has finished its first epoch
+        assert runner.poll() is None and time.monotonic() < deadline, runner.communicate()[0]
+        time.sleep(0.05)
+    os.killpg(runner.pid, signal.SIGKILL)
+    runner.wait()
+    out1 = runner.stdout.read()
+    assert "done sac_her-Reach-s1" in out1 and "done sac_her-Reach-s2" not in out1, out1
+    # the orphaned train process stops by itself (parent-death signal), at a safe point
+    attempt = _manifest(work)["state"]["sac_her-Reach-s2"]["attempts"][-1]
+    t0 = time.monotonic()
+    while _alive(attempt["pid"]):
+        assert time.monotonic() - t0 < 30, "the killed runner's train process is still running"
+        time.sleep(0.1)
+    done_epochs = len(_rows(work / "runs" / "sac_her-Reach-s2" / "metrics.csv"))
+    assert 1 <= done_epochs < 3
+    s1 = results / "sac_her-Reach-s1" / "metrics.csv"
+    s1_before = (s1.read_bytes(), s1.stat().st_mtime_ns)
+
+    rc, out = _experiment(children, *args)
+    assert rc == 0, out
+    assert "skip sac_her-Reach-s1 (finished)" in out and "start sac_her-Reach-s1" not in out
+    assert "start sac_her-Reach-s2 (resume at epoch" in out and "done sac_her-Reach-s2" in out
+    assert (s1.read_bytes(), s1.stat().st_mtime_ns) == s1_before
+    state = _manifest(work)["state"]
+    assert len(state["sac_her-Reach-s1"]["attempts"]) == 1
+    tries = state["sac_her-Reach-s2"]["attempts"]
+    assert [t["mode"] for t in tries] == ["new", "resume"] and tries[1]["from_epoch"] >= 1
+    assert "--resume" in tries[1]["command"]
+    rows = _rows(results / "sac_her-Reach-s2" / "metrics.csv")
+    assert [r["epoch"] for r in rows] == ["1", "2", "3"]                  # none lost, none repeated
+    assert [int(r["env_steps"]) for r in rows] == [400, 800, 1200]
+    log = (work / "logs" / "sac_her-Reach-s2.log").read_text()
+    assert "[train] interrupted at epoch" in log and "[train] resuming" in log
+
+
+# ---------------------------------------------------------------------------- experiment 2
+def _git(repo: Path, *args) -> str:
+    return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True, check=True).stdout
+
+
+def test_tasks_sweep_fine_tunes_from_each_init_and_commits(tmp_path, children):
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    _git(repo, "init", "-q")
+    _git(repo, "config", "user.email", "t@example.com")
+    _git(repo, "config", "user.name", "test")
+    (repo / "other.txt").write_text("someone else's uncommitted work\n")
+    work, results = tmp_path / "work", repo / "results" / "tasks-tiny"
+    base = ["tasks", "--train-tasks", "FetchReach", "FetchPush", "--inits", "gargaml", "scratch", "--seeds", "1",
+            *TINY, "--jobs", "2", "--in-process", "--commit", "--sweep-dir", str(work), "--results-dir", str(results),
+            "--name", "tasks-tiny"]
+    rc, out = _experiment(children, *base, "--finetune-tasks")
+    assert rc == 0, out
+    state = _manifest(work)["state"]
+    pre_end = state["pretrain-gargaml-s1"]["attempts"][0]["end"]
+    assert state["finetune-Slide-from-gargaml-s1"]["attempts"][0]["start"] >= pre_end   # waited for its init
+    cfg = yaml.safe_load((results / "finetune-Slide-from-gargaml-s1" / "config.yaml").read_text())
+    assert cfg["task"] == "FetchSlide" and cfg["algorithm"] == "sac_her"
+    assert cfg["init_checkpoint"] == str((work / "runs" / "pretrain-gargaml-s1" / "checkpoints" / "last.pt").resolve())
+    assert yaml.safe_load((results / "finetune-Slide-scratch-s1" / "config.yaml").read_text())["init_checkpoint"] is None
+    pre = yaml.safe_load((results / "pretrain-gargaml-s1" / "config.yaml").read_text())
+    assert pre["algorithm"] == "gargaml" and pre["train_tasks"] == ["FetchReach", "FetchPush"]
+    stats = {(r["figure"], r["panel"], r["method"]) for r in _rows(results / "stats.csv")}
+    assert {("fig3", "FetchSlide", "gargaml"), ("fig3", "FetchSlide", "scratch"),
+            ("fig3_pretrain", "FetchReach", "gargaml")} <= stats
+    assert any(r["panel"] == "FetchSlide" and (r["x"], r["y"]) == ("gargaml", "scratch")
+               for r in _rows(results / "improvement.csv"))
+    assert (results / "fig3.png").is_file() and (results / "fig3_pretrain.png").is_file()
+    # --commit: one commit per finished run (its small files) and one for the statistics; nothing else
+    log = _git(repo, "log", "--format=%s")
+    for name in ("pretrain-gargaml-s1", "finetune-Slide-from-gargaml-s1", "finetune-Slide-scratch-s1"):
+        assert f"results: tasks-tiny/{name} (1 epochs)" in log
+    assert "statistics and figures" in log
+    tracked = _git(repo, "ls-files").split()
+    assert "other.txt" not in tracked and all(t.startswith("results/tasks-tiny/") for t in tracked)
+    assert "results/tasks-tiny/finetune-Slide-scratch-s1/metrics.csv" in tracked
+    assert not any(t.endswith(".pt") for t in tracked)
+
+    # another session (only the committed results) asks for fine-tuning on Reach too: the
+    # GARGAML init is finished but its checkpoint is gone, so it is run again first
+    shutil.rmtree(work)
+    rc, out = _experiment(children, *base, "--finetune-tasks", "FetchReach", "--no-report")
+    assert rc == 0, out
+    assert "skip finetune-Slide-scratch-s1 (finished)" in out and "start finetune-Slide" not in out
+    assert "pretrain-gargaml-s1 is finished but its checkpoint is not here" in out
+    assert "done pretrain-gargaml-s1" in out and "done finetune-Reach-from-gargaml-s1" in out
+    assert "done finetune-Reach-scratch-s1" in out
+
+
+# ---------------------------------------------------------------------------- over ROS
+@pytest.mark.ros
+def test_goals_sweep_over_ros_isolates_each_run(tmp_path, children):
+    pytest.importorskip("rclpy")
+    work, results = tmp_path / "work", tmp_path / "results"
+    rc, out = _experiment(children, "goals", "--tasks", "FetchReach", "--seeds", "3", *TINY, "--jobs", "2",
+                          "--sweep-dir", str(work), "--results-dir", str(results), "--name", "ros-tiny",
+                          "--no-report")
+    assert rc == 0, out
+    logs = {n: (work / "logs" / f"{n}.log").read_text() for n in ("sac_her-Reach-s3", "gargaml-Reach-s3")}
+    namespaces = {n: f"/exp_ros_tiny_{n.replace('-', '_')}" for n in logs}
+    for name, text in logs.items():
+        assert f"[train] simulators: {namespaces[name]} (started as child processes)" in text, text
+        assert "[train] done: 1 epochs" in text
+    domains = [_manifest(work)["state"][n]["attempts"][0]["domain"] for n in logs]
+    assert domains[0] != domains[1]
+    assert "ROS_DOMAIN_ID=" in logs["sac_her-Reach-s3"]
+    for ns in namespaces.values():       # every simulator stopped with its run
+        r = subprocess.run(["pgrep", "-f", f"__ns:={ns}"], capture_output=True, text=True)
+        assert r.stdout.strip() == "", f"simulator {ns} still running"
+
+
+# ---------------------------------------------------------------------------- videos
+def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path):
+    from fetch_sim_node.offscreen_gl import explain_no_gl, probe_offscreen_gl
+    backend, reasons = probe_offscreen_gl()
+    ckpt = reach_sweep["work"] / "runs" / "sac_her-Reach-s1" / "checkpoints" / "last.pt"
+    out = tmp_path / "reach.gif"
+    proc = children.start([*CLI, "video", str(ckpt), "--out", str(out), "--episodes", "1", "--width", "160",
+                           "--height", "120"])
+    text, _ = proc.communicate(timeout=180)
+    if backend is None:
+        assert proc.returncode == 3 and "videos are off" in text and "libosmesa6" in text, text
+        pytest.skip(f"no video rendered: {explain_no_gl(reasons)}")
+    assert proc.returncode == 0, text
+    import imageio.v3 as iio
+    import numpy as np
+    frames = iio.imread(out, index=None)
+    assert frames.ndim == 4 and frames.shape[1:3] == (120, 160) and len(frames) > 10
+    assert len(np.unique(frames[0].reshape(-1, frames.shape[-1]), axis=0)) > 20     # a real picture
+    assert not np.array_equal(frames[0], frames[len(frames) // 2])                   # the arm moves
+    assert "FetchReach, 1 episodes" in text
