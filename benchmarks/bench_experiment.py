@@ -1,0 +1,94 @@
+"""Sweep throughput of `gargaml experiment` with 2 jobs against 1.
+
+    python benchmarks/bench_experiment.py                       # 4 Reach runs (sac_her, seeds 1-4), fast, 2 epochs
+    python benchmarks/bench_experiment.py --epochs 1 --repeats 1 --in-process
+
+Runs the same tiny sweep (experiment 1 on FetchReach, `--algos sac_her`, 4 seeds,
+over ROS unless --in-process, no bags, no report) from scratch in a fresh
+directory with --jobs 1 and --jobs 2, alternating (1, 2, 2, 1, ...), and reports
+per jobs value the median sweep wall time, runs per hour, the CPU seconds of the
+sweep and everything it started (getrusage of the waited-for descendants: the
+runner, its train processes, their simulators), and the speed-up of 2 jobs over 1.
+The load average before and after each sweep is printed, since other work on the
+machine shares the cores.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def sweep(jobs: int, args, base: Path, k: int) -> dict:
+    d = base / f"j{jobs}-{k}"
+    cmd = [sys.executable, "-m", "gargaml_learner.cli", "experiment", "goals", "--tasks", "FetchReach",
+           "--algos", "sac_her", "--seeds", *map(str, range(1, args.runs + 1)), "--preset", args.preset,
+           "--epochs", str(args.epochs), "--jobs", str(jobs), "--no-report", "--no-tensorboard",
+           "--sweep-dir", str(d / "work"), "--results-dir", str(d / "results"), "--name", f"bench-j{jobs}"]
+    for item in args.set:
+        cmd += ["--set", item]
+    if args.in_process:
+        cmd.append("--in-process")
+    load0 = os.getloadavg()[0]
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if res.returncode != 0:
+        sys.exit(f"sweep failed ({res.returncode}):\n{res.stdout}\n{res.stderr}")
+    runs = [json.loads(p.read_text()) for p in sorted((d / "results").glob("*/run.json"))]
+    out = {"jobs": jobs, "wall_s": wall, "cpu_s": (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
+           "runs": len(runs), "run_process_s": statistics.mean(r["process_wall_time_s"] for r in runs),
+           "run_train_s": statistics.mean(r["train_wall_time_s"] for r in runs),
+           "load_before": load0, "load_after": os.getloadavg()[0]}
+    shutil.rmtree(d, ignore_errors=True)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=4)
+    ap.add_argument("--preset", default="fast")
+    ap.add_argument("--epochs", type=int, default=2)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--repeats", type=int, default=2, help="sweeps per jobs value")
+    ap.add_argument("--in-process", action="store_true")
+    args = ap.parse_args()
+    base = Path(tempfile.mkdtemp(prefix="bench_experiment_"))
+    results: dict[int, list] = {1: [], 2: []}
+    order = []
+    for k in range(args.repeats):
+        order += [1, 2] if k % 2 == 0 else [2, 1]
+    print(f"{args.runs} runs of `gargaml train --preset {args.preset} --epochs {args.epochs}` on FetchReach, "
+          f"{'in-process' if args.in_process else 'over ROS'}, {os.cpu_count()} cores; order {order}", flush=True)
+    for k, jobs in enumerate(order):
+        r = sweep(jobs, args, base, k)
+        results[jobs].append(r)
+        print(f"  jobs {jobs}: {r['wall_s']:.1f} s wall, {r['cpu_s']:.1f} CPU s, per run {r['run_process_s']:.1f} s "
+              f"process ({r['run_train_s']:.1f} s training), load {r['load_before']:.2f} -> {r['load_after']:.2f}",
+              flush=True)
+    shutil.rmtree(base, ignore_errors=True)
+    print("\n| jobs | sweep wall s (median) | runs/hour | CPU s | per-run process s | per-run training s |")
+    print("|---|---|---|---|---|---|")
+    med = {}
+    for jobs in (1, 2):
+        rs = results[jobs]
+        wall = statistics.median(r["wall_s"] for r in rs)
+        med[jobs] = wall
+        print(f"| {jobs} | {wall:.1f} | {3600 * args.runs / wall:.0f} | "
+              f"{statistics.median(r['cpu_s'] for r in rs):.1f} | {statistics.median(r['run_process_s'] for r in rs):.1f} | "
+              f"{statistics.median(r['run_train_s'] for r in rs):.1f} |")
+    print(f"\n2 jobs vs 1: {med[1] / med[2]:.2f}x the throughput")
+
+
+if __name__ == "__main__":
+    main()
