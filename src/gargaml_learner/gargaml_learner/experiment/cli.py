@@ -179,7 +179,13 @@ def _run_sweep(args, experiment: str, runs) -> int:
                "in_process": bool(args.in_process), "bags": bool(args.bags), "jobs": args.jobs,
                "updated": utc_now()}
     sweep = Sweep(name, experiment, work, results, runs, options)
-    work.mkdir(parents=True, exist_ok=True)
+    if args.dry_run:              # nothing written
+        try:
+            sweep.open(write=False)
+        except SweepError as e:
+            return _error(str(e))
+        print_plan(sweep)
+        return 0
     lock = try_lock(work / "locks" / "sweep.lock")
     if lock is None:
         holder = (work / "locks" / "sweep.lock").read_text().strip()
@@ -190,9 +196,6 @@ def _run_sweep(args, experiment: str, runs) -> int:
             sweep.open()
         except SweepError as e:
             return _error(str(e))
-        if args.dry_run:
-            print_plan(sweep)
-            return 0
         runner = Runner(sweep, RunnerOptions(jobs=args.jobs, in_process=args.in_process, bags=args.bags,
                                              commit=args.commit, tensorboard=not args.no_tensorboard,
                                              sim_timeout=args.sim_timeout))

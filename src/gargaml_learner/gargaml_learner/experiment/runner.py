@@ -75,13 +75,21 @@ class DomainPool:
         raise RuntimeError(f"every ROS domain id of {DOMAIN_IDS} is in use (locks in {self.directory})")
 
 
-def _die_with_parent() -> None:
-    """preexec_fn: SIGTERM this child when the runner dies (prctl PR_SET_PDEATHSIG)."""
+def _load_prctl():
     try:
         import ctypes
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG = 1
-    except Exception:  # noqa: BLE001 - not Linux: the run lock still prevents double runs
-        pass
+        return ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):   # not Linux: the run locks still prevent double runs
+        return None
+
+
+_PRCTL = _load_prctl()   # looked up here, not in the forked child (no imports between fork and exec)
+
+
+def _die_with_parent() -> None:
+    """preexec_fn: SIGTERM this child when the runner dies (prctl PR_SET_PDEATHSIG = 1)."""
+    if _PRCTL is not None:
+        _PRCTL(1, signal.SIGTERM)
 
 
 # ---------------------------------------------------------------------------- jobs
@@ -203,8 +211,14 @@ class Runner:
                   f"{spec.planned_epochs} epochs) ROS_DOMAIN_ID={domain}: {' '.join(cmd)}\n")
         log_file.write(header.encode())
         log_file.flush()
-        proc = subprocess.Popen(cmd, stdout=log_file, stderr=subprocess.STDOUT, env=env, start_new_session=True,
-                                pass_fds=(run_lock, domain_fd), preexec_fn=_die_with_parent)
+        try:
+            proc = subprocess.Popen(cmd, stdout=log_file, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                    pass_fds=(run_lock, domain_fd), preexec_fn=_die_with_parent)
+        except OSError:
+            log_file.close()
+            for fd in (run_lock, domain_fd):
+                os.close(fd)
+            raise
         attempt = {"start": utc_now(), "mode": mode, "from_epoch": done_before, "domain": domain,
                    "pid": proc.pid, "command": cmd[2:]}
         sweep.record(name, status="running")

@@ -119,12 +119,13 @@ class Sweep:
         return self.results_dir / name
 
     # ------------------------------------------------------------------ definition / manifest
-    def open(self) -> None:
-        """Create the directories; check the definition against an earlier one (same runs, same
-        settings); load the manifest's run states."""
-        for sub in ("runs", "logs", "locks"):
-            (self.work_dir / sub).mkdir(parents=True, exist_ok=True)
-        self.results_dir.mkdir(parents=True, exist_ok=True)
+    def open(self, write: bool = True) -> None:
+        """Check the definition against an earlier one (same runs, same settings); load the
+        manifest's run states; with `write`, create the directories and write both files."""
+        if write:
+            for sub in ("runs", "logs", "locks"):
+                (self.work_dir / sub).mkdir(parents=True, exist_ok=True)
+            self.results_dir.mkdir(parents=True, exist_ok=True)
         for where in (self.results_dir / DEFINITION, self.work_dir / MANIFEST):
             earlier = load_yaml(where)
             if not earlier:
@@ -147,8 +148,9 @@ class Sweep:
                 self.state = {k: v for k, v in (earlier.get("state") or {}).items() if isinstance(v, dict)}
         for name in self.runs:
             self.state.setdefault(name, {"status": "pending", "attempts": []})
-        self.write_definition()
-        self.save()
+        if write:
+            self.write_definition()
+            self.save()
 
     def definition(self) -> dict:
         return {"experiment": self.experiment, "name": self.name, "options": self.options,
