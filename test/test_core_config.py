@@ -54,7 +54,7 @@ def test_budget_preset_resolves_per_algorithm_and_per_task_values():
     """`--preset budget` holds per-task schedules: the run's task picks them, flags win."""
     reach = load_config("budget", [], algorithm="sac_her", task="FetchReach")
     push = load_config("budget", [], algorithm="sac_her", task="FetchPush")
-    assert (reach.epochs, reach.batch_size, reach.n_step) == (10, 256, 1)
+    assert (reach.epochs, reach.batch_size, reach.n_step, reach.reward_type) == (10, 256, 3, "negative")
     assert (push.epochs, push.batch_size, push.n_step, push.reward_type) == (100, 512, 3, "negative")
     assert push.train_goal_split == "train" and push.eval_goal_split == "test"
     # gargaml on one task: the task's schedule plus gargaml's values; meta-iterations derived

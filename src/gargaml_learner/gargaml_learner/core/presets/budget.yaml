@@ -31,16 +31,13 @@ per_algorithm:
     inner_updates: 2           # meta_iterations = gradient_updates // inner_updates
     meta_lr: 0.002
 per_task:
-  FetchReach:                  # the `fast` schedule: learnt in about 5k env steps
-    epochs: 10
+  FetchReach:                  # the `fast` schedule (rewards and returns as the other tasks, so
+    epochs: 10                 # that fine-tuning from a multitask init keeps the critic's scale)
     cycles: 2
     episodes_per_epoch: 16
     gradient_updates: 100
     batch_size: 256
     precision: float32
-    reward_type: binary
-    n_step: 1
-    random_eps: 0.0
   FetchPush:
     epochs: 100                # 200k env steps
   FetchPickAndPlace:
