@@ -51,7 +51,9 @@ def draw_curves(res, out: dict, figure: str, path: Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")
     axes[0][0].set_ylabel("test-zone success rate (%)")
-    fig.suptitle(f"{FIGURES.get(figure, figure)}\nmean and 95% bootstrap CI over runs", fontsize=9)
+    import textwrap  # one-panel figures are narrow: wrap the title instead of cutting it
+    title = textwrap.fill(FIGURES.get(figure, figure), width=max(40, 48 * len(axes[0])))
+    fig.suptitle(f"{title}\nmean and 95% bootstrap CI over runs", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
