@@ -255,7 +255,9 @@ class Trainer:
 
     def _finish_epoch(self, stats: dict, t0: float) -> dict:
         test_success = self.evaluate()
-        per_task = {f"test_success_{task}": self.evaluate(task=task) for task in self.cfg.eval_tasks or ()}
+        # the deterministic evaluation of the run's own eval task is not run a second time
+        per_task = {f"test_success_{task}": test_success if task == self.cfg.evaluation_task
+                    else self.evaluate(task=task) for task in self.cfg.eval_tasks or ()}
         self.epoch += 1
         self.wall_time_s += time.perf_counter() - t0
         row = {"epoch": self.epoch, "env_steps": self.env_steps, "episodes": self.episodes,
