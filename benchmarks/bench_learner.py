@@ -75,12 +75,14 @@ def fixed_batch() -> dict[str, torch.Tensor]:
 def ours_update_fn(precision: str, with_sampling: bool = False):
     torch.manual_seed(0)
     norm = GoalObsNormalizer(OBS, G)
-    sac = SAC(OBS, G, A, norm, (256, 256), tau=0.05, precision=precision)
+    sac = SAC(obs_dim=OBS, goal_dim=G, action_dim=A, normalizer=norm, hidden_sizes=(256, 256), tau=0.05,
+              precision=precision)
     if not with_sampling:
         batch = fixed_batch()
         return lambda: sac.update(batch)
     from fetch_sim_node.sim import goal_reward
-    buf = EpisodeReplayBuffer(100_000, T, OBS, G, A, goal_reward, 4, True, np.random.default_rng(0))
+    buf = EpisodeReplayBuffer(capacity=100_000, max_episode_steps=T, obs_dim=OBS, goal_dim=G, action_dim=A,
+                              reward_fn=goal_reward, rng=np.random.default_rng(0))
     rng = np.random.default_rng(0)
     buf.add_episodes(rng.normal(size=(200, T + 1, OBS)), rng.normal(0, 0.1, (200, T + 1, G)),
                      rng.normal(0, 0.1, (200, G)), rng.uniform(-1, 1, (200, T, A)))

@@ -10,8 +10,9 @@ from gargaml_learner.core.toy_env import toy_goal_reward
 T, OBS, G, A = 10, 5, 3, 4
 
 
-def make_buffer(capacity_episodes=8, k_her=4, her=True, seed=0, reward_fn=toy_goal_reward):
-    return EpisodeReplayBuffer(capacity_episodes * T, T, OBS, G, A, reward_fn, k_her, her, np.random.default_rng(seed))
+def make_buffer(capacity_episodes=8, k_her=4, her=True, seed=0, reward_fn=toy_goal_reward, **kw):
+    return EpisodeReplayBuffer(capacity=capacity_episodes * T, max_episode_steps=T, obs_dim=OBS, goal_dim=G, action_dim=A,
+                               reward_fn=reward_fn, k_her=k_her, her=her, rng=np.random.default_rng(seed), **kw)
 
 
 def episodes(n, start=0, T_=T):
@@ -174,8 +175,7 @@ def test_n_step_return_sums_discounted_rewards_and_truncates_at_the_episode_end(
     """n-step batches: reward = sum_k gamma^k r(ag[t+k+1], g) over n' = min(n, L - t) steps,
     next_obs = o_{t+n'} and discount = gamma^n' (what the TD target bootstraps with)."""
     gamma, n = 0.9, 3
-    buf = EpisodeReplayBuffer(8 * T, T, OBS, G, A, toy_goal_reward, 4, True, np.random.default_rng(0),
-                              gamma=gamma, n_step=n)
+    buf = make_buffer(gamma=gamma, n_step=n)
     buf.add_episodes(*episodes(4))
     obs, ag, goal, actions = episodes(1, start=9, T_=6)
     buf.add_episodes(obs, ag, goal, actions)
@@ -195,9 +195,17 @@ def test_n_step_return_sums_discounted_rewards_and_truncates_at_the_episode_end(
     near = b.goal_t == b.t + 1
     assert np.all(b.reward[near] >= 1.0) and np.any(b.reward[near] > 1.0 + gamma - 1e-6)
     # n_step = 1 is the one-step transition with discount gamma
-    one = EpisodeReplayBuffer(8 * T, T, OBS, G, A, toy_goal_reward, 4, True, np.random.default_rng(0), gamma=gamma)
+    one = make_buffer(gamma=gamma)
     one.add_episodes(*episodes(4))
     b1 = one.sample(500)
     assert np.array_equal(b1.next_obs[:, 1], b1.t + 1) and np.allclose(b1.discount, gamma)
     with pytest.raises(ValueError):
-        EpisodeReplayBuffer(8 * T, T, OBS, G, A, toy_goal_reward, n_step=0)
+        make_buffer(n_step=0)
+
+
+def test_constructor_arguments_are_keyword_only():
+    """Capacity, episode length and the three sizes are adjacent ints: no positional calls."""
+    with pytest.raises(TypeError):
+        EpisodeReplayBuffer(8 * T, T, OBS, G, A, toy_goal_reward)
+    buf = make_buffer(capacity_episodes=3)
+    assert (buf.n_slots, buf.T, buf.obs.shape[2], buf.goal.shape[1], buf.actions.shape[2]) == (3, T, OBS, G, A)

@@ -1,6 +1,7 @@
 """SAC updates: critic regression, temperature, Polyak targets, fused twin critics."""
 from __future__ import annotations
 
+import pytest
 import torch
 
 from gargaml_learner.core.networks import TwinQ
@@ -13,7 +14,8 @@ B, OBS, G, A = 128, 6, 3, 4
 
 def make_sac(**kw):
     torch.manual_seed(0)
-    return SAC(OBS, G, A, GoalObsNormalizer(OBS, G), hidden_sizes=(64, 64), **kw)
+    return SAC(obs_dim=OBS, goal_dim=G, action_dim=A, normalizer=GoalObsNormalizer(OBS, G), hidden_sizes=(64, 64),
+               **kw)
 
 
 def fixed_batch(seed=0):
@@ -173,3 +175,14 @@ def test_bfloat16_updates_agree_with_float32():
     with torch.no_grad():
         q32, q16 = f32.critic(x, batch["action"]), b16.critic(x, batch["action"])
     assert float((q16 - q32).abs().mean()) <= 0.1 * float(q32.abs().mean()) + 0.02
+
+
+def test_constructor_arguments_are_keyword_only():
+    """Adjacent floats (learning rates, gamma, tau) must not be passable by position."""
+    with pytest.raises(TypeError):
+        SAC(OBS, G, A, GoalObsNormalizer(OBS, G))
+    with pytest.raises(TypeError):
+        GoalObsNormalizer(OBS, G, 1e-2, 5.0)
+    sac = make_sac(actor_lr=1e-4, critic_lr=2e-4, alpha_lr=3e-4, gamma=0.9, tau=0.01)
+    assert [g["lr"] for g in sac.actor_opt.param_groups] == [1e-4, 3e-4]
+    assert sac.critic_opt.param_groups[0]["lr"] == 2e-4 and (sac.gamma, sac.tau) == (0.9, 0.01)

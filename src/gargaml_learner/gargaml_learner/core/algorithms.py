@@ -32,23 +32,31 @@ class OffPolicyAlgorithm:
         self.obs_dim, self.goal_dim, self.action_dim = obs_dim, goal_dim, action_dim
         self.reward_fn = reward_fn
         self.rng = rng
-        self.normalizer = GoalObsNormalizer(obs_dim, goal_dim, cfg.norm_eps, cfg.norm_clip, cfg.clip_obs,
-                                            cfg.normalize)
-        clip_return = None
-        if cfg.clip_return:
-            clip_return = (1.0 if cfg.reward_type == "binary" else -1.0) / (1.0 - cfg.gamma)
-        self.sac = SAC(obs_dim, goal_dim, action_dim, self.normalizer, tuple(cfg.hidden_sizes), cfg.actor_lr,
-                       cfg.critic_lr, cfg.alpha_lr, cfg.gamma, cfg.tau, cfg.init_alpha, cfg.learn_alpha,
-                       cfg.target_entropy, clip_return, cfg.log_std_min, cfg.log_std_max, cfg.device,
-                       cfg.precision)
+        self.normalizer = GoalObsNormalizer(obs_dim, goal_dim, eps=cfg.norm_eps, clip=cfg.norm_clip,
+                                            clip_obs=cfg.clip_obs, enabled=cfg.normalize)
+        self.sac = self.make_sac()
         self.buffers: dict[str, EpisodeReplayBuffer] = {}
         self.grad_updates = 0
+
+    def make_sac(self, optimisers: bool = True) -> SAC:
+        """The SAC agent of ``cfg`` (``optimisers=False``: the algorithm steps it itself)."""
+        c = self.cfg
+        clip_return = None
+        if c.clip_return:
+            clip_return = (1.0 if c.reward_type == "binary" else -1.0) / (1.0 - c.gamma)
+        return SAC(obs_dim=self.obs_dim, goal_dim=self.goal_dim, action_dim=self.action_dim,
+                   normalizer=self.normalizer, hidden_sizes=tuple(c.hidden_sizes), actor_lr=c.actor_lr,
+                   critic_lr=c.critic_lr, alpha_lr=c.alpha_lr, gamma=c.gamma, tau=c.tau, init_alpha=c.init_alpha,
+                   learn_alpha=c.learn_alpha, target_entropy=c.target_entropy, clip_return=clip_return,
+                   log_std_min=c.log_std_min, log_std_max=c.log_std_max, device=c.device, precision=c.precision,
+                   optimisers=optimisers)
 
     # --- buffers ---
     def make_buffer(self) -> EpisodeReplayBuffer:
         c = self.cfg
-        return EpisodeReplayBuffer(c.buffer_size, c.max_episode_steps, self.obs_dim, self.goal_dim,
-                                   self.action_dim, self.reward_fn, c.k_her, c.her, self.rng,
+        return EpisodeReplayBuffer(capacity=c.buffer_size, max_episode_steps=c.max_episode_steps,
+                                   obs_dim=self.obs_dim, goal_dim=self.goal_dim, action_dim=self.action_dim,
+                                   reward_fn=self.reward_fn, k_her=c.k_her, her=c.her, rng=self.rng,
                                    gamma=c.gamma, n_step=c.n_step)
 
     def buffer_for(self, task: str) -> EpisodeReplayBuffer:

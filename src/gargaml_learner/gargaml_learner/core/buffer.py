@@ -63,11 +63,24 @@ class TransitionBatch:
 
 
 class EpisodeReplayBuffer:
-    """Stores whole episodes; samples HER-relabelled transitions from valid slots only."""
+    """Stores whole episodes; samples HER-relabelled transitions from valid slots only.
 
-    def __init__(self, capacity: int, max_episode_steps: int, obs_dim: int, goal_dim: int,
+    Every argument is keyword-only: five adjacent integers (capacity, episode length and the
+    three sizes) would swap silently in a positional call.
+
+    Args:
+        capacity: transitions; ``capacity // max_episode_steps`` episode slots.
+        max_episode_steps: T, the longest episode stored.
+        obs_dim, goal_dim, action_dim: sizes of o_t, the goals and a_t.
+        reward_fn: goal reward ``(ag [..., goal_dim], goal [..., goal_dim]) -> r [...]`` for relabelled goals.
+        k_her: relabelled : original goals ratio ('future' strategy); ``her=False`` never relabels.
+        rng: the sampling generator (the algorithm's, so runs are reproducible).
+        gamma, n_step: discount and length of the n-step returns.
+    """
+
+    def __init__(self, *, capacity: int, max_episode_steps: int, obs_dim: int, goal_dim: int,
                  action_dim: int, reward_fn: RewardFn, k_her: int = 4, her: bool = True,
-                 rng: np.random.Generator | None = None, *, gamma: float = 0.98, n_step: int = 1) -> None:
+                 rng: np.random.Generator | None = None, gamma: float = 0.98, n_step: int = 1) -> None:
         if int(n_step) < 1:
             raise ValueError(f"n_step must be >= 1, got {n_step}")
         self.T = int(max_episode_steps)

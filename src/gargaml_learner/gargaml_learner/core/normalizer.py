@@ -19,7 +19,7 @@ class RunningNormalizer:
     update(x [..., size]) accumulates statistics; normalize(x [..., size]) -> same shape.
     """
 
-    def __init__(self, size: int, eps: float = 1e-2, clip: float = 5.0, clip_obs: float = 200.0,
+    def __init__(self, size: int, *, eps: float = 1e-2, clip: float = 5.0, clip_obs: float = 200.0,
                  enabled: bool = True) -> None:
         self.size = size
         self.eps = eps
@@ -69,12 +69,16 @@ class RunningNormalizer:
 
 
 class GoalObsNormalizer:
-    """Observation and goal normalisers; builds network inputs ``[norm(obs), norm(goal)]``."""
+    """Observation and goal normalisers; builds network inputs ``[norm(obs), norm(goal)]``.
 
-    def __init__(self, obs_dim: int, goal_dim: int, eps: float = 1e-2, clip: float = 5.0,
+    The three adjacent float settings are keyword-only (a positional call would swap them silently).
+    """
+
+    def __init__(self, obs_dim: int, goal_dim: int, *, eps: float = 1e-2, clip: float = 5.0,
                  clip_obs: float = 200.0, enabled: bool = True) -> None:
-        self.obs = RunningNormalizer(obs_dim, eps, clip, clip_obs, enabled)
-        self.goal = RunningNormalizer(goal_dim, eps, clip, clip_obs, enabled)
+        settings = dict(eps=eps, clip=clip, clip_obs=clip_obs, enabled=enabled)
+        self.obs = RunningNormalizer(obs_dim, **settings)
+        self.goal = RunningNormalizer(goal_dim, **settings)
 
     def update(self, obs: np.ndarray, goals: np.ndarray) -> None:
         """obs [..., obs_dim], goals [..., goal_dim] (achieved and desired goals alike)."""

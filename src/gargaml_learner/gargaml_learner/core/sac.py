@@ -71,15 +71,19 @@ def polyak_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) 
 class SAC:
     """Actor, twin critics + Polyak targets, temperature, and their optimisers.
 
-    The normaliser is shared (owned by the algorithm) and only read here.
+    Every argument is keyword-only: several are adjacent floats (learning rates, gamma,
+    tau) that a positional call would swap silently. The normaliser is shared (owned by
+    the algorithm) and only read here. ``optimisers=False`` builds the networks and the
+    temperature only, for an algorithm that steps them with optimisers of its own
+    (GARGAML); :meth:`update` then raises.
     """
 
-    def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, normalizer: GoalObsNormalizer,
+    def __init__(self, *, obs_dim: int, goal_dim: int, action_dim: int, normalizer: GoalObsNormalizer,
                  hidden_sizes=(256, 256), actor_lr: float = 1e-3, critic_lr: float = 1e-3,
                  alpha_lr: float = 1e-3, gamma: float = 0.98, tau: float = 0.001, init_alpha: float = 1.0,
                  learn_alpha: bool = True, target_entropy: float | None = None,
                  clip_return: float | None = None, log_std_min: float = -5.0, log_std_max: float = 2.0,
-                 device: str = "cpu", precision: str = "float32") -> None:
+                 device: str = "cpu", precision: str = "float32", optimisers: bool = True) -> None:
         in_dim = obs_dim + goal_dim
         self.obs_dim, self.goal_dim, self.action_dim = obs_dim, goal_dim, action_dim
         self.normalizer = normalizer
@@ -96,12 +100,15 @@ class SAC:
         self.critic = TwinQ(in_dim, action_dim, hidden_sizes).to(device)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = torch.tensor(float(init_alpha), device=device).log().requires_grad_(learn_alpha)
-        # actor and temperature share one optimiser (two param groups, their own step sizes)
-        groups = [{"params": list(self.actor.parameters()), "lr": actor_lr}]
-        if learn_alpha:
-            groups.append({"params": [self.log_alpha], "lr": alpha_lr})
-        self.actor_opt = torch.optim.Adam(groups, fused=True)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=critic_lr, fused=True)
+        self.actor_opt: torch.optim.Optimizer | None = None
+        self.critic_opt: torch.optim.Optimizer | None = None
+        if optimisers:
+            # actor and temperature share one optimiser (two param groups, their own step sizes)
+            groups = [{"params": list(self.actor.parameters()), "lr": actor_lr}]
+            if learn_alpha:
+                groups.append({"params": [self.log_alpha], "lr": alpha_lr})
+            self.actor_opt = torch.optim.Adam(groups, fused=True)
+            self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=critic_lr, fused=True)
 
     @property
     def alpha(self) -> Tensor:
@@ -122,6 +129,9 @@ class SAC:
 
         Returns detached scalar tensors (no .item() sync in the hot loop).
         """
+        if self.actor_opt is None or self.critic_opt is None:
+            raise RuntimeError("this SAC was built with optimisers=False: its owner (GARGAML) steps the "
+                               "networks with its own optimisers, not SAC.update")
         x = self.inputs(batch["obs"], batch["goal"])
         x_next = self.inputs(batch["next_obs"], batch["goal"])
         alpha = self.alpha
@@ -150,17 +160,20 @@ class SAC:
 
     # --- persistence ---
     def state_dict(self) -> dict:
-        return {"actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
-                "critic_target": self.critic_target.state_dict(), "log_alpha": self.log_alpha.detach().clone(),
-                "actor_opt": self.actor_opt.state_dict(), "critic_opt": self.critic_opt.state_dict()}
+        state = {"actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+                 "critic_target": self.critic_target.state_dict(), "log_alpha": self.log_alpha.detach().clone()}
+        if self.actor_opt is not None and self.critic_opt is not None:
+            state.update(actor_opt=self.actor_opt.state_dict(), critic_opt=self.critic_opt.state_dict())
+        return state
 
     def load_state_dict(self, state: dict, weights_only: bool = False) -> None:
-        """Load networks (+ optimiser states unless ``weights_only``, used for fine-tuning inits)."""
+        """Load networks (+ optimiser states unless ``weights_only``, used for fine-tuning inits,
+        or this SAC has none)."""
         self.actor.load_state_dict(state["actor"])
         self.critic.load_state_dict(state["critic"])
         self.critic_target.load_state_dict(state["critic_target"])
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])
-        if not weights_only:
+        if not weights_only and self.actor_opt is not None and self.critic_opt is not None:
             self.actor_opt.load_state_dict(state["actor_opt"])
             self.critic_opt.load_state_dict(state["critic_opt"])
