@@ -27,3 +27,45 @@ def test_importing_core_loads_no_ros_module():
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def core_import_graph() -> dict[str, set[str]]:
+    """module -> the core modules it imports (``from .x import`` anywhere in the file, function
+    bodies and TYPE_CHECKING blocks included: a deferred import still ties the modules together)."""
+    import ast
+    graph: dict[str, set[str]] = {}
+    for f in sorted(CORE.glob("*.py")):
+        deps = set()
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                deps |= {node.module} if node.module else {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("gargaml_learner.core."):
+                deps.add(node.module.split(".")[2])
+        graph[f.stem] = deps - {f.stem}
+    return graph
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Every cycle found by a depth-first search, as [a, b, ..., a]."""
+    cycles, done = [], set()
+
+    def visit(node: str, path: list[str]) -> None:
+        if node in path:
+            cycles.append(path[path.index(node):] + [node])
+            return
+        if node in done:
+            return
+        for dep in sorted(graph.get(node, ())):
+            visit(dep, path + [node])
+        done.add(node)
+    for module in sorted(graph):
+        visit(module, [])
+    return cycles
+
+
+def test_core_modules_import_each_other_without_cycles():
+    graph = core_import_graph()
+    assert {"algorithms", "gargaml", "trainer", "registry"} <= set(graph)
+    assert import_cycles(graph) == []
+    # the check itself finds the cycle that used to be there
+    assert import_cycles({"algorithms": {"gargaml"}, "gargaml": {"trainer"}, "trainer": {"algorithms"}})

@@ -240,7 +240,8 @@ class FetchVecEnv:
             e.reset(None if seed is None else seed + i)
         return self._gather()
 
-    def step(self, actions):
+    def step(self, actions) -> tuple[dict, np.ndarray, np.ndarray]:
+        """actions [N, 4] -> (obs dict [N, ...], rewards [N], successes [N] bool)."""
         a = validate_action(actions, batch=self.num_envs)
         for i, e in enumerate(self.envs):
             e.advance(a[i])

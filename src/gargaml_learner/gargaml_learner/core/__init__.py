@@ -9,16 +9,19 @@ Public API (what the ROS layer uses)::
     trainer = Trainer.resume("runs/x", env)          # continue exactly
     trainer.fill_buffer_from_transitions(episodes)   # offline data (e.g. from bags)
 """
-from .algorithms import MTL, OffPolicyAlgorithm, SacHer, make_algorithm
+from .algorithms import MTL, OffPolicyAlgorithm, SacHer
 from .buffer import EpisodeReplayBuffer, TransitionBatch
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .config import (ALGORITHMS, Config, ConfigError, available_presets, load_config, load_run_config,
                      parse_overrides)
+from .env import ObsDict, VecGoalEnv
+from .episodes import CollectedEpisodes, EpisodeCollector, Policy
 from .gargaml import Gargaml, inner_adapt_critic, meta_gradient, meta_objective
 from .networks import SquashedGaussianActor, TwinQ
 from .normalizer import GoalObsNormalizer, RunningNormalizer
+from .registry import ALGORITHM_CLASSES, make_algorithm
 from .sac import SAC, critic_td_loss, td_target
-from .trainer import (CHECKPOINT_NAME, METRIC_COLUMNS, Episodes, Trainer, default_reward_fn, episode_success,
+from .trainer import (CHECKPOINT_NAME, METRIC_COLUMNS, Trainer, default_reward_fn, episode_success,
                       fill_buffer_from_transitions, make_env)
 
 __all__ = [n for n in dir() if not n.startswith("_")]

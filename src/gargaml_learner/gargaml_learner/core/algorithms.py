@@ -2,23 +2,20 @@
 
 All share :class:`OffPolicyAlgorithm` (normaliser, SAC agent, episode buffers
 with HER, sampling). Each implements ``train_epoch(trainer)``, using the
-trainer only to collect episodes (``trainer.collect``); the trainer owns the
-environment, evaluation, logging and checkpoints.
+trainer only to collect episodes (``trainer.collect``, typed by
+:class:`~.episodes.EpisodeCollector`); the trainer owns the environment,
+evaluation, logging and checkpoints. ``registry.make_algorithm`` picks one by name.
 """
 from __future__ import annotations
-
-from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 import torch
 
 from .buffer import EpisodeReplayBuffer, RewardFn
 from .config import Config
+from .episodes import CollectedEpisodes, EpisodeCollector, Policy
 from .normalizer import GoalObsNormalizer
 from .sac import SAC
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .trainer import Episodes, Trainer
 
 
 class OffPolicyAlgorithm:
@@ -63,7 +60,7 @@ class OffPolicyAlgorithm:
         """The buffer that episodes of ``task`` go to (offline fill uses this too)."""
         raise NotImplementedError
 
-    def store(self, buffer: EpisodeReplayBuffer, episodes: "Episodes") -> None:
+    def store(self, buffer: EpisodeReplayBuffer, episodes: CollectedEpisodes) -> None:
         """Add episodes to a buffer and to the normaliser statistics."""
         buffer.add_episodes(episodes.obs, episodes.ag, episodes.goal, episodes.actions, episodes.task,
                             episodes.lengths)
@@ -73,8 +70,7 @@ class OffPolicyAlgorithm:
         return buffer.sample(batch_size or self.cfg.batch_size).to_torch(self.cfg.device)
 
     # --- acting ---
-    def policy(self, actor: torch.nn.Module | None = None, deterministic: bool = False
-               ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    def policy(self, actor: torch.nn.Module | None = None, deterministic: bool = False) -> Policy:
         """(obs [N, obs_dim], goal [N, goal_dim]) -> actions [N, A] with ``actor`` (default: the agent's).
 
         Stochastic (training) policies replace each env's action by a uniform random one with
@@ -99,7 +95,7 @@ class OffPolicyAlgorithm:
         self.grad_updates += n
         return stats
 
-    def train_epoch(self, trainer: "Trainer") -> dict[str, float]:
+    def train_epoch(self, trainer: EpisodeCollector) -> dict[str, float]:
         raise NotImplementedError
 
     def train_offline_epoch(self, n_updates: int) -> dict[str, float]:
@@ -161,7 +157,7 @@ class SacHer(OffPolicyAlgorithm):
     def epoch_task(self) -> str:
         return self.cfg.task
 
-    def train_epoch(self, trainer: "Trainer") -> dict[str, float]:
+    def train_epoch(self, trainer: EpisodeCollector) -> dict[str, float]:
         task, stats, successes = self.epoch_task(), [], []
         buffer = self.buffer_for(task)
         for _ in range(self.cfg.cycles):
@@ -181,10 +177,3 @@ class MTL(SacHer):
     def epoch_task(self) -> str:
         return str(self.rng.choice(self.cfg.train_tasks))
 
-
-def make_algorithm(cfg: Config, obs_dim: int, goal_dim: int, action_dim: int, reward_fn: RewardFn,
-                   rng: np.random.Generator) -> OffPolicyAlgorithm:
-    """Instantiate ``cfg.algorithm``."""
-    from .gargaml import Gargaml
-    registry: dict[str, type[OffPolicyAlgorithm]] = {"sac_her": SacHer, "mtl": MTL, "gargaml": Gargaml}
-    return registry[cfg.algorithm](cfg, obs_dim, goal_dim, action_dim, reward_fn, rng)

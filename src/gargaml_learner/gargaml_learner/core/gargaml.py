@@ -30,8 +30,6 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
 import numpy as np
 import torch
 from torch import Tensor
@@ -39,11 +37,9 @@ from torch.func import grad, vmap
 
 from .algorithms import OffPolicyAlgorithm, mean_stats
 from .buffer import EpisodeReplayBuffer
+from .episodes import EpisodeCollector
 from .networks import SquashedGaussianActor, TwinQ
 from .sac import actor_loss, critic_td_loss, polyak_update, td_target
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .trainer import Trainer
 
 Params = dict[str, Tensor]
 
@@ -259,7 +255,7 @@ class Gargaml(OffPolicyAlgorithm):
         self.grad_updates += 1
         return stats, meta_stats
 
-    def train_epoch(self, trainer: "Trainer") -> dict[str, float]:
+    def train_epoch(self, trainer: EpisodeCollector) -> dict[str, float]:
         c = self.cfg
         meta_episodes = c.meta_episodes or int(trainer.env.num_envs)
         stats, meta_stats, successes, post_successes = [], [], [], []

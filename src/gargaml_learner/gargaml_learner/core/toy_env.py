@@ -1,4 +1,4 @@
-"""A tiny point-mass goal-reaching environment with the ``FetchVecEnv`` API.
+"""A tiny point-mass goal-reaching environment, a :class:`~.env.VecGoalEnv`.
 
 For tests and benchmarks of the learning core without MuJoCo. The achieved goal
 is the point's position; actions [N, 4] move it by ``gain * 0.05 * a[:3]``
@@ -23,7 +23,7 @@ def toy_goal_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, reward_
 
 
 class PointMassVecEnv:
-    """``num_envs`` point masses. Same methods/attributes as FetchVecEnv."""
+    """``num_envs`` point masses, a :class:`~.env.VecGoalEnv` like FetchVecEnv."""
 
     goal_size = 3
     action_size = 4
@@ -37,7 +37,8 @@ class PointMassVecEnv:
         self.episode_step = 0
         self.set_task(task, goal_split, seed)
 
-    def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> None:
+    def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
+        """Switch task; unlike FetchVecEnv it does not reset (positions at 0 until ``reset``)."""
         if task not in TOY_TASKS:
             raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TOY_TASKS)}")
         self.task = task
@@ -48,6 +49,7 @@ class PointMassVecEnv:
         self.pos = np.zeros((self.num_envs, 3))
         self.vel = np.zeros((self.num_envs, 3))
         self.goal = np.zeros((self.num_envs, 3))
+        return self._obs()
 
     def _sample_goal(self, rng: np.random.Generator) -> np.ndarray:
         while True:
@@ -60,12 +62,22 @@ class PointMassVecEnv:
         o = np.concatenate([self.pos, self.vel, np.zeros((self.num_envs, self.observation_size - 6))], 1)
         return {"observation": o, "achieved_goal": self.pos.copy(), "desired_goal": self.goal.copy()}
 
-    def reset(self) -> dict:
+    def reset(self, seed: int | None = None) -> dict:
+        if seed is not None:
+            self.rngs = [np.random.default_rng(seed + i) for i in range(self.num_envs)]
         self.pos = np.stack([r.uniform(-0.02, 0.02, 3) for r in self.rngs])
         self.vel = np.zeros((self.num_envs, 3))
         self.goal = np.stack([self._sample_goal(r) for r in self.rngs])
         self.episode_step = 0
         return self._obs()
+
+    def set_goal(self, xyz) -> dict:
+        """Goal [3] for every point mass, or [N, 3] one per instance (no workspace check)."""
+        self.goal = np.broadcast_to(np.asarray(xyz, np.float64), (self.num_envs, 3)).copy()
+        return self._obs()
+
+    def close(self) -> None:
+        pass
 
     def compute_reward(self, ag: np.ndarray, g: np.ndarray) -> np.ndarray:
         return toy_goal_reward(ag, g, self.reward_type)

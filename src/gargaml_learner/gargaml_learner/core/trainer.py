@@ -1,4 +1,4 @@
-"""Training loop against any environment with the ``FetchVecEnv`` API (batched, N >= 1).
+"""Training loop against any :class:`~.env.VecGoalEnv` (batched, N >= 1).
 
 An epoch is what the algorithm's ``train_epoch`` does (cycles of episode
 collection then gradient updates), followed by an evaluation with
@@ -28,17 +28,19 @@ import functools
 import math
 import os
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 import torch
 
-from .algorithms import OffPolicyAlgorithm, make_algorithm
+from .algorithms import OffPolicyAlgorithm, mean_stats
 from .buffer import RewardFn
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .config import Config, load_run_config
+from .env import VecGoalEnv
+from .episodes import CollectedEpisodes, Policy
+from .registry import make_algorithm
 
 METRIC_COLUMNS = ("epoch", "task", "env_steps", "episodes", "grad_updates", "wall_time_s", "train_success",
                   "test_success", "post_adapt_success", "critic_loss", "actor_loss", "alpha", "entropy",
@@ -67,41 +69,11 @@ def default_reward_fn(reward_type: str = "binary") -> RewardFn:
     return functools.partial(goal_reward, reward_type=reward_type)
 
 
-def make_env(cfg: Config, num_envs: int | None = None):
+def make_env(cfg: Config, num_envs: int | None = None) -> VecGoalEnv:
     """An in-process ``FetchVecEnv`` for ``cfg`` (the ROS layer passes its own client instead)."""
     from fetch_sim_node.sim import FetchVecEnv
     return FetchVecEnv(num_envs or cfg.num_envs, task=cfg.tasks[0], goal_split=cfg.train_goal_split,
                        reward_type=cfg.reward_type, seed=cfg.seed)
-
-
-@dataclass
-class Episodes:
-    """n collected episodes of length T (obs padded to the learner's obs_dim).
-
-    obs [n, T+1, obs_dim], ag [n, T+1, goal_dim], goal [n, goal_dim], actions [n, T, A],
-    rewards [n, T], success [n] bool (at the last step), lengths [n].
-    """
-
-    task: str
-    phase: str
-    goal_split: str
-    obs: np.ndarray
-    ag: np.ndarray
-    goal: np.ndarray
-    actions: np.ndarray
-    rewards: np.ndarray
-    success: np.ndarray
-    lengths: np.ndarray
-
-    @staticmethod
-    def concatenate(parts: list["Episodes"]) -> "Episodes":
-        p0 = parts[0]
-        cat = {k: np.concatenate([getattr(p, k) for p in parts])
-               for k in ("obs", "ag", "goal", "actions", "rewards", "success", "lengths")}
-        return Episodes(p0.task, p0.phase, p0.goal_split, **cat)
-
-
-Policy = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 class Trainer:
@@ -109,22 +81,22 @@ class Trainer:
 
     Args:
         cfg: the run's :class:`Config`.
-        env: object with the FetchVecEnv API (default: in-process ``FetchVecEnv``).
+        env: a :class:`~.env.VecGoalEnv` (default: in-process ``FetchVecEnv``).
         run_dir: where config.yaml, metrics.csv and checkpoints go (None: nothing written).
         reward_fn: goal reward for HER ``(ag [..., 3], g [..., 3]) -> r [...]``
             (default: ``fetch_sim_node.sim.goal_reward`` with ``cfg.reward_type``).
         on_transition: called after every batched env step with a dict of numpy arrays
             (obs, action, reward, next_obs, achieved_goal, next_achieved_goal, desired_goal,
             success: [N, ...]) and task, phase ('train'|'meta'|'eval'), goal_split, t, env_steps.
-        on_episode_end: called with the :class:`Episodes` of each batch of N finished episodes.
+        on_episode_end: called with the :class:`CollectedEpisodes` of each batch of N finished episodes.
         on_epoch_end: called with each epoch's metrics row (dict).
         progress: show a tqdm bar over epochs (default ``cfg.progress``).
     """
 
-    def __init__(self, cfg: Config, env: Any = None, run_dir: str | os.PathLike | None = None,
+    def __init__(self, cfg: Config, env: VecGoalEnv | None = None, run_dir: str | os.PathLike | None = None,
                  reward_fn: RewardFn | None = None,
                  on_transition: Callable[[dict], None] | None = None,
-                 on_episode_end: Callable[[Episodes], None] | None = None,
+                 on_episode_end: Callable[[CollectedEpisodes], None] | None = None,
                  on_epoch_end: Callable[[dict], None] | None = None,
                  progress: bool | None = None, _resuming: bool = False, _obs_dim: int | None = None) -> None:
         self.cfg = cfg.validate()
@@ -183,7 +155,7 @@ class Trainer:
         return int(np.random.SeedSequence(key).generate_state(1)[0] % (2 ** 31 - 2 ** 16))
 
     def collect(self, task: str, goal_split: str, n_episodes: int, policy: Policy, phase: str = "train"
-                ) -> Episodes:
+                ) -> CollectedEpisodes:
         """Run ceil(n_episodes / N) * N episodes of ``task`` with ``policy`` (N = env.num_envs)."""
         env, T, N = self.env, self.cfg.max_episode_steps, int(self.env.num_envs)
         env.set_task(task, goal_split=goal_split, seed=self._env_seed(phase))
@@ -212,14 +184,14 @@ class Trainer:
                                         "reward": rewards[:, t], "next_obs": obs[:, t + 1],
                                         "achieved_goal": ag[:, t], "next_achieved_goal": ag[:, t + 1],
                                         "desired_goal": goal, "success": successes[:, t]})
-            ep = Episodes(task, phase, goal_split, obs, ag, goal, actions, rewards, episode_success(successes),
+            ep = CollectedEpisodes(task, phase, goal_split, obs, ag, goal, actions, rewards, episode_success(successes),
                           np.full(N, T, np.int64))
             if phase != "eval":
                 self.episodes += N
             if self.on_episode_end is not None:
                 self.on_episode_end(ep)
             parts.append(ep)
-        return Episodes.concatenate(parts)
+        return CollectedEpisodes.concatenate(parts)
 
     def evaluate(self, task: str | None = None, goal_split: str | None = None, episodes: int | None = None,
                  actor: torch.nn.Module | None = None) -> float:
@@ -297,7 +269,6 @@ class Trainer:
     def offline_updates(self, n: int, task: str | None = None) -> dict[str, float]:
         """``n`` SAC gradient steps on the buffer of ``task`` without touching the env
         (after :meth:`fill_buffer_from_transitions`)."""
-        from .algorithms import mean_stats
         return mean_stats(self.algo.sac_updates(self.algo.buffer_for(task or self.cfg.tasks[0]), n))
 
     def fill_buffer_from_transitions(self, episodes: Iterable[Mapping[str, Any]], meta: bool = False) -> int:
@@ -351,7 +322,7 @@ class Trainer:
         self.history = list(state["history"])
 
     @classmethod
-    def resume(cls, run_dir: str | os.PathLike, env: Any = None, checkpoint: str | os.PathLike | None = None,
+    def resume(cls, run_dir: str | os.PathLike, env: VecGoalEnv | None = None, checkpoint: str | os.PathLike | None = None,
                **kwargs: Any) -> "Trainer":
         """Continue the run in ``run_dir`` from its last checkpoint (metrics.csv is rewritten up to it)."""
         run_dir = Path(run_dir)

@@ -405,9 +405,10 @@ class RosSimClient:
         self._refresh_layout()
         return {k: q[k] for k in ("observation", "achieved_goal", "desired_goal")}
 
-    def set_goal(self, xyz) -> None:
-        """Set the goal of every instance by publishing on `<ns>/goal` (refusals are logged by
-        the node; check with query())."""
+    def set_goal(self, xyz) -> dict:
+        """Set the goal of every instance by publishing on `<ns>/goal`; returns the obs dict
+        once every node shows it (FetchVecEnv.set_goal's contract). A goal a node refuses (the
+        node logs why) raises GoalOutOfWorkspaceError after `timeout`."""
         from geometry_msgs.msg import PointStamped
         if not hasattr(self, "_goal_pubs"):
             from fetch_sim_node.node import RELIABLE_10
@@ -416,11 +417,23 @@ class RosSimClient:
         g = np.asarray(xyz, dtype=np.float64).reshape(-1)
         if g.shape != (3,) or not np.all(np.isfinite(g)):
             raise GoalOutOfWorkspaceError(f"goal must be 3 finite values, got {g.tolist()}")
+        # a message published before discovery has matched the node's subscription is lost
+        self._wait(lambda: all(p.get_subscription_count() > 0 for p in self._goal_pubs), self.timeout,
+                   "simulator not responding: nothing subscribes to the goal topic")
         for pub in self._goal_pubs:
             msg = PointStamped()
             msg.header.frame_id = "world"
             msg.point.x, msg.point.y, msg.point.z = (float(v) for v in g)
             pub.publish(msg)
+        # the goal topic is not ordered with the command topic: query until every node shows it
+        deadline = time.monotonic() + self.timeout
+        while True:
+            obs = self.query_obs()
+            if np.array_equal(obs["desired_goal"], np.broadcast_to(g, obs["desired_goal"].shape)):
+                return obs
+            if time.monotonic() > deadline:
+                raise GoalOutOfWorkspaceError(f"goal {g.tolist()} not applied by every simulator within "
+                                              f"{self.timeout:g} s (refused: see the node's log)")
 
     # ------------------------------------------------------------ lifetime
     def close(self) -> None:

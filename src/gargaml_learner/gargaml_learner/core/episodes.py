@@ -1,0 +1,55 @@
+"""What the trainer collects and what an algorithm asks of it.
+
+:class:`CollectedEpisodes` is a batch of whole episodes from ``Trainer.collect``;
+:class:`EpisodeCollector` is the one service the algorithms use from the trainer
+(typed structurally, so ``algorithms`` and ``gargaml`` need not import ``trainer``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Protocol
+
+import numpy as np
+
+from .env import VecGoalEnv
+
+Policy = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (obs [N, obs_dim], goal [N, G]) -> actions [N, A]
+
+
+@dataclass
+class CollectedEpisodes:
+    """n collected episodes of length T (obs padded to the learner's obs_dim).
+
+    obs [n, T+1, obs_dim], ag [n, T+1, goal_dim], goal [n, goal_dim], actions [n, T, A],
+    rewards [n, T], success [n] bool (at the last step), lengths [n].
+    """
+
+    task: str
+    phase: str
+    goal_split: str
+    obs: np.ndarray
+    ag: np.ndarray
+    goal: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    success: np.ndarray
+    lengths: np.ndarray
+
+    @staticmethod
+    def concatenate(parts: list["CollectedEpisodes"]) -> "CollectedEpisodes":
+        p0 = parts[0]
+        cat = {k: np.concatenate([getattr(p, k) for p in parts])
+               for k in ("obs", "ag", "goal", "actions", "rewards", "success", "lengths")}
+        return CollectedEpisodes(p0.task, p0.phase, p0.goal_split, **cat)
+
+
+class EpisodeCollector(Protocol):
+    """The trainer as an algorithm sees it: an environment and a way to run episodes on it."""
+
+    env: VecGoalEnv
+
+    def collect(self, task: str, goal_split: str, n_episodes: int, policy: Policy,
+                phase: str = "train") -> CollectedEpisodes:
+        """At least ``n_episodes`` (a multiple of ``env.num_envs``) episodes of ``task`` with ``policy``;
+        phase 'train' | 'meta' (GARGAML's post-adaptation rollouts) | 'eval'."""
+        ...
