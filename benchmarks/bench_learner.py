@@ -6,8 +6,8 @@
    ours (float32, bfloat16-mixed), ours incl. HER sampling, SB3 ``SAC.train`` (its
    replay sampling patched to return the same fixed batch);
 2. cost of one GARGAML meta-update of the critics (3 tasks, 10 inner steps,
-   inner batch 256, meta batch 128): first- and second-order, vmap vs loop, and
-   the inner adaptation (critic copies + actor copies);
+   inner batch 256, meta batch 128): first- and second-order, and the inner
+   adaptation (critic copies + actor copies);
 3. env steps/s of full SAC+HER training at one gradient step per env step:
    ours (Trainer + in-process FetchVecEnv FetchReach) vs SB3 SAC + HerReplayBuffer
    on gymnasium-robotics FetchReach-v4, same step budget.
@@ -127,20 +127,17 @@ def gargaml_costs(reps: int) -> dict[str, float]:
                   torch.rand(n_tasks, cfg.meta_batch_size, A, generator=g) * 2 - 1,
                   torch.rand(n_tasks, cfg.meta_batch_size, generator=g))
     out = {}
+    adapted = None
     for second_order in (False, True):
-        for vmap_tasks in (True, False):
-            cfg.second_order, cfg.vmap_tasks = second_order, vmap_tasks
-            algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
-            key = f"meta_update_{'second' if second_order else 'first'}_order_{'vmap' if vmap_tasks else 'loop'}_ms"
-            out[key] = 1000.0 / timed(lambda: algo.meta_update_critic(inner, meta), reps, 2)[1]
-    cfg.vmap_tasks, cfg.second_order = True, False
-    algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
-    out["inner_adapt_ms"] = 1000.0 / timed(lambda: algo.inner_adapt(inner), max(2, reps // 2), 1)[1]
-    # what training runs: first order on the critic copies the inner loop has just adapted
-    adapted = algo.inner_adapt(inner)[0]
-    stacked = {k: torch.stack([a[k] for a in adapted]) for k in adapted[0]}
-    out["meta_update_first_order_vmap_reusing_inner_ms"] = 1000.0 / timed(
-        lambda: algo.meta_update_critic(inner, meta, stacked), reps, 2)[1]
+        cfg.second_order = second_order
+        algo = Gargaml(cfg, obs_dim, G, A, lambda ag, goal: np.zeros(ag.shape[:-1]), np.random.default_rng(0))
+        if adapted is None:
+            out["inner_adapt_ms"] = 1000.0 / timed(lambda: algo.inner_adapt(inner), max(2, reps // 2), 1)[1]
+            adapted = algo.inner_adapt(inner)[0]
+        # first order: what training runs, on the critic copies the inner loop has just adapted;
+        # second order differentiates through the inner steps again
+        key = f"meta_update_{'second' if second_order else 'first'}_order_ms"
+        out[key] = 1000.0 / timed(lambda: algo.meta_update_critic(inner, meta, adapted), reps, 2)[1]
     return out
 
 
@@ -229,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
         print("\n[2] GARGAML meta-update of the critics (3 tasks, 10 inner steps, batch 256, meta batch 128)")
         for k, v in costs.items():
             print(f"  {k:44s} {v:8.1f} ms")
-        print(f"  second/first order (vmap): {costs['meta_update_second_order_vmap_ms'] / costs['meta_update_first_order_vmap_ms']:.2f}x")
+        print(f"  second/first order: {costs['meta_update_second_order_ms'] / costs['meta_update_first_order_ms']:.2f}x")
 
     if "3" in args.sections:
         runs = {"ours float32 N=1": lambda: ours_training(args.steps, "float32"),

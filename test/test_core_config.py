@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import pytest
+import yaml
 
 from gargaml_learner.core.config import Config, ConfigError, available_presets, load_config, parse_overrides
 
@@ -99,3 +100,16 @@ def test_nonsensical_hyper_parameters_are_refused_naming_the_key(override, key):
 def test_every_preset_passes_validation():
     for name in available_presets():
         load_config(name)
+
+
+def test_removed_keys_are_rejected_with_the_reason(tmp_path):
+    """vmap_tasks is gone (one code path): presets, saved run configs and --set all say so."""
+    with pytest.raises(ConfigError, match="'vmap_tasks' was removed: .*vmapped"):
+        load_config("fast", ["vmap_tasks=false"])
+    with pytest.raises(ConfigError, match="'vmap_tasks' was removed"):
+        load_config(None, vmap_tasks=True)
+    saved = {**load_config("fast").to_dict(), "vmap_tasks": True}
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(saved))
+    with pytest.raises(ConfigError, match="'vmap_tasks' was removed"):
+        load_config(str(tmp_path / "config.yaml"))
+    assert "vmap_tasks" not in Config.valid_keys()

@@ -2,7 +2,8 @@
 
 second-order == central finite differences == explicit autograd loop with create_graph;
 first-order == mean gradient at the adapted parameters; vmap over tasks == python loop;
-the meta-update changes the critics only (no meta-step for the actor).
+the meta-update changes the critics only (no meta-step for the actor); every parameter
+has at most one optimiser.
 """
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ import numpy as np
 import pytest
 import torch
 
-from gargaml_learner.core.gargaml import TDData, inner_adapt_critic, meta_gradient, meta_objective
+from gargaml_learner.core.gargaml import (TDData, adapt_critics, first_order_meta_gradient, inner_adapt_critic,
+                                          meta_objective, second_order_meta_gradient)
 from gargaml_learner.core.networks import TwinQ
 from gargaml_learner.core.sac import critic_td_loss
 
@@ -56,7 +58,7 @@ def flat(g):
 
 def test_second_order_equals_autograd_loop_and_finite_differences(problem):
     critic, params, inner, meta = problem
-    g, loss = meta_gradient(critic, params, inner, meta, LR, second_order=True)
+    g, loss = second_order_meta_gradient(critic, params, inner, meta, LR)
     ref = autograd_reference(critic, params, inner, meta, second_order=True)
     torch.testing.assert_close(flat(g), flat(ref), rtol=1e-9, atol=1e-11)
     torch.testing.assert_close(loss, meta_objective(critic, params, inner, meta, LR))
@@ -72,7 +74,7 @@ def test_second_order_equals_autograd_loop_and_finite_differences(problem):
 
 def test_first_order_equals_gradient_at_adapted_params(problem):
     critic, params, inner, meta = problem
-    g, _ = meta_gradient(critic, params, inner, meta, LR, second_order=False)
+    g, _ = first_order_meta_gradient(critic, adapt_critics(critic, params, inner, LR), meta)
     ref = autograd_reference(critic, params, inner, meta, second_order=False)
     torch.testing.assert_close(flat(g), flat(ref), rtol=1e-9, atol=1e-11)
     # directly: mean over tasks of grad L(theta_i) at theta_i = inner_adapt_critic(theta)
@@ -84,17 +86,23 @@ def test_first_order_equals_gradient_at_adapted_params(problem):
         direct.append(flat(dict(zip(adapted, torch.autograd.grad(loss, list(adapted.values()))))))
     torch.testing.assert_close(flat(g), torch.stack(direct).mean(0))
     # and it differs from the second-order gradient (the inner Hessian terms matter)
-    g2, _ = meta_gradient(critic, params, inner, meta, LR, second_order=True)
+    g2, _ = second_order_meta_gradient(critic, params, inner, meta, LR)
     assert not torch.allclose(flat(g), flat(g2))
 
 
-@pytest.mark.parametrize("second_order", [False, True])
-def test_vmap_over_tasks_equals_python_loop(problem, second_order):
-    critic, params, inner, meta = problem
-    gv, lv = meta_gradient(critic, params, inner, meta, LR, second_order, vmap_tasks=True)
-    gl, ll = meta_gradient(critic, params, inner, meta, LR, second_order, vmap_tasks=False)
-    torch.testing.assert_close(flat(gv), flat(gl))
-    torch.testing.assert_close(lv, ll)
+def test_adapt_critics_vmapped_over_tasks_equals_a_python_loop(problem):
+    critic, params, inner, _ = problem
+    stacked = adapt_critics(critic, params, inner, LR)
+    for i in range(N_TASKS):
+        one = inner_adapt_critic(critic, params, TDData(inner.x[i], inner.action[i], inner.y[i]), LR)
+        for k in params:
+            torch.testing.assert_close(stacked[k][i], one[k])
+
+
+def adapted_critics(algo, inner):
+    """The inner loop's critic copies at the algorithm's current critics (stacked [n_tasks, ...])."""
+    params = {k: v.detach() for k, v in algo.sac.critic.named_parameters()}
+    return adapt_critics(algo.sac.critic, params, inner, algo.cfg.inner_critic_lr)
 
 
 def test_meta_update_steps_the_critics_only():
@@ -111,7 +119,7 @@ def test_meta_update_steps_the_critics_only():
     inner = TDData(torch.randn(2, 3, 8, 9, generator=g), torch.rand(2, 3, 8, 4, generator=g),
                    torch.rand(2, 3, 8, generator=g))
     meta = TDData(torch.randn(2, 8, 9, generator=g), torch.rand(2, 8, 4, generator=g), torch.rand(2, 8, generator=g))
-    stats = algo.meta_update_critic(inner, meta)
+    stats = algo.meta_update_critic(inner, meta, adapted_critics(algo, inner))
     assert float(stats["meta_grad_norm"]) > 0
     for k, v in algo.sac.actor.state_dict().items():
         assert torch.equal(v, actor0[k]), f"actor parameter {k} changed by the meta-update"
@@ -141,7 +149,7 @@ def test_meta_gradient_is_clipped():
     inner = TDData(torch.randn(1, 2, 8, 9, generator=g), torch.rand(1, 2, 8, 4, generator=g),
                    100 * torch.ones(1, 2, 8))
     meta = TDData(torch.randn(1, 8, 9, generator=g), torch.rand(1, 8, 4, generator=g), 100 * torch.ones(1, 8))
-    stats = algo.meta_update_critic(inner, meta)
+    stats = algo.meta_update_critic(inner, meta, adapted_critics(algo, inner))
     assert float(stats["meta_grad_norm"]) > 1.0       # reported: the norm before clipping
     assert seen["norm"] == pytest.approx(1e-3, rel=1e-3)
 
@@ -160,12 +168,12 @@ def test_inner_adapt_adapts_task_copies_and_leaves_the_initial_params():
     inner = TDData(torch.randn(2, 3, 8, 9, generator=g), torch.rand(2, 3, 8, 4, generator=g),
                    torch.rand(2, 3, 8, generator=g))
     adapted, actors, stats = algo.inner_adapt(inner)
-    assert len(adapted) == len(actors) == 2 and len(stats) == 2 * 3
+    assert all(v.shape[0] == 2 for v in adapted.values()) and len(actors) == 2 and len(stats) == 2 * 3
     for i in range(2):
         expected = inner_adapt_critic(algo.sac.critic, critic0, TDData(inner.x[i], inner.action[i], inner.y[i]), 0.1)
         for k in critic0:
-            torch.testing.assert_close(adapted[i][k], expected[k])
-            assert not torch.equal(adapted[i][k], critic0[k]) or k.startswith("bias")
+            torch.testing.assert_close(adapted[k][i], expected[k])
+            assert not torch.equal(adapted[k][i], critic0[k]) or k.startswith("bias")
         assert any(not torch.equal(v, actor0[k]) for k, v in actors[i].state_dict().items())
     # the initial critics and actor are untouched by the inner loop
     for k, v in algo.sac.critic.named_parameters():
@@ -206,12 +214,12 @@ def test_meta_step_lowers_the_post_adaptation_td_loss(second_order):
                                         inner, meta, lr))
 
     before = objective()
-    stats = algo.meta_update_critic(inner, meta)
+    stats = algo.meta_update_critic(inner, meta, adapted_critics(algo, inner))
     assert float(stats["meta_loss"]) == pytest.approx(before, rel=1e-5)
     after = objective()
     assert after < before
     # a second step keeps descending
-    algo.meta_update_critic(inner, meta)
+    algo.meta_update_critic(inner, meta, adapted_critics(algo, inner))
     assert objective() < after
 
 
@@ -234,7 +242,7 @@ def test_meta_batch_is_drawn_from_the_post_adaptation_buffers():
         fill_tagged(algo.meta_buffer_for(task), -1.0, code)    # R_meta_i: tag -1
     seen, orig = [], algo.meta_update_critic
 
-    def spy(inner, meta, adapted=None):  # records the data of each meta-update
+    def spy(inner, meta, adapted):  # records the data of each meta-update
         seen.append((inner, meta))
         return orig(inner, meta, adapted)
     algo.meta_update_critic = spy
@@ -305,3 +313,40 @@ def test_post_adaptation_rollouts_act_with_the_adapted_actors(tmp_path):
     assert checked.count("meta") == 2 * cfg.cycles and checked.count("train") == 2 * cfg.cycles
     assert np.isfinite(row["post_adapt_success"])
     assert all(len(algo.meta_buffer_for(task)) > 0 for task in cfg.train_tasks)
+
+
+def optimised_parameters(algo) -> dict[int, list[str]]:
+    """id(parameter) -> names of the optimisers that step it (SAC's and the algorithm's own)."""
+    owners: dict[int, list[str]] = {}
+    for holder in (algo, algo.sac):
+        for name, opt in vars(holder).items():
+            if isinstance(opt, torch.optim.Optimizer):
+                for group in opt.param_groups:
+                    for p in group["params"]:
+                        owners.setdefault(id(p), []).append(name)
+    return owners
+
+
+@pytest.mark.parametrize("algorithm", ["sac_her", "gargaml"])
+def test_each_parameter_has_one_optimiser(algorithm):
+    """SAC+HER: SAC's optimisers step actor, critics and temperature. GARGAML: the meta-update
+    steps the critics, alpha_opt the temperature, nothing the initial actor (it is the mean of
+    the adapted copies, appendix F); SAC's own optimisers do not exist (not checkpointed either)."""
+    from gargaml_learner.core import load_config, make_algorithm
+    from gargaml_learner.core.toy_env import toy_goal_reward
+    cfg = load_config(None, [f"algorithm={algorithm}", "train_tasks=[PointReach, PointSlow]", "hidden_sizes=[16]"])
+    algo = make_algorithm(cfg, 6, 3, 4, toy_goal_reward, np.random.default_rng(0))
+    owners = optimised_parameters(algo)
+    assert all(len(names) == 1 for names in owners.values()), owners
+    critic = [owners.get(id(p)) for p in algo.sac.critic.parameters()]
+    actor = [owners.get(id(p)) for p in algo.sac.actor.parameters()]
+    if algorithm == "sac_her":
+        assert critic == [["critic_opt"]] * len(critic) and actor == [["actor_opt"]] * len(actor)
+        assert owners[id(algo.sac.log_alpha)] == ["actor_opt"]
+        assert "actor_opt" in algo.state_dict()["sac"]
+    else:
+        assert critic == [["meta_critic_opt"]] * len(critic) and actor == [None] * len(actor)
+        assert owners[id(algo.sac.log_alpha)] == ["alpha_opt"]
+        assert not {"actor_opt", "critic_opt"} & set(algo.state_dict()["sac"])
+        with pytest.raises(RuntimeError, match="optimisers=False"):
+            algo.sac.update({})

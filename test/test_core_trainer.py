@@ -145,7 +145,7 @@ def test_fine_tune_from_init_checkpoint(tmp_path):
     ft.train()
 
 
-def test_fill_buffer_from_transitions_and_offline_updates(tmp_path):
+def test_fill_buffer_from_transitions_and_offline_epoch(tmp_path):
     t = trainer(tmp_path, "off", "algorithm=gargaml", "epochs=1")
     rng = np.random.default_rng(0)
     eps = [{"obs": rng.normal(size=(8, 6)), "ag": rng.normal(size=(8, 3)), "g": rng.normal(size=3),
@@ -156,10 +156,8 @@ def test_fill_buffer_from_transitions_and_offline_updates(tmp_path):
     assert np.all(buf.obs[:3, :8, 6:] == 0)  # padded to obs_dim 9
     assert t.algo.normalizer.obs.count == 24
     assert t.fill_buffer_from_transitions(eps[:1], meta=True) == 1
-    stats = t.offline_updates(3, task="PointSlow")
-    assert np.isfinite(stats["critic_loss"])
     row = t.train_offline_epoch(2)        # gargaml: meta-iterations on stored data only
-    assert row["epoch"] == 1 and np.isfinite(row["meta_loss"]) and t.algo.grad_updates == 3 + 2
+    assert row["epoch"] == 1 and np.isfinite(row["meta_loss"]) and t.algo.grad_updates == 2
     assert t.env_steps == 0
     with pytest.raises(ValueError):
         t.fill_buffer_from_transitions([{**eps[0], "actions": eps[0]["actions"][:3]}])

@@ -16,7 +16,8 @@ from .config import (ALGORITHMS, Config, ConfigError, available_presets, load_co
                      parse_overrides)
 from .env import ObsDict, VecGoalEnv
 from .episodes import CollectedEpisodes, EpisodeCollector, Policy
-from .gargaml import Gargaml, inner_adapt_critic, meta_gradient, meta_objective
+from .gargaml import (Gargaml, adapt_critics, first_order_meta_gradient, inner_adapt_critic, meta_objective,
+                      second_order_meta_gradient)
 from .networks import SquashedGaussianActor, TwinQ
 from .normalizer import GoalObsNormalizer, RunningNormalizer
 from .registry import ALGORITHM_CLASSES, make_algorithm

@@ -22,6 +22,7 @@ class OffPolicyAlgorithm:
     """Shared SAC + HER machinery. Subclasses define buffers and ``train_epoch``."""
 
     name = "base"
+    sac_optimisers = True  # False: the subclass steps the SAC networks with optimisers of its own
 
     def __init__(self, cfg: Config, obs_dim: int, goal_dim: int, action_dim: int, reward_fn: RewardFn,
                  rng: np.random.Generator) -> None:
@@ -31,7 +32,7 @@ class OffPolicyAlgorithm:
         self.rng = rng
         self.normalizer = GoalObsNormalizer(obs_dim, goal_dim, eps=cfg.norm_eps, clip=cfg.norm_clip,
                                             clip_obs=cfg.clip_obs, enabled=cfg.normalize)
-        self.sac = self.make_sac()
+        self.sac = self.make_sac(optimisers=self.sac_optimisers)
         self.buffers: dict[str, EpisodeReplayBuffer] = {}
         self.grad_updates = 0
 

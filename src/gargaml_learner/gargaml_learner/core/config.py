@@ -20,6 +20,12 @@ import yaml
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 ALGORITHMS = ("sac_her", "mtl", "gargaml")
+# keys of earlier versions: rejected with the reason (a silently ignored key would hide that a
+# saved config no longer means what it says)
+REMOVED_KEYS = {
+    "vmap_tasks": "GARGAML's per-task critic loops are always vmapped (a python loop over the tasks "
+                  "measured the same speed, so the switch went)",
+}
 
 
 class ConfigError(ValueError):
@@ -83,7 +89,6 @@ class Config:
     meta_episodes: int | None = None      # post-adaptation episodes per task per cycle (None: num_envs)
     second_order: bool = False            # differentiate through the inner steps (else first-order MAML)
     meta_grad_clip: float = 10.0          # max global norm of the meta-gradient
-    vmap_tasks: bool = True               # vmap the critic inner loop over tasks
     # --- run / bookkeeping ---
     seed: int = 123
     init_checkpoint: str | None = None    # fine-tuning: start from this checkpoint's networks (None: scratch)
@@ -190,11 +195,21 @@ class Config:
         return [f.name for f in dataclasses.fields(cls)]
 
     @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> "Config":
-        unknown = sorted(set(values) - set(cls.valid_keys()))
+    def check_keys(cls, keys: Iterable[str]) -> None:
+        """ConfigError naming any key that is not a field (a removed one with why it went)."""
+        keys = list(keys)
+        removed = [k for k in keys if k in REMOVED_KEYS]
+        if removed:
+            raise ConfigError("; ".join(f"config key {k!r} was removed: {REMOVED_KEYS[k]}" for k in removed)
+                              + " (delete it from the preset, run config or --set)")
+        unknown = sorted(set(keys) - set(cls.valid_keys()))
         if unknown:
-            raise ConfigError(f"unknown config key(s) {', '.join(unknown)}; valid keys: "
-                              f"{', '.join(cls.valid_keys())}")
+            raise ConfigError(f"unknown config key{'s' if len(unknown) > 1 else ''} "
+                              f"{', '.join(repr(k) for k in unknown)}; valid keys: {', '.join(cls.valid_keys())}")
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> "Config":
+        cls.check_keys(values)
         return cls(**values).validate()
 
 
@@ -220,14 +235,12 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
 def parse_overrides(overrides: Iterable[str]) -> dict[str, Any]:
     """['a=1', 'b=[x, y]'] -> {'a': 1, 'b': ['x', 'y']} (values parsed as YAML)."""
     out: dict[str, Any] = {}
-    valid = Config.valid_keys()
     for item in overrides:
         if "=" not in item:
             raise ConfigError(f"override {item!r} is not key=value")
         key, _, raw = item.partition("=")
         key = key.strip()
-        if key not in valid:
-            raise ConfigError(f"unknown config key {key!r}; valid keys: {', '.join(valid)}")
+        Config.check_keys([key])
         try:
             out[key] = yaml.safe_load(raw) if raw.strip() != "" else None
         except yaml.YAMLError as e:
@@ -270,12 +283,11 @@ def load_config(preset: str | None = "paper_sac_her", overrides: Iterable[str] =
     ``key=value`` overrides (strings), then keyword overrides."""
     values = load_preset(preset) if preset else {}
     user = parse_overrides(overrides)
-    unknown = sorted(set(kwargs) - set(Config.valid_keys()))
-    if unknown:
-        raise ConfigError(f"unknown config key(s) {', '.join(unknown)}; valid keys: {', '.join(Config.valid_keys())}")
+    Config.check_keys(kwargs)
     user.update(kwargs)
     values = resolve_sections(values, user)
     values.update(user)
+    Config.check_keys(values)  # before the coercion, which would misreport an unknown key set to null
     return Config.from_dict(_coerce(values))
 
 

@@ -67,8 +67,15 @@ def inner_adapt_critic(critic: TwinQ, params: Params, data: TDData, lr: float) -
     return params
 
 
-def meta_objective(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float,
-                   vmap_tasks: bool = True) -> Tensor:
+def adapt_critics(critic: TwinQ, params: Params, inner: TDData, lr: float) -> Params:
+    """theta_i = inner_adapt_critic(params, inner_i) for every task of inner [n_tasks, k, B, ...],
+    vmapped over the tasks: stacked [n_tasks, ...] per parameter."""
+    def per_task(x, a, y):
+        return inner_adapt_critic(critic, params, TDData(x, a, y), lr)
+    return vmap(per_task)(inner.x, inner.action, inner.y)
+
+
+def meta_objective(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float) -> Tensor:
     """Post-adaptation TD loss mean_i L(inner_adapt_critic(params, inner_i), meta_i).
 
     inner: [n_tasks, k, B, ...], meta: [n_tasks, Bm, ...].
@@ -76,54 +83,41 @@ def meta_objective(critic: TwinQ, params: Params, inner: TDData, meta: TDData, l
     def per_task(ix, ia, iy, mx, ma, my):
         adapted = inner_adapt_critic(critic, params, TDData(ix, ia, iy), lr)
         return critic_td_loss(critic, adapted, mx, ma, my)
-
-    args = (inner.x, inner.action, inner.y, meta.x, meta.action, meta.y)
-    if vmap_tasks:
-        return vmap(per_task)(*args).mean()
-    return torch.stack([per_task(*(a[i] for a in args)) for i in range(inner.x.shape[0])]).mean()
+    return vmap(per_task)(inner.x, inner.action, inner.y, meta.x, meta.action, meta.y).mean()
 
 
-def meta_gradient(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float,
-                  second_order: bool = False, vmap_tasks: bool = True,
-                  adapted: Params | None = None) -> tuple[Params, Tensor]:
-    """Meta-gradient of the post-adaptation TD loss w.r.t. the critics' initial ``params``.
-
-    second_order: exact gradient through the inner SGD steps (Hessian-vector products via
-    nested torch.func.grad). First order: mean_i grad L(theta_i, meta_i) evaluated at the
-    adapted theta_i, treating d theta_i / d theta = I; ``adapted`` (stacked [n_tasks, ...],
-    from the inner loop that just ran) spares recomputing the theta_i. Returns (grads, meta loss).
-    """
+def second_order_meta_gradient(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float
+                               ) -> tuple[Params, Tensor]:
+    """Exact gradient of :func:`meta_objective` w.r.t. the critics' initial ``params``, through
+    the inner SGD steps (Hessian-vector products via nested torch.func.grad). Returns (grads, loss)."""
     params = {k: v.detach() for k, v in params.items()}
-    if second_order:
-        g, loss = torch.func.grad_and_value(lambda p: meta_objective(critic, p, inner, meta, lr, vmap_tasks))(params)
-        return g, loss.detach()
-    if adapted is None:
-        def adapt(ix, ia, iy):
-            return inner_adapt_critic(critic, params, TDData(ix, ia, iy), lr)
-        if vmap_tasks:
-            adapted = vmap(adapt)(inner.x, inner.action, inner.y)
-        else:
-            outs = [adapt(inner.x[i], inner.action[i], inner.y[i]) for i in range(inner.x.shape[0])]
-            adapted = {k: torch.stack([o[k] for o in outs]) for k in params}
+    g, loss = torch.func.grad_and_value(lambda p: meta_objective(critic, p, inner, meta, lr))(params)
+    return g, loss.detach()
+
+
+def first_order_meta_gradient(critic: TwinQ, adapted: Params, meta: TDData) -> tuple[Params, Tensor]:
+    """First-order MAML: mean_i grad L(theta_i, meta_i) evaluated at the adapted theta_i
+    (stacked [n_tasks, ...], from the inner loop that just ran), treating d theta_i / d theta = I.
+    Returns (grads, meta loss)."""
     adapted = {k: v.detach() for k, v in adapted.items()}
 
     def grad_at(theta, mx, ma, my):
         return torch.func.grad_and_value(lambda p: critic_td_loss(critic, p, mx, ma, my))(theta)
-
-    if vmap_tasks:
-        g, loss = vmap(grad_at)(adapted, meta.x, meta.action, meta.y)
-    else:
-        outs = [grad_at({k: v[i] for k, v in adapted.items()}, meta.x[i], meta.action[i], meta.y[i])
-                for i in range(meta.x.shape[0])]
-        g = {k: torch.stack([o[0][k] for o in outs]) for k in params}
-        loss = torch.stack([o[1] for o in outs])
+    g, loss = vmap(grad_at)(adapted, meta.x, meta.action, meta.y)
     return {k: v.mean(0) for k, v in g.items()}, loss.mean().detach()
 
 
 class Gargaml(OffPolicyAlgorithm):
-    """GARGAML: per-task buffers R_i, post-adaptation buffers R_meta_i, critic meta-update."""
+    """GARGAML: per-task buffers R_i, post-adaptation buffers R_meta_i, critic meta-update.
+
+    One optimiser per parameter: the critics' initial theta by ``meta_critic_opt`` (the
+    meta-update), the temperature by ``alpha_opt`` (inner steps), each actor copy phi_i by its
+    own inner Adam; the initial actor phi by none (it is the mean of the copies). The SAC agent
+    is therefore built without optimisers of its own.
+    """
 
     name = "gargaml"
+    sac_optimisers = False
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
@@ -158,35 +152,28 @@ class Gargaml(OffPolicyAlgorithm):
 
     # --- inner loop ---
     def inner_adapt(self, inner: TDData, tasks: list[str] | None = None
-                    ) -> tuple[list[Params], list[SquashedGaussianActor], list[dict]]:
+                    ) -> tuple[Params, list[SquashedGaussianActor], list[dict]]:
         """Task-specific copies for each task of ``inner`` [n_tasks, k, B, ...].
 
-        Critics: inner_adapt_critic (vmapped over tasks). Actors: copies of phi, Adam
+        Critics: :func:`adapt_critics` (stacked [n_tasks, ...]). Actors: copies of phi, Adam
         (inner_actor_lr) for k steps against the adapted critics; the temperature is
         updated alongside (shared, like the actor it is transferred, not meta-learned).
         The actor copies' Adam moments persist per task (``tasks``) across meta-iterations:
         with fresh moments every inner step is a sign step of size lr on every weight, a
         random walk that kept the policy from learning even FetchReach.
+        Returns (adapted critics, actor copies, inner stats).
         """
-        tasks = tasks or [f"task{i}" for i in range(inner.x.shape[0])]
-        critic, c = self.sac.critic, self.cfg
-        params = {k: v.detach() for k, v in critic.named_parameters()}
+        n_tasks, k = inner.x.shape[:2]
+        tasks = tasks or [f"task{i}" for i in range(n_tasks)]
+        params = {name: v.detach() for name, v in self.sac.critic.named_parameters()}
         with torch.no_grad():
-            if c.vmap_tasks:
-                stacked = vmap(lambda x, a, y: inner_adapt_critic(critic, params, TDData(x, a, y),
-                                                                  c.inner_critic_lr))(inner.x, inner.action, inner.y)
-                adapted = [{k: v[i] for k, v in stacked.items()} for i in range(inner.x.shape[0])]
-            else:
-                adapted = [inner_adapt_critic(critic, params, TDData(inner.x[i], inner.action[i], inner.y[i]),
-                                              c.inner_critic_lr) for i in range(inner.x.shape[0])]
+            adapted = adapt_critics(self.sac.critic, params, inner, self.cfg.inner_critic_lr)
         actors, stats = [], []
-        for i, theta_i in enumerate(adapted):
-            actor_i = copy.deepcopy(self.sac.actor)
-            opt = torch.optim.Adam(actor_i.parameters(), lr=c.inner_actor_lr, fused=True)
-            if tasks[i] in self.inner_actor_opt_states:
-                opt.load_state_dict(self.inner_actor_opt_states[tasks[i]])
-            for j in range(inner.x.shape[1]):
-                loss, logp = actor_loss(actor_i, critic, theta_i, inner.x[i, j], self.sac.alpha)
+        for i in range(n_tasks):
+            actor_i, opt = self._actor_copy(tasks[i])
+            theta_i = {name: v[i] for name, v in adapted.items()}
+            for j in range(k):
+                loss, logp = actor_loss(actor_i, self.sac.critic, theta_i, inner.x[i, j], self.sac.alpha)
                 total = loss + self.sac.temperature_loss(logp)
                 opt.zero_grad(set_to_none=True)
                 self.alpha_opt.zero_grad(set_to_none=True)
@@ -199,14 +186,25 @@ class Gargaml(OffPolicyAlgorithm):
             actors.append(actor_i)
         return adapted, actors, stats
 
+    def _actor_copy(self, task: str) -> tuple[SquashedGaussianActor, torch.optim.Adam]:
+        """A copy phi_i of the initial actor and its inner Adam, with the task's moments so far."""
+        actor_i = copy.deepcopy(self.sac.actor)
+        opt = torch.optim.Adam(actor_i.parameters(), lr=self.cfg.inner_actor_lr, fused=True)
+        if task in self.inner_actor_opt_states:
+            opt.load_state_dict(self.inner_actor_opt_states[task])
+        return actor_i, opt
+
     # --- outer loop ---
-    def meta_update_critic(self, inner: TDData, meta: TDData, adapted: Params | None = None) -> dict[str, Tensor]:
+    def meta_update_critic(self, inner: TDData, meta: TDData, adapted: Params) -> dict[str, Tensor]:
         """One meta-step on the critics' initial parameters (actor untouched), then Polyak targets.
-        adapted: the inner loop's critic copies, stacked [n_tasks, ...] (used by first order)."""
+        adapted: the inner loop's critic copies, stacked [n_tasks, ...] (what first order needs;
+        second order differentiates through the inner steps again)."""
         critic = self.sac.critic
         params = dict(critic.named_parameters())
-        g, loss = meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr, self.cfg.second_order,
-                                self.cfg.vmap_tasks, adapted=adapted)
+        if self.cfg.second_order:
+            g, loss = second_order_meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr)
+        else:
+            g, loss = first_order_meta_gradient(critic, adapted, meta)
         for k, p in params.items():
             p.grad = g[k]
         grad_norm = torch.nn.utils.clip_grad_norm_(list(params.values()), self.cfg.meta_grad_clip)
@@ -249,8 +247,7 @@ class Gargaml(OffPolicyAlgorithm):
                         for t in tasks]
         meta = self.stacked_td_data(meta_buffers, 1, c.meta_batch_size, actors)
         meta = TDData(meta.x[:, 0], meta.action[:, 0], meta.y[:, 0])
-        meta_stats = self.meta_update_critic(inner, meta, {k: torch.stack([a[k] for a in adapted])
-                                                            for k in adapted[0]})
+        meta_stats = self.meta_update_critic(inner, meta, adapted)
         self.transfer_actor(actors)
         self.grad_updates += 1
         return stats, meta_stats

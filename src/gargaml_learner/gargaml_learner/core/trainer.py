@@ -34,7 +34,7 @@ from typing import Any, Callable, Iterable, Mapping
 import numpy as np
 import torch
 
-from .algorithms import OffPolicyAlgorithm, mean_stats
+from .algorithms import OffPolicyAlgorithm
 from .buffer import RewardFn
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .config import Config, load_run_config
@@ -265,11 +265,6 @@ class Trainer:
             if bar is not None:
                 bar.close()
         return rows
-
-    def offline_updates(self, n: int, task: str | None = None) -> dict[str, float]:
-        """``n`` SAC gradient steps on the buffer of ``task`` without touching the env
-        (after :meth:`fill_buffer_from_transitions`)."""
-        return mean_stats(self.algo.sac_updates(self.algo.buffer_for(task or self.cfg.tasks[0]), n))
 
     def fill_buffer_from_transitions(self, episodes: Iterable[Mapping[str, Any]], meta: bool = False) -> int:
         """See :func:`fill_buffer_from_transitions`."""
