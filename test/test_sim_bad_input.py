@@ -16,7 +16,7 @@ try:
 except ImportError:  # checkout without the colcon overlay
     sys.path.insert(0, str(ROOT / "src" / "fetch_sim_node"))
 
-from fetch_sim_node.sim import FetchEnv, FetchVecEnv, GoalOutOfWorkspaceError, InvalidActionError  # noqa: E402
+from fetch_sim_node.sim import SPECS, FetchEnv, FetchVecEnv, GoalOutOfWorkspaceError, InvalidActionError  # noqa: E402
 
 SETTINGS = settings(max_examples=120, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -95,7 +95,7 @@ def test_bad_goals_rejected(envs, goal):
     env, _ = envs
     env.reset(seed=3)
     before = env.get_state()
-    lo, hi = env.workspace
+    lo, hi = np.array(SPECS[env.task].workspace).T
     ok = goal.shape == (3,) and np.isfinite(goal).all() and np.all(goal >= lo) and np.all(goal <= hi)
     if ok:
         env.set_goal(goal)

@@ -327,7 +327,7 @@ def test_set_task():
 def test_set_goal_workspace(task):
     env = FetchEnv(task, seed=0)
     env.reset()
-    lo, hi = env.workspace
+    lo, hi = np.array(sim.SPECS[task].workspace).T  # the documented box, (low, high) corners
     mid = (lo + hi) / 2
     o = env.set_goal(mid)
     np.testing.assert_array_equal(o["desired_goal"], mid)
@@ -346,7 +346,7 @@ def test_set_goal_workspace(task):
 @pytest.mark.parametrize("task", TASKS)
 def test_sampled_goals_inside_workspace(task):
     env = FetchEnv(task, seed=0)
-    lo, hi = env.workspace
+    lo, hi = np.array(sim.SPECS[task].workspace).T  # the documented box, (low, high) corners
     for split in GOAL_SPLITS:
         env.set_task(task, goal_split=split, seed=1)
         for _ in range(150):

@@ -15,8 +15,8 @@ except ImportError:  # checkout without the colcon overlay
     sys.path.insert(0, str(ROOT / "src" / "fetch_sim_node"))
 
 from fetch_sim_node.demo import register, run_scripted_episodes  # noqa: E402
-from fetch_sim_node.sim import FetchEnv, FetchVecEnv  # noqa: E402
-from fetch_sim_node.sim.scripted import batch, policy_for  # noqa: E402
+from fetch_sim_node.sim import FetchEnv  # noqa: E402
+from fetch_sim_node.sim.scripted import policy_for  # noqa: E402
 
 SEEDS = 40
 # required success rate at the last step, over SEEDS seeded episodes
@@ -30,15 +30,6 @@ def test_scripted_success(task, split):
     res = run_scripted_episodes(env, SEEDS, seed=1000, verbose=False)
     assert res["episodes"] == SEEDS
     assert res["success_rate"] >= REQUIRED[task], res["success_rate"]
-
-
-def test_scripted_batch_on_vec_env():
-    venv = FetchVecEnv(3, task="FetchReach", seed=5)
-    obs = venv.reset()
-    pol = policy_for("FetchReach")
-    for _ in range(venv.max_episode_steps):
-        obs, _, succ = venv.step(batch(pol, obs))
-    assert succ.all()
 
 
 def test_no_slide_controller():

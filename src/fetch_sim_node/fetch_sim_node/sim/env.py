@@ -104,11 +104,6 @@ class FetchEnv:
         return self._task.goal_centre.copy()
 
     @property
-    def workspace(self) -> tuple[np.ndarray, np.ndarray]:
-        """(low, high) corners of the box `set_goal` accepts."""
-        return self._task.workspace_low.copy(), self._task.workspace_high.copy()
-
-    @property
     def model(self):
         return self.physics.model
 

@@ -220,9 +220,6 @@ class FetchPhysics:
     def grip_pos(self) -> np.ndarray:
         return self._grip_xpos
 
-    def object_pos(self) -> np.ndarray:
-        return self._obj_xpos
-
     def achieved_goal(self) -> np.ndarray:
         """View of the achieved goal: the object site (object tasks) or the grip site."""
         return self._obj_xpos if self.has_object else self._grip_xpos
@@ -283,10 +280,6 @@ class FetchPhysics:
         st = np.empty(self._state_size)
         mujoco.mj_getState(self.model, self.data, st, self._state_spec)
         return st
-
-    def set_state(self, state: np.ndarray) -> None:
-        mujoco.mj_setState(self.model, self.data, np.asarray(state, dtype=np.float64), self._state_spec)
-        mujoco.mj_forward(self.model, self.data)
 
 
 _EPS4 = np.finfo(np.float64).eps * 4.0

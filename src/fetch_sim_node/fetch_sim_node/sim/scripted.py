@@ -1,7 +1,7 @@
 """Scripted (hand-written) controllers for the Fetch tasks.
 
 Stateless: each maps an observation dict to an action in [-1, 1]^4, so they
-work on any FetchEnv (and, row by row, on FetchVecEnv batches via `batch`).
+work on any FetchEnv (`gargaml demo` runs them, `fetch_sim_node.demo`).
 
 - reach: proportional move of the gripper to the goal.
 - push: go above a point behind the object (on the far side from the goal),
@@ -84,23 +84,3 @@ def policy_for(task: str):
         raise KeyError(f"no scripted controller for {task}; available: {', '.join(POLICIES)}")
     return POLICIES[task]
 
-
-def batch(policy, obs: dict) -> np.ndarray:
-    """Apply a single-env policy row by row to a FetchVecEnv observation dict."""
-    n = obs["observation"].shape[0]
-    return np.stack([policy({k: v[i] for k, v in obs.items()}) for i in range(n)])
-
-
-def run_episode(env, policy=None, seed=None, max_steps=None) -> dict:
-    """One episode on a FetchEnv; returns dict(success (at the last step), steps,
-    ever_success, final_distance)."""
-    policy = policy or policy_for(env.task)
-    obs = env.reset(seed=seed)
-    steps = max_steps or env.max_episode_steps
-    ever = False
-    success = False
-    for _ in range(steps):
-        obs, _, success = env.step(policy(obs))
-        ever = ever or success
-    d = float(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
-    return {"success": bool(success), "ever_success": ever, "steps": steps, "final_distance": d}

@@ -44,12 +44,6 @@ def zone_of(xy, centre) -> np.ndarray:
     return out if out.ndim else out.item()
 
 
-def in_split(xy, centre, split: str) -> np.ndarray:
-    """Whether point(s) lie in the zones of `split`."""
-    z = np.asarray(zone_of(xy, centre))
-    return np.isin(z, SPLIT_ZONES[split])
-
-
 def sample_xy_offset(rng: np.random.Generator, u: np.ndarray, split: str, target_range: float) -> None:
     """Map the reference's uniform draw `u` ([3], in [-r, r)) into `split` in place.
 
