@@ -98,6 +98,21 @@ def load_setup(xml_name: str, initial_qpos: dict, gripper_extra_height: float) -
     )
 
 
+def _mocap_weld(model) -> tuple[int, int]:
+    """(mocap id, body id) of the weld between the mocap and the gripper body (-1, -1 if none):
+    what reset_mocap2body_xpos reads."""
+    mocap_id, weld_body = -1, -1
+    for i in range(model.neq):
+        if model.eq_type[i] != mujoco.mjtEq.mjEQ_WELD:
+            continue
+        b1, b2 = int(model.eq_obj1id[i]), int(model.eq_obj2id[i])
+        if model.body_mocapid[b1] != -1:
+            mocap_id, weld_body = int(model.body_mocapid[b1]), b2
+        else:
+            mocap_id, weld_body = int(model.body_mocapid[b2]), b1
+    return mocap_id, weld_body
+
+
 class FetchPhysics:
     """One MjData of a (shared) set-up Fetch model, with cached ids and buffers.
 
@@ -117,24 +132,30 @@ class FetchPhysics:
         self.block_gripper = bool(block_gripper)
         self.n_substeps = N_SUBSTEPS
         self.dt = N_SUBSTEPS * float(m.opt.timestep)
-        # ids
+        self._find_ids()
+        # buffers
+        self.obs_size = 25 if self.has_object else 10
+        self.obs = np.zeros(self.obs_size)
+        self._jacp = np.zeros((3, m.nv))
+        self._jacp_obj = np.zeros((3, m.nv))
+        self._jacr_obj = np.zeros((3, m.nv))
+        self._v3 = np.zeros(3)
+        self._xquat = np.zeros(4)
+        self._state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        self._state_size = mujoco.mj_stateSize(m, self._state_spec)
+        self._bind_views()
+        self.reset()
+
+    def _find_ids(self) -> None:
+        """Sites, the object joint, the mocap weld, the fingers and the actuators of the model."""
+        m = self.model
         self.grip_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "robot0:grip")
         self.obj_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "object0")
         self.has_object = self.obj_site >= 0
         if self.has_object:
             jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "object0:joint")
             self.obj_qadr = int(m.jnt_qposadr[jid])
-        # the mocap and the body welded to it (reset_mocap2body_xpos)
-        self.weld_body = -1
-        self.mocap_id = -1
-        for i in range(m.neq):
-            if m.eq_type[i] != mujoco.mjtEq.mjEQ_WELD:
-                continue
-            b1, b2 = int(m.eq_obj1id[i]), int(m.eq_obj2id[i])
-            if m.body_mocapid[b1] != -1:
-                self.mocap_id, self.weld_body = int(m.body_mocapid[b1]), b2
-            else:
-                self.mocap_id, self.weld_body = int(m.body_mocapid[b2]), b1
+        self.mocap_id, self.weld_body = _mocap_weld(m)
         # robot joints (names starting with "robot"); the last two are the fingers
         robot = [j for j in range(m.njnt)
                  if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or "").startswith("robot")]
@@ -148,17 +169,9 @@ class FetchPhysics:
         self.nu = int(m.nu)
         self.act_qadr = [int(m.jnt_qposadr[m.actuator_trnid[i, 0]]) for i in range(m.nu)]
         self.act_is_pos = [int(m.actuator_biastype[i]) != 0 for i in range(m.nu)]
-        # buffers
-        self.obs_size = 25 if self.has_object else 10
-        self.obs = np.zeros(self.obs_size)
-        self._jacp = np.zeros((3, m.nv))
-        self._jacp_obj = np.zeros((3, m.nv))
-        self._jacr_obj = np.zeros((3, m.nv))
-        self._v3 = np.zeros(3)
-        self._xquat = np.zeros(4)
-        self._state_spec = mujoco.mjtState.mjSTATE_INTEGRATION
-        self._state_size = mujoco.mj_stateSize(m, self._state_spec)
-        # views into MjData (stable for the life of the MjData)
+
+    def _bind_views(self) -> None:
+        """Views into MjData read and written every step (stable for the life of the MjData)."""
         d = self.data
         self._qpos = d.qpos
         self._qvel = d.qvel
@@ -171,7 +184,6 @@ class FetchPhysics:
         if self.has_object:
             self._obj_xpos = d.site_xpos[self.obj_site]
             self._obj_xmat = d.site_xmat[self.obj_site]
-        self.reset()
 
     # ------------------------------------------------------------------ reset
     def reset(self, object_xy=None) -> None:
