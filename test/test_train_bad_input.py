@@ -140,3 +140,90 @@ def test_existing_run_or_bag_directory_is_refused(tmp_path, existing, target):
     assert "[train] simulators:" not in res.out
     assert not (tmp_path / "runs" / "other").exists()
     assert file_hashes(*dirs) == before
+
+
+# ---------------------------------------------------------------------------- damaged run files (issue 9)
+def _edit_checkpoint(path, edit):
+    import torch
+    state = torch.load(path, map_location="cpu", weights_only=True)
+    edit(state)
+    torch.save(state, path)
+
+
+@pytest.mark.parametrize("damage", ["no_algorithm", "sac_replaced", "no_rng"])
+def test_checkpoint_with_missing_keys_is_refused_before_anything_changes(tmp_path, existing, damage):
+    """Right format tag, wrong content: refused with rc 2 and no traceback; the bag gets no new
+    split, metadata and logs are untouched, and a retry with the same directories is not refused."""
+    edits = {"no_algorithm": lambda s: s.pop("algorithm"),
+             "sac_replaced": lambda s: s["algorithm"].update(sac={"not": "a state dict"}),
+             "no_rng": lambda s: s.pop("rng")}
+    dirs, _ = existing
+    run = tmp_path / "runs" / "e2e"
+    _edit_checkpoint(run / "checkpoints" / "last.pt", edits[damage])
+    before = file_hashes(*dirs)
+    ns = unique_ns("keys")
+    res = run_gargaml("train", "--resume", "runs/e2e", "--epochs", "3", "--sim-namespace", ns, "--no-progress",
+                      cwd=tmp_path, namespace=ns)
+    assert_clean_error(res, "--resume runs/e2e", rc=2)
+    assert "[train] simulators:" not in res.out
+    assert file_hashes(*dirs) == before
+    if damage == "no_rng":
+        return  # --init takes only the networks from a checkpoint
+    # --init from the same damaged file: refused, nothing left behind
+    res = run_gargaml("train", "--init", str(run / "checkpoints" / "last.pt"), "--epochs", "1",
+                      "--run-dir", "runs/fine", "--sim-namespace", ns, *TINY, cwd=tmp_path, namespace=ns)
+    assert_clean_error(res, "--init", rc=2)
+    assert "[train] simulators:" not in res.out
+    assert not (tmp_path / "runs" / "fine").exists() and not (tmp_path / "bags" / "fine").exists()
+
+
+@pytest.mark.parametrize("name,content,needle", [
+    ("config.yaml", b"\x8f\xff\x00random\xfe bytes", "not a text file"),
+    ("config.yaml", b"algorithm: sac_her\ntask: [FetchReach\n", "not valid YAML"),
+    ("config.yaml", b"", "is empty"),
+    ("config.yaml", b"- a list\n- not a mapping\n", "not a mapping"),
+    ("config.yaml", b"algorithm: sac_her\ntask: [FetchReach, FetchPush]\n", "task: expected str"),
+    ("run.yaml", b"\x8f\xff\x00random\xfe bytes", "not a text file"),
+    ("run.yaml", b"run_id: e2e\nnamespaces: [/a\n", "not valid YAML"),
+    ("run.yaml", b"run_id: e2e\nbag_dir: [1, 2]\n", "bag_dir: expected str"),
+])
+def test_damaged_run_files_are_refused_on_resume(tmp_path, existing, name, content, needle):
+    dirs, _ = existing
+    (tmp_path / "runs" / "e2e" / name).write_bytes(content)
+    before = file_hashes(*dirs)
+    ns = unique_ns("files")
+    res = run_gargaml("train", "--resume", "runs/e2e", "--sim-namespace", ns, "--no-progress",
+                      cwd=tmp_path, namespace=ns)
+    assert_clean_error(res, "--resume runs/e2e", needle, rc=2)
+    assert "[train] simulators:" not in res.out
+    assert file_hashes(*dirs) == before
+
+
+def test_preset_of_random_bytes_is_refused(tmp_path):
+    (tmp_path / "noise.yaml").write_bytes(bytes(range(256)) * 4)
+    res = run_gargaml("train", "--preset", "noise.yaml", "--epochs", "1", "--run-dir", "runs/n", cwd=tmp_path)
+    assert_clean_error(res, "noise.yaml", "not a text file", rc=2)
+    assert not (tmp_path / "runs").exists()
+
+
+@pytest.fixture
+def read_only_dir(tmp_path):
+    """A read-only tmpfs mounted for the test (skipped where mounting is not allowed)."""
+    import subprocess
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(ro)], capture_output=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot mount a read-only filesystem here: {made.stderr.decode().strip()}")
+    yield ro
+    subprocess.run(["umount", str(ro)], check=True)
+
+
+@pytest.mark.parametrize("target", ["run", "bag"])
+def test_read_only_run_or_bag_directory_is_refused(tmp_path, read_only_dir, target):
+    where = (["--run-dir", str(read_only_dir / "run")] if target == "run"
+             else ["--run-dir", "runs/ok", "--bag-dir", str(read_only_dir / "bag")])
+    res = run_gargaml("train", "--epochs", "1", *where, *TINY, cwd=tmp_path)
+    assert_clean_error(res, f"cannot write to the {target} directory", "read-only file system", rc=2)
+    assert "[train] simulators:" not in res.out
+    assert not (tmp_path / "runs").exists()

@@ -209,11 +209,25 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
         path = PRESET_DIR / f"{name_or_path}.yaml"
     if not path.is_file():
         raise ConfigError(f"no preset {name_or_path!r}; available: {', '.join(available_presets())}")
-    with open(path) as f:
-        values = yaml.safe_load(f) or {}
-    if not isinstance(values, dict):
-        raise ConfigError(f"preset {path} is not a mapping")
+    values = _read_yaml_mapping(path, "preset")
+    if values is None:
+        values = {}
     values.pop("base", None)
+    return values
+
+
+def _read_yaml_mapping(path: Path, what: str) -> dict[str, Any] | None:
+    """A YAML file's mapping (None when the file is empty); damaged files raise ConfigError."""
+    try:
+        values = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ConfigError(f"{what} {path} is not a text file (not UTF-8)") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{what} {path} is not valid YAML: {' '.join(str(e).split())[:300]}") from None
+    except OSError as e:
+        raise ConfigError(f"cannot read {what} {path}: {e.strerror}") from None
+    if values is not None and not isinstance(values, dict):
+        raise ConfigError(f"{what} {path} is not a mapping of config keys (got {type(values).__name__})")
     return values
 
 
@@ -256,6 +270,8 @@ def _coerce(values: dict[str, Any]) -> dict[str, Any]:
                 if not isinstance(v, bool):
                     raise ValueError
             elif t.startswith("str"):
+                if isinstance(v, (list, dict)):
+                    raise ValueError
                 out[k] = str(v)
             elif t.startswith("list") and not isinstance(v, list):
                 out[k] = [v]
@@ -313,5 +329,13 @@ def resolve_sections(values: dict[str, Any], user: dict[str, Any]) -> dict[str, 
 
 
 def load_run_config(run_dir: str | os.PathLike) -> Config:
-    """The effective config saved in a run directory (``config.yaml``)."""
-    return load_config(str(Path(run_dir) / "config.yaml"))
+    """The effective config saved in a run directory (``config.yaml``).
+
+    Unlike a preset, an empty or damaged config.yaml is an error: falling back to the
+    defaults would continue a different run than the one that was checkpointed."""
+    path = Path(run_dir) / "config.yaml"
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such file (not a run directory)")
+    if not _read_yaml_mapping(path, "run config"):
+        raise ConfigError(f"run config {path} is empty (damaged run directory)")
+    return load_config(str(path))

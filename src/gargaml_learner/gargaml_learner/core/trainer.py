@@ -352,10 +352,16 @@ class Trainer:
 
     @classmethod
     def resume(cls, run_dir: str | os.PathLike, env: Any = None, checkpoint: str | os.PathLike | None = None,
-               **kwargs: Any) -> "Trainer":
-        """Continue the run in ``run_dir`` from its last checkpoint (metrics.csv is rewritten up to it)."""
+               cfg: Config | None = None, write_metrics: bool = True, **kwargs: Any) -> "Trainer":
+        """Continue the run in ``run_dir`` from its last checkpoint (metrics.csv is rewritten up to it).
+
+        Args:
+            cfg: the run's config with the changes a resume may make (more epochs, no progress bar);
+                default: ``run_dir/config.yaml`` as saved.
+            write_metrics: False restores without touching ``run_dir`` (a dry run that checks the checkpoint).
+        """
         run_dir = Path(run_dir)
-        cfg = load_run_config(run_dir)
+        cfg = load_run_config(run_dir) if cfg is None else cfg
         path = checkpoint or run_dir / CHECKPOINT_NAME
         state = load_checkpoint(path)
         try:
@@ -364,7 +370,8 @@ class Trainer:
             raise CheckpointError(f"{path}: not a training checkpoint (no trainer state)") from None
         trainer = cls(cfg, env, run_dir=run_dir, _resuming=True, _obs_dim=obs_dim, **kwargs)
         trainer._restore(state, path)
-        trainer._write_metrics_csv()
+        if write_metrics:
+            trainer._write_metrics_csv()
         return trainer
 
 

@@ -75,7 +75,7 @@ class RunSpec:
         return args
 
     def config_kwargs(self) -> dict:
-        """The keyword overrides `gargaml train` derives from these flags (train_cli.build_config)."""
+        """The keyword overrides `gargaml train` derives from these flags (train_plan.build_config)."""
         kw = {"algorithm": self.algo, "seed": self.seed}
         for key, value in (("task", self.task), ("train_tasks", self.tasks), ("eval_task", self.eval_task),
                            ("train_goal_split", self.train_split), ("eval_goal_split", self.eval_split),

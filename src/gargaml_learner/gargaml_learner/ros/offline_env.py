@@ -1,0 +1,29 @@
+"""The environment of an offline run (`gargaml train --from-bag` without `--eval-sim`)."""
+from __future__ import annotations
+
+
+class OfflineEnv:
+    """Stands in for a simulator when none is running: knows the sizes, refuses to step.
+
+    The trainer reads sizes from its env to build the networks and buffers; offline runs
+    (and the dry-run restore that checks a checkpoint before a run starts) have no simulator.
+    """
+
+    goal_size, action_size, num_envs = 3, 4, 1
+
+    def __init__(self, task: str, max_episode_steps: int) -> None:
+        from fetch_sim_node.sim import MAX_EPISODE_STEPS
+        self.max_episode_steps = max(max_episode_steps, MAX_EPISODE_STEPS)
+        self.set_task(task)
+
+    def set_task(self, task, goal_split=None, seed=None):
+        from fetch_sim_node.sim import SPECS, TASKS
+        if task not in TASKS:
+            raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+        self.task = task
+        self.observation_size = 25 if SPECS[task].has_object else 10
+
+    def reset(self, seed=None):
+        raise RuntimeError("offline run: no simulator to step (pass --eval-sim to evaluate on one)")
+
+    step = reset

@@ -1,0 +1,312 @@
+"""Everything `gargaml train` decides, settled once, before anything is started or written.
+
+`resolve_plan(args)` turns the command line into an immutable :class:`TrainPlan`:
+the validated config, the run and bag directories, the simulator namespaces, the
+checkpoint a resumed or fine-tuned run starts from (read and restored into a
+scratch trainer, so a damaged one is refused here), and the offline episodes of
+`--from-bag`. Every user error is a :class:`TrainError` raised from here, so a
+refused command leaves no simulator, log, bag or run directory behind.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import os
+import sys
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..bag.topics import SIM_NAMESPACE, normalize_namespace
+
+RUN_FILE = "run.yaml"  # run_id, bag directory, simulator namespaces of a run (for --resume)
+
+# command-line flag -> config key
+FLAG_KEYS = (("algo", "algorithm"), ("task", "task"), ("tasks", "train_tasks"), ("train_split", "train_goal_split"),
+             ("eval_task", "eval_task"), ("eval_split", "eval_goal_split"), ("epochs", "epochs"), ("seed", "seed"),
+             ("num_envs", "num_envs"), ("init", "init_checkpoint"))
+# flags a resumed run may not change (it continues the saved config exactly)
+RESUME_FIXED_FLAGS = ("algo", "task", "tasks", "train_split", "eval_task", "eval_split", "seed", "num_envs",
+                      "init", "run_dir", "from_bag")
+
+
+class TrainError(Exception):
+    """A user error: printed as `error: ...`, exit code 2, nothing written."""
+
+
+@dataclass(frozen=True)
+class TrainPlan:
+    """A `gargaml train` run, fully resolved (read-only: derive changes with `dataclasses.replace`)."""
+
+    cfg: Any                        # the validated core.Config
+    run_dir: Path
+    run_id: str
+    bag_dir: Path | None            # None: no recording
+    namespaces: tuple[str, ...]     # simulator nodes (started or attached)
+    attach: bool                    # the simulators run already (--attach, or a resumed attached run)
+    use_ros: bool                   # False: in-process simulator, or offline without --eval-sim
+    sim_timeout: float
+    progress: bool                  # tqdm bar
+    resume_epoch: int | None = None  # the checkpoint's epoch when resuming (None: a new run)
+    from_bag: tuple[str, ...] = ()  # offline run: the bags it trains from
+    offline_updates: int | None = None
+    offline_episodes: Any = None    # the complete training episodes read from `from_bag`
+
+    @property
+    def resuming(self) -> bool:
+        return self.resume_epoch is not None
+
+    @property
+    def offline(self) -> bool:
+        return bool(self.from_bag)
+
+    def with_num_envs(self, num_envs: int) -> "TrainPlan":
+        """The plan with the environment count the connected simulators actually host."""
+        return dataclasses.replace(self, cfg=dataclasses.replace(self.cfg, num_envs=num_envs).validate())
+
+    def run_record(self) -> dict:
+        """run.yaml: what --resume needs beyond config.yaml (absolute paths: resume from any directory)."""
+        return {"run_id": self.run_id, "bag_dir": str(self.bag_dir.resolve()) if self.bag_dir else None,
+                "namespaces": list(self.namespaces), "num_sims": len(self.namespaces), "attached": self.attach,
+                "from_bag": [str(Path(b).resolve()) for b in self.from_bag] or None, "ros": self.use_ros}
+
+
+def resolve_plan(args: argparse.Namespace) -> TrainPlan:
+    """The whole run, checked; raises TrainError (and has written nothing) on any user error."""
+    _check_sim_flags(args)
+    if args.resume:
+        plan = _resumed_plan(args)
+    else:
+        plan = _new_plan(args)
+    if plan.offline:
+        plan = dataclasses.replace(plan, offline_episodes=read_offline_episodes(plan.from_bag, plan.cfg))
+    _check_writable(plan.run_dir, "run directory")
+    if plan.bag_dir is not None:
+        _check_writable(plan.bag_dir, "bag directory")
+    return plan
+
+
+# ---------------------------------------------------------------------------- a new run
+def _new_plan(args: argparse.Namespace) -> TrainPlan:
+    cfg = build_config(args)
+    run_id = Path(args.run_dir).name if args.run_dir else default_run_name(cfg)
+    run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_id
+    offline = bool(args.from_bag)
+    bag_dir = None if (args.no_bag or offline) else Path(args.bag_dir or Path("bags") / run_id)
+    _check_fresh(run_dir, "run directory")
+    if bag_dir is not None:
+        _check_fresh(bag_dir, "bag directory")
+    if cfg.init_checkpoint:
+        _dry_run_restore(cfg, None, f"--init {cfg.init_checkpoint}")
+    use_ros = not args.in_process and (not offline or args.eval_sim)
+    namespaces = sim_namespaces(args.attach, args.sim_namespace, args.num_sims)
+    return TrainPlan(cfg, run_dir, run_id, bag_dir, tuple(namespaces), bool(args.attach), use_ros,
+                     args.sim_timeout, cfg.progress, None, tuple(args.from_bag or ()), args.offline_updates)
+
+
+def build_config(args: argparse.Namespace):
+    """The run's Config from preset + flags + --set overrides, validated."""
+    from ..core.config import ConfigError, load_config
+    from fetch_sim_node.sim import MAX_EPISODE_STEPS, TASKS
+
+    kwargs = {key: getattr(args, flag) for flag, key in FLAG_KEYS if getattr(args, flag) is not None}
+    if args.no_progress:
+        kwargs["progress"] = False
+    if args.from_bag and not args.eval_sim:
+        kwargs["eval_episodes"] = 0  # nothing to evaluate on
+    try:
+        cfg = load_config(args.preset, args.overrides, **kwargs)
+    except ConfigError as e:
+        message = str(e)
+        for flag, key in FLAG_KEYS:  # name the flag the user typed, not only the config key
+            if key in kwargs and message.startswith(f"{key} "):
+                message = f"--{flag.replace('_', '-')}: {message}"
+        raise TrainError(message) from None
+    for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task, *(cfg.eval_tasks or ())]):
+        if task not in TASKS:
+            raise TrainError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+    if cfg.max_episode_steps > MAX_EPISODE_STEPS:
+        raise TrainError(f"max_episode_steps {cfg.max_episode_steps} > the simulator's {MAX_EPISODE_STEPS}")
+    if cfg.init_checkpoint and not Path(cfg.init_checkpoint).is_file():
+        raise TrainError(f"--init {cfg.init_checkpoint}: no such file")
+    return cfg
+
+
+def default_run_name(cfg) -> str:
+    tasks = cfg.task if cfg.algorithm == "sac_her" else "+".join(t.removeprefix("Fetch") for t in cfg.tasks)
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+    return f"{cfg.algorithm}-{tasks}-s{cfg.seed}-{stamp}"
+
+
+# ---------------------------------------------------------------------------- a resumed run
+def _resumed_plan(args: argparse.Namespace) -> TrainPlan:
+    run_dir = Path(args.resume)
+    given = [f"--{k.replace('_', '-')}" for k in RESUME_FIXED_FLAGS if getattr(args, k)]
+    if given or args.overrides:
+        raise TrainError(f"--resume continues the saved config exactly; drop "
+                         f"{', '.join(given + ['--set'] * bool(args.overrides))} (only --epochs may extend the run)")
+    cfg = _saved_config(run_dir, args)
+    info = _read_run_file(run_dir)
+    bag_dir = _saved_path(info.get("bag_dir"), run_dir)
+    from_bag = tuple(str(_saved_path(b, run_dir)) for b in (info.get("from_bag") or ()))
+    if not (run_dir / "checkpoints" / "last.pt").is_file():
+        raise TrainError(f"--resume {run_dir}: no checkpoint yet (the run died in its first epoch); "
+                         "start it again in a new directory")
+    resume_epoch = _dry_run_restore(cfg, run_dir, f"--resume {run_dir}")
+    if bag_dir is not None and resume_epoch > 0 and not bag_dir.is_dir():
+        raise TrainError(f"--resume {run_dir}: the run's bag {bag_dir} is missing (moved?); "
+                         f"fix bag_dir in {run_dir / RUN_FILE}")
+    if not args.attach and not args.sim_namespace and info.get("namespaces"):
+        # the run's own simulator namespaces (re-attached if it was attached)
+        namespaces, attach = list(info["namespaces"]), bool(info.get("attached"))
+    else:
+        namespaces = sim_namespaces(args.attach, args.sim_namespace, int(info.get("num_sims", args.num_sims)))
+        attach = bool(args.attach)
+    use_ros = not args.in_process and (not from_bag or args.eval_sim)
+    return TrainPlan(cfg, run_dir, str(info.get("run_id", run_dir.name)), bag_dir, tuple(namespaces), attach,
+                     use_ros, args.sim_timeout, cfg.progress, resume_epoch, from_bag, args.offline_updates)
+
+
+def _saved_config(run_dir: Path, args: argparse.Namespace):
+    from ..core.config import ConfigError, load_run_config
+    if not (run_dir / "config.yaml").is_file():
+        raise TrainError(f"--resume {run_dir}: no config.yaml there (not a run directory)")
+    try:
+        cfg = load_run_config(run_dir)
+    except ConfigError as e:
+        raise TrainError(f"--resume {run_dir}: {e}") from None
+    changes = {}
+    if args.epochs is not None:
+        if args.epochs < cfg.epochs:
+            raise TrainError(f"--epochs {args.epochs} < the run's {cfg.epochs}")
+        changes["epochs"] = args.epochs
+    if args.no_progress:
+        changes["progress"] = False
+    return dataclasses.replace(cfg, **changes).validate()
+
+
+def _read_run_file(run_dir: Path) -> dict:
+    path = run_dir / RUN_FILE
+    if not path.is_file():
+        return {}
+    try:
+        info = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise TrainError(f"--resume {run_dir}: {RUN_FILE} is damaged (not a text file)") from None
+    except yaml.YAMLError as e:
+        raise TrainError(f"--resume {run_dir}: {RUN_FILE} is not valid YAML ({' '.join(str(e).split())[:200]})") from None
+    if not isinstance(info, dict):
+        raise TrainError(f"--resume {run_dir}: {RUN_FILE} is damaged (not a mapping)")
+    kinds = {"run_id": str, "bag_dir": str, "namespaces": list, "num_sims": int, "attached": bool,
+             "from_bag": list, "ros": bool}
+    for key, kind in kinds.items():
+        value = info.get(key)
+        if value is not None and not isinstance(value, kind):
+            raise TrainError(f"--resume {run_dir}: {RUN_FILE} is damaged ({key}: expected {kind.__name__}, "
+                             f"got {type(value).__name__})")
+    if any(not isinstance(x, str) for x in (info.get("namespaces") or []) + (info.get("from_bag") or [])):
+        raise TrainError(f"--resume {run_dir}: {RUN_FILE} is damaged (namespaces / from_bag must be strings)")
+    return info
+
+
+def _saved_path(value, run_dir: Path) -> Path | None:
+    """A path saved in run.yaml: absolute (current runs); relative ones (older runs) are relative
+    to the working directory of the original run, taken to be the parent of runs/<run>."""
+    if not value:
+        return None
+    path = Path(value)
+    if path.is_absolute() or path.exists():
+        return path
+    candidate = run_dir.resolve().parent.parent / path
+    return candidate if candidate.exists() else path
+
+
+# ---------------------------------------------------------------------------- checks
+def _dry_run_restore(cfg, run_dir: Path | None, what: str) -> int:
+    """Build a scratch trainer (no simulator, nothing written) and restore the checkpoint into it.
+
+    A checkpoint with the right format tag but missing or wrong entries fails here, not after a
+    simulator started and the bag got a new split. Returns the checkpoint's epoch (0 for --init).
+    """
+    from ..core import CheckpointError, Trainer
+    from .offline_env import OfflineEnv
+
+    env = OfflineEnv(cfg.tasks[0], cfg.max_episode_steps)
+    try:
+        if run_dir is None:
+            Trainer(cfg, env, progress=False)
+            return 0
+        trainer = Trainer.resume(run_dir, env, progress=False, write_metrics=False)
+        return int(trainer.epoch)
+    except CheckpointError as e:
+        raise TrainError(f"{what}: {e}") from None
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError, RuntimeError) as e:
+        detail = " ".join(str(e).split())[:300]
+        raise TrainError(f"{what}: the checkpoint is damaged or belongs to another kind of run "
+                         f"({type(e).__name__}: {detail})") from None
+
+
+def _check_sim_flags(args: argparse.Namespace) -> None:
+    if args.num_sims is not None and args.num_sims < 1:
+        raise TrainError(f"--num-sims must be >= 1, got {args.num_sims}")
+    if args.sim_timeout is not None and not (math.isfinite(args.sim_timeout) and args.sim_timeout > 0):
+        raise TrainError(f"--sim-timeout must be a positive number of seconds, got {args.sim_timeout}")
+
+
+def _check_fresh(path: Path, what: str) -> None:
+    if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise TrainError(f"{what} {path} exists and is not empty: not writing over earlier results "
+                         "(use --resume to continue that run, or another directory)")
+
+
+def _check_writable(path: Path, what: str) -> None:
+    """Refuse a directory that cannot be written (read-only filesystem, permissions) up front,
+    without creating anything: the nearest existing ancestor must be a writable directory."""
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise TrainError(f"cannot write to the {what} {path}: {existing} is not a directory")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        reason = "read-only file system" if _read_only_mount(existing) else "permission denied"
+        raise TrainError(f"cannot write to the {what} {path}: {reason} ({existing})")
+
+
+def _read_only_mount(path: Path) -> bool:
+    try:
+        return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
+    except OSError:
+        return False
+
+
+def sim_namespaces(attach: list[str] | None, namespace: str | None, count: int) -> list[str]:
+    if attach:
+        return list(attach)
+    base = normalize_namespace(namespace or SIM_NAMESPACE)
+    return [base] if count == 1 else [f"{base}{k}" for k in range(count)]
+
+
+def read_offline_episodes(bags, cfg):
+    """Complete training episodes of the bags (damaged bags: what could be recovered, with a warning)."""
+    from ..bag.errors import BagError
+    from ..bag.transitions import read_transitions
+    try:
+        episodes = read_transitions(list(bags), include_eval=False)
+    except (BagError, OSError) as e:
+        raise TrainError(f"cannot read --from-bag {' '.join(map(str, bags))}: {e}") from None
+    print(f"[train] offline data: {episodes.summary()}")
+    for path, report in episodes.bag_reports.items():
+        problems = [line.strip() for line in report.splitlines() if line.strip().startswith("- ")]
+        print(f"[train] warning: bag {path} is damaged; training on what could be recovered "
+              f"(`gargaml bag info {path}`): {' '.join(problems)[:500]}", file=sys.stderr)
+    if not len(episodes.items):
+        raise TrainError("the bags hold no complete training episode")
+    wanted = set(cfg.tasks)
+    if not any(ep.task in wanted for ep in episodes.items):
+        found = sorted({ep.task for ep in episodes.items})
+        raise TrainError(f"the bags hold episodes of {found}, none of the training tasks {sorted(wanted)}")
+    return episodes

@@ -1,0 +1,223 @@
+"""The parts `gargaml train` assembles from a :class:`TrainPlan`, in the order it uses them.
+
+open_env -> open_recorder -> build_trainer -> fill_from_bags -> train_loop -> print_summary.
+Each builder registers its clean-up on the caller's ExitStack, so whatever was
+started is stopped on every way out (Ctrl-C, a simulator failure, an error).
+"""
+from __future__ import annotations
+
+import signal
+import sys
+from contextlib import ExitStack
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from .progress import ProgressReporter, format_pct
+from .train_plan import RUN_FILE, TrainError, TrainPlan
+
+
+class GracefulStop:
+    """Ctrl-C / SIGTERM stop training at a safe point.
+
+    The first signal only sets a flag; `check()` (called after every env step and
+    episode, and between epochs) then raises KeyboardInterrupt in plain Python.
+    Raising from the signal handler itself could land inside rclpy's C++ executor
+    (pybind11 then turns it into an unrelated RuntimeError). A second signal stops
+    at once (e.g. when a simulator no longer answers).
+    """
+
+    def __init__(self, stack: ExitStack) -> None:
+        self.requested = False
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous = signal.signal(signum, self._handle)
+            stack.callback(signal.signal, signum, previous)
+
+    def _handle(self, signum, frame) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def check(self, _arg=None) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+
+
+# ---------------------------------------------------------------------------- the environment
+def open_env(stack: ExitStack, plan: TrainPlan, stop: GracefulStop):
+    """The env the trainer steps: simulator nodes over ROS, in-process, or none (offline).
+
+    Returns (env, plan); the plan's num_envs follows what the connected simulators host.
+    """
+    if not plan.use_ros:
+        if plan.offline:
+            from .offline_env import OfflineEnv
+            return OfflineEnv(plan.cfg.tasks[0], plan.cfg.max_episode_steps), plan
+        from ..core import make_env
+        return make_env(plan.cfg), plan
+    from .sim_client import RosSimClient
+    plan.run_dir.mkdir(parents=True, exist_ok=True)  # the simulators' logs go there
+    if not plan.attach:
+        start_simulators(stack, plan)
+    print(f"[train] simulators: {', '.join(plan.namespaces)} "
+          f"({'attached' if plan.attach else 'started as child processes'})")
+    env = RosSimClient(list(plan.namespaces), timeout=plan.sim_timeout,
+                       connect_timeout=max(30.0, plan.sim_timeout), interrupt=stop.check)
+    stack.callback(env.close)
+    if env.num_envs != plan.cfg.num_envs:
+        print(f"[train] note: the simulators host {env.num_envs} environments; num_envs={env.num_envs}")
+        plan = plan.with_num_envs(env.num_envs)
+    return env, plan
+
+
+def start_simulators(stack: ExitStack, plan: TrainPlan) -> None:
+    """Start one simulator process per namespace (envs split evenly, logs in the run directory)."""
+    from .sim_client import start_sim_process, stop_process_groups
+
+    cfg, namespaces = plan.cfg, plan.namespaces
+    if cfg.num_envs % len(namespaces):
+        raise TrainError(f"num_envs {cfg.num_envs} does not split evenly over {len(namespaces)} simulators")
+    per_sim = cfg.num_envs // len(namespaces)
+    procs: list = []
+    stack.callback(stop_process_groups, procs)  # all at once, not one timeout after another
+    for k, ns in enumerate(namespaces):
+        log = open(plan.run_dir / f"sim{k}.log", "ab")
+        stack.callback(log.close)
+        procs.append(start_sim_process(ns, task=cfg.tasks[0], num_envs=per_sim, seed=cfg.seed + k * per_sim,
+                                       goal_split=cfg.train_goal_split, reward_type=cfg.reward_type,
+                                       mode="lockstep", stdout=log, stderr=log))
+
+
+# ---------------------------------------------------------------------------- recording
+@dataclass
+class Recorder:
+    """The run's bag and the learner node that records into it and publishes status."""
+
+    bag: object | None = None   # learner_node.ExperienceBag
+    node: object | None = None  # learner_node.LearnerNode
+
+    def publish_status(self, status: str) -> None:
+        if self.node is not None:
+            self.node.publish_status(status)
+
+
+def open_recorder(stack: ExitStack, plan: TrainPlan, env) -> Recorder:
+    """The bag (unless --no-bag / offline) and the learner node (whenever ROS or a bag is used)."""
+    from ..bag.errors import BagError
+    rec = Recorder()
+    if plan.bag_dir is not None:
+        from .learner_node import ExperienceBag
+        try:
+            rec.bag = ExperienceBag(plan.bag_dir, plan.run_id, custom_data={"algorithm": plan.cfg.algorithm},
+                                    resume_epochs=plan.resume_epoch)
+        except BagError as e:
+            raise TrainError(f"bag {plan.bag_dir}: {e}") from None
+        stack.callback(rec.bag.close)
+    if plan.use_ros or rec.bag is not None:
+        from .learner_node import LearnerNode
+        rec.node = LearnerNode(plan.run_id, plan.cfg.algorithm, plan.cfg.epochs, rec.bag)
+        stack.callback(rec.node.close)
+        if rec.bag is not None and plan.use_ros:
+            for ns in env.namespaces:
+                rec.bag.tap_simulator(ns)
+            env.on_message = rec.node.on_sim_message
+    return rec
+
+
+# ---------------------------------------------------------------------------- the trainer
+def _chain(*fns):
+    """One callback calling each given one in turn (None when there are none)."""
+    fns = [f for f in fns if f is not None]
+    if len(fns) <= 1:
+        return fns[0] if fns else None
+
+    def call(arg):
+        for f in fns:
+            f(arg)
+    return call
+
+
+def build_trainer(plan: TrainPlan, env, rec: Recorder, progress: ProgressReporter, stop: GracefulStop):
+    """A new trainer (and run.yaml), or the resumed one, with the recorder's and progress callbacks."""
+    from ..core import Trainer
+    node = rec.node
+    callbacks = dict(on_transition=_chain(node and node.on_transition, stop.check),
+                     on_episode_end=_chain(node and node.on_episode_end, progress.on_episode_end, stop.check),
+                     on_epoch_end=_chain(node and node.on_epoch_end, progress.on_epoch_end),
+                     progress=False)
+    if plan.resuming:
+        trainer = Trainer.resume(plan.run_dir, env, cfg=plan.cfg, **callbacks)
+        print(f"[train] resuming {plan.run_dir} at epoch {trainer.epoch}/{plan.cfg.epochs}")
+        return trainer
+    trainer = Trainer(plan.cfg, env, run_dir=plan.run_dir, **callbacks)
+    write_atomic(plan.run_dir / RUN_FILE, yaml.safe_dump(plan.run_record(), sort_keys=False))
+    return trainer
+
+
+def fill_from_bags(plan: TrainPlan, trainer) -> None:
+    """Offline runs: the replay buffers from the bags' episodes (a resumed run has them restored)."""
+    if plan.offline_episodes is None:
+        return
+    if plan.resuming and plan.cfg.checkpoint_buffer:
+        # filling them again would double every episode and break the exact continuation
+        print(f"[train] replay buffer restored from the checkpoint ({len(plan.from_bag)} bag(s))")
+        return
+    tasks = set(plan.cfg.tasks)
+    n = trainer.fill_buffer_from_transitions(
+        {"obs": ep.obs, "ag": ep.achieved_goal, "g": ep.desired_goal, "actions": ep.actions, "task": ep.task}
+        for ep in plan.offline_episodes.items if ep.task in tasks)
+    print(f"[train] replay buffer filled with {n} episodes from {len(plan.from_bag)} bag(s)")
+
+
+def write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+# ---------------------------------------------------------------------------- the loop
+def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReporter, stop: GracefulStop) -> int:
+    """Epochs until the plan's count; an interruption or simulator failure ends with a resume hint."""
+    from fetch_sim_node.sim import SimError
+    from .sim_client import SimulatorError, SimulatorTimeout
+    if rec.node is not None:
+        rec.node.start(trainer)
+    progress.start(trainer)
+    cfg = plan.cfg
+    print(f"[train] {cfg.algorithm} on {','.join(cfg.tasks)} -> {plan.run_dir}"
+          + (f", bag {plan.bag_dir}" if plan.bag_dir else "") + f" ({cfg.epochs} epochs, {cfg.num_envs} envs)")
+    try:
+        while trainer.epoch < cfg.epochs:
+            stop.check()
+            if plan.offline:
+                trainer.train_offline_epoch(plan.offline_updates)
+            else:
+                trainer.train_epoch()
+    except (KeyboardInterrupt, SimulatorTimeout, SimulatorError, SimError) as e:
+        progress.close()
+        interrupted = isinstance(e, KeyboardInterrupt)
+        what = "interrupted" if interrupted else f"stopped: simulator failure: {e}\n[train] stopped"
+        hint = (f"continue with `gargaml train --resume {plan.run_dir}`" if trainer.epoch > 0
+                else "no epoch finished yet: start the run again in a new directory")
+        print(f"\n[train] {what} at epoch {trainer.epoch}/{cfg.epochs}; {hint}", file=sys.stderr)
+        try:
+            rec.publish_status("failed")
+        except Exception:  # noqa: BLE001 - best effort: the context may be gone already
+            pass
+        return 130 if interrupted else 1
+    rec.publish_status("finished")
+    progress.close()
+    print_summary(plan, trainer, rec)
+    return 0
+
+
+def print_summary(plan: TrainPlan, trainer, rec: Recorder) -> None:
+    last = trainer.history[-1] if trainer.history else {}
+    print(f"[train] done: {trainer.epoch} epochs, {trainer.env_steps} env steps, "
+          f"{trainer.algo.grad_updates} gradient updates in {trainer.wall_time_s:.1f} s")
+    print(f"[train] final test success ({plan.cfg.evaluation_task}, goal split {plan.cfg.eval_goal_split}): "
+          f"{format_pct(last.get('test_success'))}")
+    if rec.bag is not None:
+        counts = rec.bag.message_counts
+        print(f"[train] bag {plan.bag_dir}: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
