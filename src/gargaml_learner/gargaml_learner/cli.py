@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 # subcommand -> module that implements it (module.register(subparsers))
@@ -35,7 +36,20 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+    try:
+        try:
+            rc = _dispatch(sys.argv[1:] if argv is None else argv)
+        finally:
+            sys.stdout.flush()  # inside the try: a closed pipe raises here, not at interpreter exit
+        return rc
+    except BrokenPipeError:
+        # `gargaml bag info B | head -3`: the reader left; say nothing more, like coreutils
+        # (128 + SIGPIPE), and point stdout at /dev/null so the final flush cannot raise again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+
+
+def _dispatch(argv: list[str]) -> int:
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(only=command if command in SUBCOMMANDS else None)
     if command not in SUBCOMMANDS:

@@ -182,11 +182,12 @@ class Trainer:
         key = [self.cfg.seed, 0x5EED] if phase == "eval" else [self.cfg.seed, self.collections]
         return int(np.random.SeedSequence(key).generate_state(1)[0] % (2 ** 31 - 2 ** 16))
 
-    def collect(self, task: str, goal_split: str, n_episodes: int, policy: Policy, phase: str = "train"
-                ) -> Episodes:
-        """Run ceil(n_episodes / N) * N episodes of ``task`` with ``policy`` (N = env.num_envs)."""
+    def collect(self, task: str, goal_split: str, n_episodes: int, policy: Policy, phase: str = "train",
+                seed: int | None = None) -> Episodes:
+        """Run ceil(n_episodes / N) * N episodes of ``task`` with ``policy`` (N = env.num_envs);
+        ``seed`` (default: the run's, per phase) seeds the env's goals and resets."""
         env, T, N = self.env, self.cfg.max_episode_steps, int(self.env.num_envs)
-        env.set_task(task, goal_split=goal_split, seed=self._env_seed(phase))
+        env.set_task(task, goal_split=goal_split, seed=self._env_seed(phase) if seed is None else seed)
         if phase != "eval":
             self.collections += 1
         parts = []
@@ -222,14 +223,15 @@ class Trainer:
         return Episodes.concatenate(parts)
 
     def evaluate(self, task: str | None = None, goal_split: str | None = None, episodes: int | None = None,
-                 actor: torch.nn.Module | None = None) -> float:
-        """Success rate of the deterministic policy (default: the run's eval task and goal split)."""
+                 actor: torch.nn.Module | None = None, seed: int | None = None) -> float:
+        """Success rate of the deterministic policy (default: the run's eval task and goal split;
+        ``seed``: other goals than the per-epoch evaluation's, e.g. a final test on fresh episodes)."""
         task = task or self.cfg.evaluation_task
         goal_split = goal_split or self.cfg.eval_goal_split
         n = self.cfg.eval_episodes if episodes is None else episodes
         if n <= 0:
             return float("nan")
-        eps = self.collect(task, goal_split, n, self.algo.policy(actor, deterministic=True), phase="eval")
+        eps = self.collect(task, goal_split, n, self.algo.policy(actor, deterministic=True), phase="eval", seed=seed)
         return float(eps.success.mean())
 
     # ------------------------------------------------------------------ training

@@ -1,0 +1,39 @@
+"""Final success of trained runs on fresh evaluation episodes (not the per-epoch evaluation's goals).
+
+    python benchmarks/eval_final.py runs/A runs/B ... [--episodes 100] [--seed 12345]
+
+Each run's last checkpoint is restored (in-process simulator, nothing written) and its
+deterministic policy runs `--episodes` episodes on the run's evaluation task and goal split,
+with goals drawn from `--seed` (default: one no run uses for its per-epoch evaluation).
+Prints one line per run and the median.
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+
+FRESH_SEED = 271828  # the per-epoch evaluation seeds come from SeedSequence([seed, 0x5EED])
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("runs", nargs="+", help="run directories (with checkpoints/last.pt)")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=FRESH_SEED, help="goal seed of the fresh episodes")
+    args = p.parse_args(argv)
+    from gargaml_learner.core import Trainer
+    rates = []
+    for run in args.runs:
+        trainer = Trainer.resume(run, progress=False, write_metrics=False)
+        rate = trainer.evaluate(episodes=args.episodes, seed=args.seed)
+        rates.append(rate)
+        cfg = trainer.cfg
+        print(f"{run}: {cfg.algorithm} {cfg.evaluation_task} epoch {trainer.epoch} env_steps {trainer.env_steps} "
+              f"success {rate:.2f} on {args.episodes} fresh {cfg.eval_goal_split}-split episodes", flush=True)
+    print(f"median {statistics.median(rates):.2f} over {len(rates)} runs: {', '.join(f'{r:.2f}' for r in rates)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

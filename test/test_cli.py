@@ -1,0 +1,33 @@
+"""The `gargaml` command line as a whole: output into pipes that close early."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+
+@pytest.fixture
+def small_bag(tmp_path):
+    from gargaml_learner.bag import BagWriter
+    from gargaml_learner.bag.definitions import default_registry
+    reg = default_registry()
+    reg.ensure("std_msgs/msg/String")
+    String = reg.typestore.types["std_msgs/msg/String"]
+    with BagWriter(tmp_path / "small") as w:
+        topic = w.add_topic("/chatter", "std_msgs/msg/String")
+        for i in range(3):
+            w.write(topic, String(data=f"hello {i}"), 1_000_000 + i)
+    return tmp_path / "small"
+
+
+@pytest.mark.parametrize("args", [["bag", "info"], ["bag", "info", "--json"]])
+def test_closed_pipe_ends_quietly(small_bag, args):
+    """`gargaml bag info B | head -3`: the reader leaves before the output is written; no
+    traceback, exit 141 (128 + SIGPIPE) like coreutils."""
+    proc = subprocess.Popen([sys.executable, "-m", "gargaml_learner.cli", *args, str(small_bag)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # before the command has imported anything, let alone printed
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141, err
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err
