@@ -103,8 +103,6 @@ class Job:
     log_file: object
     started: float
     attempt: dict
-    tb: object = None
-    last_tb: float = 0.0
     last_epochs: int = 0
 
 
@@ -182,6 +180,8 @@ class Runner:
             cmd += ["--sim-namespace", sim_namespace(sweep.name, spec.name)]
         if self.opt.sim_timeout is not None:
             cmd += ["--sim-timeout", str(self.opt.sim_timeout)]
+        if not self.opt.tensorboard:
+            cmd += ["--no-tensorboard"]  # `gargaml train` writes the events next to metrics.csv
         return cmd + ["--no-progress"]
 
     def start(self, name: str) -> bool:
@@ -236,7 +236,6 @@ class Runner:
         sweep, spec = self.sweep, job.spec
         wall = time.monotonic() - job.started
         job.attempt.update(end=utc_now(), exit=rc, wall_s=round(wall, 2))
-        self._update_tb(job, final=True)
         job.log_file.close()
         for fd in job.fds:
             os.close(fd)
@@ -263,25 +262,6 @@ class Runner:
             self.failed[name] = why
             log(f"FAILED {name}: {why}; log {sweep.log_path(name)}:\n{tail}")
 
-    def _update_tb(self, job: Job, final: bool = False) -> None:
-        if not self.opt.tensorboard:
-            return
-        now = time.monotonic()
-        if not final and now - job.last_tb < 2.0:
-            return
-        job.last_tb = now
-        try:
-            if job.tb is None:
-                from .tensorboard import MetricsToTensorBoard
-                job.tb = MetricsToTensorBoard(self.sweep.run_dir(job.spec.name))
-            job.tb.update()
-            if final:
-                job.tb.close()
-        except Exception as e:  # noqa: BLE001 - TensorBoard is a convenience: never fail a sweep on it
-            log(f"warning: TensorBoard events of {job.spec.name} not written ({e!r}); "
-                "the sweep continues (--no-tensorboard turns them off)")
-            self.opt.tensorboard = False
-
     # ------------------------------------------------------------------ the loop
     def run(self) -> int:
         sweep = self.sweep
@@ -297,9 +277,7 @@ class Runner:
             while (todo or self.running) and not self.stop_requested:
                 for name, job in list(self.running.items()):
                     rc = job.proc.poll()
-                    if rc is None:
-                        self._update_tb(job)
-                    else:
+                    if rc is not None:
                         self.reap(name, job, rc)
                         todo = [n for n in todo if n != name] if name not in self.failed else todo
                 todo = [n for n in todo if n not in self.failed]

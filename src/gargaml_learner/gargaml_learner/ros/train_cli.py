@@ -60,6 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="no ROS: step the simulator in this process (comparisons, benchmarks)")
     s.add_argument("--sim-timeout", type=float, default=30.0, help="seconds to wait for simulator replies")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per epoch)")
+    p.add_argument("--no-tensorboard", action="store_true",
+                   help="no TensorBoard events (default: per-epoch scalars next to metrics.csv, "
+                        "for `tensorboard --logdir runs/`)")
     p.set_defaults(func=run)
 
 
@@ -97,7 +100,7 @@ def _run(args: argparse.Namespace) -> int:
         progress = ProgressReporter(plan.cfg, enabled=plan.progress)
         stack.callback(progress.close)
         try:
-            trainer = build_trainer(plan, env, recorder, progress, stop)
+            trainer = build_trainer(stack, plan, env, recorder, progress, stop)
         except (CheckpointError, ConfigError, ValueError) as e:
             raise TrainError(str(e)) from None
         fill_from_bags(plan, trainer)

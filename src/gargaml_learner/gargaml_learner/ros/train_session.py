@@ -138,13 +138,38 @@ def _chain(*fns):
     return call
 
 
-def build_trainer(plan: TrainPlan, env, rec: Recorder, progress: ProgressReporter, stop: GracefulStop):
+class TensorBoardEpochs:
+    """After each epoch, that epoch's metrics.csv row as TensorBoard scalars in the run directory.
+
+    A convenience: if the events cannot be written, one warning and the run goes on without them.
+    """
+
+    def __init__(self, stack: ExitStack, run_dir: Path) -> None:
+        from ..experiment.tensorboard import MetricsToTensorBoard
+        self.events = MetricsToTensorBoard(run_dir)
+        stack.callback(self.events.close)
+
+    def on_epoch_end(self, row: dict) -> None:
+        if self.events is None:
+            return
+        try:
+            self.events.update()
+        except Exception as e:  # noqa: BLE001 - never stop training over its TensorBoard view
+            print(f"[train] warning: TensorBoard events not written ({e!r}); continuing without them "
+                  "(--no-tensorboard turns them off)", file=sys.stderr)
+            self.events = None
+
+
+def build_trainer(stack: ExitStack, plan: TrainPlan, env, rec: Recorder, progress: ProgressReporter,
+                  stop: GracefulStop):
     """A new trainer (and run.yaml), or the resumed one, with the recorder's and progress callbacks."""
     from ..core import Trainer
     node = rec.node
+    tensorboard = TensorBoardEpochs(stack, plan.run_dir) if plan.tensorboard else None
     callbacks = dict(on_transition=_chain(node and node.on_transition, stop.check),
                      on_episode_end=_chain(node and node.on_episode_end, progress.on_episode_end, stop.check),
-                     on_epoch_end=_chain(node and node.on_epoch_end, progress.on_epoch_end),
+                     on_epoch_end=_chain(node and node.on_epoch_end, progress.on_epoch_end,
+                                         tensorboard and tensorboard.on_epoch_end),
                      progress=False)
     if plan.resuming:
         trainer = Trainer.resume(plan.run_dir, env, cfg=plan.cfg, **callbacks)
