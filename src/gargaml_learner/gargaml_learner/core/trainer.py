@@ -154,11 +154,12 @@ class Trainer:
         key = [self.cfg.seed, 0x5EED] if phase == "eval" else [self.cfg.seed, self.collections]
         return int(np.random.SeedSequence(key).generate_state(1)[0] % (2 ** 31 - 2 ** 16))
 
-    def collect(self, task: str, goal_split: str, n_episodes: int, policy: Policy, phase: str = "train"
-                ) -> CollectedEpisodes:
-        """Run ceil(n_episodes / N) * N episodes of ``task`` with ``policy`` (N = env.num_envs)."""
+    def collect(self, task: str, goal_split: str, n_episodes: int, policy: Policy, phase: str = "train",
+                seed: int | None = None) -> CollectedEpisodes:
+        """Run ceil(n_episodes / N) * N episodes of ``task`` with ``policy`` (N = env.num_envs);
+        ``seed`` (default: the run's, per phase) seeds the env's goals and resets."""
         env, T, N = self.env, self.cfg.max_episode_steps, int(self.env.num_envs)
-        env.set_task(task, goal_split=goal_split, seed=self._env_seed(phase))
+        env.set_task(task, goal_split=goal_split, seed=self._env_seed(phase) if seed is None else seed)
         if phase != "eval":
             self.collections += 1
         parts = []
@@ -194,14 +195,15 @@ class Trainer:
         return CollectedEpisodes.concatenate(parts)
 
     def evaluate(self, task: str | None = None, goal_split: str | None = None, episodes: int | None = None,
-                 actor: torch.nn.Module | None = None) -> float:
-        """Success rate of the deterministic policy (default: the run's eval task and goal split)."""
+                 actor: torch.nn.Module | None = None, seed: int | None = None) -> float:
+        """Success rate of the deterministic policy (default: the run's eval task and goal split;
+        ``seed``: other goals than the per-epoch evaluation's, e.g. a final test on fresh episodes)."""
         task = task or self.cfg.evaluation_task
         goal_split = goal_split or self.cfg.eval_goal_split
         n = self.cfg.eval_episodes if episodes is None else episodes
         if n <= 0:
             return float("nan")
-        eps = self.collect(task, goal_split, n, self.algo.policy(actor, deterministic=True), phase="eval")
+        eps = self.collect(task, goal_split, n, self.algo.policy(actor, deterministic=True), phase="eval", seed=seed)
         return float(eps.success.mean())
 
     # ------------------------------------------------------------------ training
@@ -317,11 +319,18 @@ class Trainer:
         self.history = list(state["history"])
 
     @classmethod
-    def resume(cls, run_dir: str | os.PathLike, env: VecGoalEnv | None = None, checkpoint: str | os.PathLike | None = None,
-               **kwargs: Any) -> "Trainer":
-        """Continue the run in ``run_dir`` from its last checkpoint (metrics.csv is rewritten up to it)."""
+    def resume(cls, run_dir: str | os.PathLike, env: VecGoalEnv | None = None,
+               checkpoint: str | os.PathLike | None = None, cfg: Config | None = None,
+               write_metrics: bool = True, **kwargs: Any) -> "Trainer":
+        """Continue the run in ``run_dir`` from its last checkpoint (metrics.csv is rewritten up to it).
+
+        Args:
+            cfg: the run's config with the changes a resume may make (more epochs, no progress bar);
+                default: ``run_dir/config.yaml`` as saved.
+            write_metrics: False restores without touching ``run_dir`` (a dry run that checks the checkpoint).
+        """
         run_dir = Path(run_dir)
-        cfg = load_run_config(run_dir)
+        cfg = load_run_config(run_dir) if cfg is None else cfg
         path = checkpoint or run_dir / CHECKPOINT_NAME
         state = load_checkpoint(path)
         try:
@@ -330,7 +339,8 @@ class Trainer:
             raise CheckpointError(f"{path}: not a training checkpoint (no trainer state)") from None
         trainer = cls(cfg, env, run_dir=run_dir, _resuming=True, _obs_dim=obs_dim, **kwargs)
         trainer._restore(state, path)
-        trainer._write_metrics_csv()
+        if write_metrics:
+            trainer._write_metrics_csv()
         return trainer
 
 
