@@ -141,3 +141,47 @@ def test_interrupt_stops_simulator_and_resumes(tmp_path, children, sig):
     assert eps.duplicates == 0 and eps.dropped == []
     assert sum(e.T for e in eps if not e.is_eval) == int(metrics_rows(run_dir)[-1]["env_steps"])
     assert sorted(p.name for p in bag_dir.glob("*.mcap")) == ["det_0.mcap", "det_1.mcap"]
+
+
+def test_run_heals_from_simulator_killed_twice(tmp_path):
+    """SIGKILL the run's simulator in epoch 2 and again in epoch 4: the learner notices at once
+    (a child exit, not a timeout), starts it again, continues from the last checkpoint, and the
+    run ends with every epoch once, a complete bag, and the metrics of an uninterrupted run."""
+    epochs = 5
+    args = ["--epochs", str(epochs), "--seed", "11", "--run-dir", "runs/heal", *TINY, "--set", "episodes_per_epoch=8"]
+    ns = unique_ns("heal")
+    run_dir, bag_dir = tmp_path / "runs" / "heal", tmp_path / "bags" / "heal"
+    kills: list[tuple[int, int]] = []
+
+    def kill_in_epoch(proc):
+        rows = len(metrics_rows(run_dir))
+        if len(kills) < 2 and rows in (1, 3) and rows not in [r for r, _ in kills]:
+            if (bag_dir / f"heal_{rows}.mcap").exists():  # the next epoch's file is open: mid-epoch
+                pids = sim_pids(ns)
+                if pids:
+                    os.kill(pids[0], signal.SIGKILL)
+                    kills.append((rows, pids[0]))
+
+    res = run_gargaml("train", *args, "--sim-namespace", ns, cwd=tmp_path, namespace=ns, watch=kill_in_epoch,
+                      timeout=240)
+    assert [r for r, _ in kills] == [1, 3], kills
+    assert res.rc == 0, res.out
+    assert "Traceback" not in res.out
+    assert res.out.count("restarting the simulators and resuming from the last checkpoint") == 2, res.out
+    assert "was killed by signal 9" in res.out
+    assert "no reply within" not in res.out  # noticed as an exit, not after --sim-timeout
+    rows = metrics_rows(run_dir)
+    assert [int(r["epoch"]) for r in rows] == list(range(1, epochs + 1))
+    eps = _episodes(bag_dir)
+    assert eps.duplicates == 0 and eps.dropped == [] and not eps.bag_reports
+    train_eps = [e for e in eps if not e.is_eval]
+    assert sum(e.T for e in train_eps) == int(rows[-1]["env_steps"]) == epochs * 8 * 50
+    assert sorted(p.name for p in bag_dir.glob("*.mcap")) == [f"heal_{k}.mcap" for k in range(epochs)]
+
+    ref_ns = unique_ns("healref")
+    (tmp_path / "ref").mkdir()
+    ref = run_gargaml("train", *args, "--sim-namespace", ref_ns, cwd=tmp_path / "ref", namespace=ref_ns)
+    assert ref.rc == 0, ref.out
+    strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+    ref_strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in metrics_rows(tmp_path / "ref" / "runs" / "heal")]
+    assert strip == ref_strip

@@ -85,14 +85,47 @@ def run(args: argparse.Namespace) -> int:
         return 1
 
 
+MAX_SIM_RESTARTS = 3  # simulator failures a run heals from (restart or re-attach, then resume)
+
+
 def _run(args: argparse.Namespace) -> int:
-    """The composition root: plan, then the parts in the order they are used."""
+    """Plan once; train; when a simulator dies or stops answering after the first checkpoint,
+    start it again (or wait for an attached one) and continue from that checkpoint."""
+    from fetch_sim_node.sim import SimError
+    from .sim_client import SimulatorError, SimulatorTimeout
+    from .sim_processes import SimulatorExited
+    from .train_plan import resume_plan
+    from .train_session import resume_hint
+
+    plan = resolve_plan(args)  # every check; nothing is started or written before it returns
+    failures = 0
+    while True:
+        try:
+            return _train(plan)
+        except (SimulatorTimeout, SimulatorExited) as e:
+            failures += 1
+            checkpoint = (plan.run_dir / "checkpoints" / "last.pt").is_file()
+            if failures > MAX_SIM_RESTARTS or not checkpoint or not plan.use_ros:
+                why = "" if checkpoint else " before the first checkpoint"
+                print(f"\n[train] stopped: simulator failure{why}: {e}\n[train] {resume_hint(plan, checkpoint)}",
+                      file=sys.stderr)
+                return 1
+            what = "waiting for the attached simulators" if plan.attach else "restarting the simulators"
+            print(f"\n[train] simulator failure: {e}\n[train] {what} and resuming from the last checkpoint "
+                  f"(recovery {failures}/{MAX_SIM_RESTARTS})", file=sys.stderr, flush=True)
+            plan = resume_plan(args, plan)
+        except (SimulatorError, SimError) as e:  # the simulator refused what the learner sent: not healed
+            print(f"\n[train] stopped: simulator failure: {e}\n[train] {resume_hint(plan, True)}", file=sys.stderr)
+            return 1
+
+
+def _train(plan) -> int:
+    """One attempt: the parts in the order they are used, all stopped when it ends."""
     from ..core import CheckpointError, ConfigError
     from .progress import ProgressReporter
     from .train_session import (GracefulStop, build_trainer, fill_from_bags, open_env, open_recorder,
                                 train_loop)
 
-    plan = resolve_plan(args)  # every check; nothing is started or written before it returns
     with ExitStack() as stack:
         stop = GracefulStop(stack)
         env, plan = open_env(stack, plan, stop)

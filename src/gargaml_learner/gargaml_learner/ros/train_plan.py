@@ -145,6 +145,16 @@ def default_run_name(cfg) -> str:
 
 
 # ---------------------------------------------------------------------------- a resumed run
+def resume_plan(args: argparse.Namespace, plan: TrainPlan) -> TrainPlan:
+    """The plan that continues `plan`'s run from its last checkpoint, as `--resume` would
+    (the same simulator namespaces, attached or started; the same epoch count)."""
+    cleared = {k: None for k in RESUME_FIXED_FLAGS}
+    again = argparse.Namespace(**{**vars(args), **cleared, "overrides": [], "resume": str(plan.run_dir),
+                                  "epochs": plan.cfg.epochs, "attach": list(plan.namespaces) if plan.attach else None,
+                                  "sim_namespace": None})
+    return resolve_plan(again)
+
+
 def _resumed_plan(args: argparse.Namespace) -> TrainPlan:
     run_dir = Path(args.resume)
     given = [f"--{k.replace('_', '-')}" for k in RESUME_FIXED_FLAGS if getattr(args, k)]

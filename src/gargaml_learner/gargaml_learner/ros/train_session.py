@@ -57,36 +57,24 @@ def open_env(stack: ExitStack, plan: TrainPlan, stop: GracefulStop):
         from ..core import make_env
         return make_env(plan.cfg), plan
     from .sim_client import RosSimClient
+    from .sim_processes import SimProcesses
     plan.run_dir.mkdir(parents=True, exist_ok=True)  # the simulators' logs go there
+    watch = None
     if not plan.attach:
-        start_simulators(stack, plan)
+        try:
+            watch = SimProcesses(stack, plan.namespaces, plan.cfg, plan.run_dir).check
+        except ValueError as e:
+            raise TrainError(str(e)) from None
     print(f"[train] simulators: {', '.join(plan.namespaces)} "
           f"({'attached' if plan.attach else 'started as child processes'})")
     env = RosSimClient(list(plan.namespaces), timeout=plan.sim_timeout,
-                       connect_timeout=max(30.0, plan.sim_timeout), interrupt=stop.check)
+                       connect_timeout=max(30.0, plan.sim_timeout),
+                       interrupt=_chain(stop.check, watch))
     stack.callback(env.close)
     if env.num_envs != plan.cfg.num_envs:
         print(f"[train] note: the simulators host {env.num_envs} environments; num_envs={env.num_envs}")
         plan = plan.with_num_envs(env.num_envs)
     return env, plan
-
-
-def start_simulators(stack: ExitStack, plan: TrainPlan) -> None:
-    """Start one simulator process per namespace (envs split evenly, logs in the run directory)."""
-    from .sim_client import start_sim_process, stop_process_groups
-
-    cfg, namespaces = plan.cfg, plan.namespaces
-    if cfg.num_envs % len(namespaces):
-        raise TrainError(f"num_envs {cfg.num_envs} does not split evenly over {len(namespaces)} simulators")
-    per_sim = cfg.num_envs // len(namespaces)
-    procs: list = []
-    stack.callback(stop_process_groups, procs)  # all at once, not one timeout after another
-    for k, ns in enumerate(namespaces):
-        log = open(plan.run_dir / f"sim{k}.log", "ab")
-        stack.callback(log.close)
-        procs.append(start_sim_process(ns, task=cfg.tasks[0], num_envs=per_sim, seed=cfg.seed + k * per_sim,
-                                       goal_split=cfg.train_goal_split, reward_type=cfg.reward_type,
-                                       mode="lockstep", stdout=log, stderr=log))
 
 
 # ---------------------------------------------------------------------------- recording
@@ -132,9 +120,9 @@ def _chain(*fns):
     if len(fns) <= 1:
         return fns[0] if fns else None
 
-    def call(arg):
+    def call(*args):
         for f in fns:
-            f(arg)
+            f(*args)
     return call
 
 
@@ -203,9 +191,8 @@ def write_atomic(path: Path, text: str) -> None:
 
 # ---------------------------------------------------------------------------- the loop
 def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReporter, stop: GracefulStop) -> int:
-    """Epochs until the plan's count; an interruption or simulator failure ends with a resume hint."""
-    from fetch_sim_node.sim import SimError
-    from .sim_client import SimulatorError, SimulatorTimeout
+    """Epochs until the plan's count. Ctrl-C ends with a resume hint (130); a simulator
+    failure propagates to the caller, which may restart the simulators and resume."""
     if rec.node is not None:
         rec.node.start(trainer)
     progress.start(trainer)
@@ -219,22 +206,30 @@ def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReport
                 trainer.train_offline_epoch(plan.offline_updates)
             else:
                 trainer.train_epoch()
-    except (KeyboardInterrupt, SimulatorTimeout, SimulatorError, SimError) as e:
+    except BaseException as e:
         progress.close()
-        interrupted = isinstance(e, KeyboardInterrupt)
-        what = "interrupted" if interrupted else f"stopped: simulator failure: {e}\n[train] stopped"
-        hint = (f"continue with `gargaml train --resume {plan.run_dir}`" if trainer.epoch > 0
-                else "no epoch finished yet: start the run again in a new directory")
-        print(f"\n[train] {what} at epoch {trainer.epoch}/{cfg.epochs}; {hint}", file=sys.stderr)
-        try:
-            rec.publish_status("failed")
-        except Exception:  # noqa: BLE001 - best effort: the context may be gone already
-            pass
-        return 130 if interrupted else 1
+        _publish_failed(rec)
+        if isinstance(e, KeyboardInterrupt):
+            print(f"\n[train] interrupted at epoch {trainer.epoch}/{cfg.epochs}; {resume_hint(plan, trainer.epoch)}",
+                  file=sys.stderr)
+            return 130
+        raise
     rec.publish_status("finished")
     progress.close()
     print_summary(plan, trainer, rec)
     return 0
+
+
+def resume_hint(plan: TrainPlan, epochs_done: int) -> str:
+    return (f"continue with `gargaml train --resume {plan.run_dir}`" if epochs_done > 0
+            else "no epoch finished yet: start the run again in a new directory")
+
+
+def _publish_failed(rec: Recorder) -> None:
+    try:
+        rec.publish_status("failed")
+    except Exception:  # noqa: BLE001 - best effort: the context may be gone already
+        pass
 
 
 def print_summary(plan: TrainPlan, trainer, rec: Recorder) -> None:
