@@ -109,3 +109,32 @@ def test_train_attached_to_gargaml_sim_and_resume_reattaches(tmp_path, children)
     assert f"[train] simulators: {ns} (attached)" in again.out
     assert [int(r["epoch"]) for r in metrics_rows(tmp_path / "runs" / "att")] == [1, 2]
     assert sim.poll() is None
+
+
+def test_attached_simulator_that_goes_away_is_waited_for(tmp_path, children):
+    """An attached simulator killed mid-run and started again by its owner: the learner says it
+    waits for it, re-attaches, and continues from the last checkpoint to the end of the run."""
+    from test_train_support import TINY, metrics_rows, stop_group
+
+    ns = unique_ns("reattach")
+    sim_args = gargaml_argv("sim", "--namespace", ns, "--num-envs", "2", "--seed", "5")
+    sim = children.start(sim_args, env=child_env(), cwd=tmp_path)
+    _wait_for_line(sim, r"mode lockstep", 60)
+    run_dir = tmp_path / "runs" / "re"
+    state = {"killed": False, "restarted": False, "t": 0.0}
+
+    def owner(proc):  # kills its simulator once epoch 1 is done, starts it again 3 s later
+        if not state["killed"] and len(metrics_rows(run_dir)) >= 1:
+            stop_group(sim, timeout=0.0)
+            state.update(killed=True, t=time.monotonic())
+        elif state["killed"] and not state["restarted"] and time.monotonic() - state["t"] > 3.0:
+            children.start(sim_args, env=child_env(), cwd=tmp_path)
+            state["restarted"] = True
+
+    res = run_gargaml("train", "--attach", ns, "--epochs", "3", "--run-dir", "runs/re", "--sim-timeout", "2",
+                      *TINY, cwd=tmp_path, watch=owner, timeout=240)
+    assert state["killed"] and state["restarted"]
+    assert res.rc == 0, res.out
+    assert "Traceback" not in res.out
+    assert "waiting for the attached simulators and resuming from the last checkpoint (recovery 1/3)" in res.out
+    assert [int(r["epoch"]) for r in metrics_rows(run_dir)] == [1, 2, 3]
