@@ -119,6 +119,8 @@ def test_unknown_task_or_algo_lists_the_valid_ones(tmp_path, existing, args, nee
     (["--set", "hidden_sizes=[-1]"], ("hidden_sizes must be",)),
     (["--num-sims", "0"], ("--num-sims must be >= 1",)),
     (["--sim-timeout", "-1"], ("--sim-timeout must be a positive number",)),
+    (["--sim-namespace", "/9bad"], ("'/9bad' is not a valid ROS namespace",)),
+    (["--attach", "/a b"], ("'/a b' is not a valid ROS namespace",)),
 ])
 def test_nonsensical_values_are_refused_before_anything_starts(tmp_path, args, needles):
     """Refused with rc 2 before a simulator starts or a run/bag file is written (a retry of

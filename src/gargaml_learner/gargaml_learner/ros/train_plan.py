@@ -13,6 +13,7 @@ import argparse
 import dataclasses
 import math
 import os
+import re
 import sys
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -296,11 +297,22 @@ def _read_only_mount(path: Path) -> bool:
         return False
 
 
+# a ROS 2 namespace: "/" and tokens of letters, digits and "_" that do not start with a digit
+_NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")
+
+
 def sim_namespaces(attach: list[str] | None, namespace: str | None, count: int) -> list[str]:
+    """The simulator namespaces of a run (--attach NS..., or --sim-namespace NS / NS0..NS{count-1})."""
     if attach:
-        return list(attach)
-    base = normalize_namespace(namespace or SIM_NAMESPACE)
-    return [base] if count == 1 else [f"{base}{k}" for k in range(count)]
+        names = [normalize_namespace(ns) for ns in attach]
+    else:
+        base = normalize_namespace(namespace or SIM_NAMESPACE)
+        names = [base] if count == 1 else [f"{base}{k}" for k in range(count)]
+    for ns in names:
+        if not _NAMESPACE.fullmatch(ns):
+            raise TrainError(f"{ns!r} is not a valid ROS namespace (tokens of letters, digits and '_', "
+                             "not starting with a digit)")
+    return names
 
 
 def read_offline_episodes(bags, cfg):

@@ -1,0 +1,51 @@
+"""The learner's simulator children: a child that exits is reported at once, with its log."""
+from __future__ import annotations
+
+import sys
+import time
+from contextlib import ExitStack
+from types import SimpleNamespace
+
+import pytest
+
+from gargaml_learner.ros import sim_processes
+from gargaml_learner.ros.sim_processes import SimProcesses, SimulatorExited
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture
+def dying_sims(monkeypatch, tmp_path):
+    """SimProcesses whose 'simulator' prints a line and exits with code 3 at once."""
+    import subprocess
+
+    def fake_start(ns, *, stdout=None, stderr=None, **params):
+        return subprocess.Popen([sys.executable, "-c", "print('no MuJoCo model here'); raise SystemExit(3)"],
+                                stdout=stdout, stderr=stderr, start_new_session=True)
+    monkeypatch.setattr(sim_processes, "start_sim_process", fake_start)
+    cfg = SimpleNamespace(num_envs=2, tasks=["FetchReach"], seed=1, train_goal_split="train", reward_type="binary")
+    with ExitStack() as stack:
+        yield SimProcesses(stack, ["/dies"], cfg, tmp_path)
+
+
+def test_exited_child_raises_with_code_and_log_tail(dying_sims):
+    dying_sims.procs[0].wait(timeout=30)
+    with pytest.raises(SimulatorExited, match=r"/dies .* exited with code 3; last lines of .*sim0\.log:\n"
+                                              r"no MuJoCo model here"):
+        dying_sims.check()
+
+
+def test_ros_client_notices_a_dead_child_at_once(dying_sims):
+    """Connecting to a simulator whose process died: SimulatorExited within a second or two,
+    not SimulatorTimeout after the 30 s connect timeout."""
+    from gargaml_learner.ros.sim_client import RosSimClient
+    t0 = time.monotonic()
+    with pytest.raises(SimulatorExited, match="exited with code 3"):
+        RosSimClient(["/dies"], connect_timeout=30.0, interrupt=dying_sims.check)
+    assert time.monotonic() - t0 < 10.0
+
+
+def test_uneven_env_split_is_refused(tmp_path):
+    cfg = SimpleNamespace(num_envs=3, tasks=["FetchReach"], seed=1, train_goal_split="train", reward_type="binary")
+    with ExitStack() as stack, pytest.raises(ValueError, match="does not split evenly over 2"):
+        SimProcesses(stack, ["/a", "/b"], cfg, tmp_path)
