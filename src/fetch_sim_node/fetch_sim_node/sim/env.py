@@ -3,44 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InvalidActionError
-from .tasks import (
-    DISTANCE_THRESHOLD,
-    MAX_EPISODE_STEPS,
-    REWARD_TYPES,
-    Task,
-    check_goal_split,
-    check_task,
-    goal_reward,
-    goal_success,
-)
-
-ACTION_SIZE = 4
-GOAL_SIZE = 3
-
-
-def _check_reward_type(reward_type: str) -> str:
-    if reward_type not in REWARD_TYPES:
-        raise ValueError(f"unknown reward_type {reward_type!r}; valid: {', '.join(REWARD_TYPES)}")
-    return reward_type
-
-
-def validate_action(action, batch: int | None = None) -> np.ndarray:
-    """A finite float64 copy of `action` clipped to [-1, 1]; else InvalidActionError."""
-    try:
-        kind = np.asarray(action).dtype.kind
-        if kind not in "biufO":  # no strings, complex (would drop the imaginary part), dates
-            raise TypeError(f"dtype kind {kind!r}")
-        a = np.array(action, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidActionError(f"action is not a numeric array: {exc}") from None
-    shape = (ACTION_SIZE,) if batch is None else (batch, ACTION_SIZE)
-    if a.shape != shape:
-        raise InvalidActionError(f"action must have shape {shape}, got {a.shape}")
-    if not np.isfinite(a).all():
-        raise InvalidActionError("action contains NaN or inf")
-    np.clip(a, -1.0, 1.0, out=a)
-    return a
+from ..interface import ACTION_SIZE, GOAL_SIZE
+from .actions import validate_action
+from .reward import DISTANCE_THRESHOLD, check_reward_type, goal_reward, goal_success
+from .tasks import MAX_EPISODE_STEPS, Task, check_goal_split, check_task
 
 
 class FetchEnv:
@@ -61,7 +27,7 @@ class FetchEnv:
     def __init__(self, task: str = "FetchReach", goal_split: str = "all",
                  reward_type: str = "binary", seed: int | None = None,
                  resample_solved: bool = True):
-        self.reward_type = _check_reward_type(reward_type)
+        self.reward_type = check_reward_type(reward_type)
         self.resample_solved = bool(resample_solved)
         self._rng = np.random.default_rng(seed)
         self._build(task, goal_split)
@@ -197,7 +163,7 @@ class FetchVecEnv:
         if int(num_envs) < 1:
             raise ValueError("num_envs must be >= 1")
         self.num_envs = int(num_envs)
-        self.reward_type = _check_reward_type(reward_type)
+        self.reward_type = check_reward_type(reward_type)
         self.envs = [
             FetchEnv(task, goal_split, reward_type, None if seed is None else seed + i,
                      resample_solved=resample_solved)
@@ -241,9 +207,15 @@ class FetchVecEnv:
         return self._gather()
 
     def step(self, actions):
-        a = validate_action(actions, batch=self.num_envs)
-        for i, e in enumerate(self.envs):
-            e.advance(a[i])
+        return self.advance(validate_action(actions, batch=self.num_envs))
+
+    def advance(self, actions: np.ndarray, indices=None):
+        """One step of instances `indices` (default all) with already validated actions
+        [len(indices), 4] (see validate_action: the simulator node checks a command once,
+        before anything steps). Returns obs, rewards and successes of every instance."""
+        rows = range(self.num_envs) if indices is None else indices
+        for row, i in enumerate(rows):
+            self.envs[i].advance(actions[row])
         obs = self._gather()
         rewards = goal_reward(obs["achieved_goal"], obs["desired_goal"], self.reward_type)
         successes = goal_success(obs["achieved_goal"], obs["desired_goal"])

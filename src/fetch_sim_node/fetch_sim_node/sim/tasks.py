@@ -1,8 +1,8 @@
-"""The Fetch tasks: constants, goal sampling, object placement, reward, reset.
+"""The Fetch tasks: constants, goal sampling, object placement, reset.
 
 Constants follow gymnasium-robotics v4 (`envs/fetch/{reach,push,slide,
-pick_and_place}.py` and `fetch_env.py`). The goal reward lives here, once:
-`goal_reward` / `goal_success`; HER in the learner uses the same functions.
+pick_and_place}.py` and `fetch_env.py`). The goal reward lives in reward.py,
+once: `goal_reward` / `goal_success`; HER in the learner uses the same functions.
 """
 from __future__ import annotations
 
@@ -12,36 +12,12 @@ import numpy as np
 
 from .errors import GoalOutOfWorkspaceError, UnknownGoalSplitError, UnknownTaskError
 from .physics import FetchPhysics, ModelSetup, load_setup
+from .reward import DISTANCE_THRESHOLD, goal_success
 from .zones import GOAL_SPLITS, sample_xy_offset
 
 TASKS = ("FetchReach", "FetchPush", "FetchSlide", "FetchPickAndPlace")
-REWARD_TYPES = ("binary", "negative")
-DISTANCE_THRESHOLD = 0.05
 MAX_EPISODE_STEPS = 50
 MAX_GOAL_RESAMPLES = 1000
-
-
-# ----------------------------------------------------------------- the reward
-def goal_distance(achieved_goal, desired_goal) -> np.ndarray:
-    a = np.asarray(achieved_goal, dtype=np.float64)
-    b = np.asarray(desired_goal, dtype=np.float64)
-    return np.linalg.norm(a - b, axis=-1)
-
-
-def goal_success(achieved_goal, desired_goal) -> np.ndarray:
-    """`||ag - g|| <= 0.05` over the last axis (bool array, leading dims kept)."""
-    return goal_distance(achieved_goal, desired_goal) <= DISTANCE_THRESHOLD
-
-
-def goal_reward(achieved_goal, desired_goal, reward_type: str = "binary") -> np.ndarray:
-    """The goal reward: binary 1.0 reached / 0.0 not (the paper's convention);
-    reward_type="negative": 0.0 reached / -1.0 not (gymnasium-robotics' sparse)."""
-    ok = goal_success(achieved_goal, desired_goal)
-    if reward_type == "binary":
-        return ok.astype(np.float64)
-    if reward_type == "negative":
-        return ok.astype(np.float64) - 1.0
-    raise ValueError(f"unknown reward_type {reward_type!r}; valid: {', '.join(REWARD_TYPES)}")
 
 
 # ------------------------------------------------------------------ the tasks

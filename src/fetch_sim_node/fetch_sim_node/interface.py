@@ -1,0 +1,136 @@
+"""The GARGAML ROS 2 interface, defined once: names, message types, QoS, sizes.
+
+Every side imports from here: the simulator node (node.py), the learner's
+simulator client, `gargaml run` / `gargaml goal`, the learner node and the bag
+tools. Plain data only: importing this module loads neither rclpy nor MuJoCo
+(test/test_core_boundary.py checks it), so the learner and the bag tools can
+use it without pulling in the simulator. QoS profiles are `QosSpec` values;
+`QosSpec.to_rclpy()` builds the rclpy profile when a node needs one, and
+`QosSpec.as_dict()` is the plain form a bag's metadata records.
+
+Simulator names are relative to the node's namespace (default `/fetch_sim`;
+`--ros-args -r __ns:=/sim1` moves them all); `sim_topic(ns, SIM_OBSERVATION)`
+gives the absolute name. The learner's own topics are absolute. The protocol
+is described in docs/ROS_INTERFACE.md.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# ------------------------------------------------------------------ sizes
+#: dx, dy, dz, gripper: values per action (GripperCommandArray.actions holds 4 per instance)
+ACTION_SIZE = 4
+#: x, y, z: values per goal (achieved_goal, desired_goal, a hand-published goal)
+GOAL_SIZE = 3
+#: the range of the uint64 `seq` of a command (echoed in `command_seq`)
+SEQ_MIN, SEQ_MAX = 0, 2**64 - 1
+
+# ------------------------------------------------------------------ the simulator node
+SIM_NODE_NAME = "sim"
+SIM_NAMESPACE = "/fetch_sim"
+#: values of the node's `mode` parameter: one step per command, or a 25 Hz timer
+MODES = ("lockstep", "realtime")
+
+SIM_OBSERVATION = "observation"              # out: Observation, one per instance after each reset/step
+SIM_OBSERVATION_BATCH = "observation_batch"  # out: ObservationArray, exactly one per command_batch
+SIM_STATUS = "status"                        # out: SimStatus (latched health counters)
+SIM_IMAGE = "image"                          # out: sensor_msgs/Image of instance 0 (publish_images)
+SIM_COMMAND = "command"                      # in: GripperCommand (one instance)
+SIM_COMMAND_BATCH = "command_batch"          # in: GripperCommandArray (the lockstep protocol)
+SIM_GOAL = "goal"                            # in: PointStamped (hand-published goals)
+SIM_SET_TASK = "set_task"                    # service: SetTask
+SIM_RESET = "reset"                          # service: Reset
+
+#: environment variable naming the pid of the process that started the node
+#: (start_sim_process): the node exits when that parent is gone
+SIM_PARENT_PID_ENV = "GARGAML_SIM_PARENT_PID"
+
+#: frame_id values a hand-published goal may carry (goals are in the world frame)
+WORLD_FRAME = "world"
+GOAL_FRAMES = ("", WORLD_FRAME, "map")
+
+# ------------------------------------------------------------------ the learner
+TRANSITION_TOPIC = "/gargaml/transition"     # Transition: one (s, a, r, s') as the learner saw it
+EPISODE_TOPIC = "/gargaml/episode"           # EpisodeResult: each finished episode
+STATUS_TOPIC = "/gargaml/status"             # TrainingStatus: a run's status (latched)
+#: published by `gargaml bag play --clock`
+CLOCK_TOPIC = "/clock"
+
+# ------------------------------------------------------------------ message types
+OBSERVATION_TYPE = "gargaml_msgs/msg/Observation"
+OBSERVATION_ARRAY_TYPE = "gargaml_msgs/msg/ObservationArray"
+SIM_STATUS_TYPE = "gargaml_msgs/msg/SimStatus"
+COMMAND_TYPE = "gargaml_msgs/msg/GripperCommand"
+COMMAND_ARRAY_TYPE = "gargaml_msgs/msg/GripperCommandArray"
+GOAL_TYPE = "geometry_msgs/msg/PointStamped"
+IMAGE_TYPE = "sensor_msgs/msg/Image"
+SET_TASK_TYPE = "gargaml_msgs/srv/SetTask"
+RESET_TYPE = "gargaml_msgs/srv/Reset"
+TRANSITION_TYPE = "gargaml_msgs/msg/Transition"
+EPISODE_TYPE = "gargaml_msgs/msg/EpisodeResult"
+STATUS_TYPE = "gargaml_msgs/msg/TrainingStatus"
+
+
+# ------------------------------------------------------------------ QoS
+@dataclass(frozen=True)
+class QosSpec:
+    """A keep-last QoS profile as plain data (policy names as rosbag2 writes them)."""
+
+    depth: int
+    reliability: str = "reliable"     # reliable | best_effort
+    durability: str = "volatile"      # volatile | transient_local
+
+    def to_rclpy(self):
+        """The rclpy QoSProfile (imports rclpy, so only a node calls this)."""
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+        return QoSProfile(depth=self.depth, history=HistoryPolicy.KEEP_LAST,
+                          reliability=ReliabilityPolicy[self.reliability.upper()],
+                          durability=DurabilityPolicy[self.durability.upper()])
+
+    def as_dict(self) -> dict:
+        """The policies a bag records for a topic offered with this profile."""
+        return {"history": "keep_last", "depth": self.depth,
+                "reliability": self.reliability, "durability": self.durability}
+
+
+#: commands, goals and lockstep replies: nothing may be lost, late joiners get nothing old
+RELIABLE_10 = QosSpec(depth=10)
+#: status topics: a late subscriber still gets the last message
+LATCHED_1 = QosSpec(depth=1, durability="transient_local")
+#: the learner's episode results: a burst of N per batch must not overflow
+RELIABLE_100 = QosSpec(depth=100)
+#: camera images: the newest frame matters, old ones may drop (rclpy's qos_profile_sensor_data)
+SENSOR_DATA = QosSpec(depth=5, reliability="best_effort")
+
+
+def observation_qos(num_envs: int) -> QosSpec:
+    """Per-instance observations: room for two rounds of every instance's message."""
+    return QosSpec(depth=max(10, 2 * int(num_envs)))
+
+
+# ------------------------------------------------------------------ namespaces
+def normalize_namespace(namespace: str) -> str:
+    """'fetch_sim/' -> '/fetch_sim': the absolute form every tool uses."""
+    return "/" + namespace.strip("/")
+
+
+def sim_topic(namespace: str, name: str) -> str:
+    """Absolute name of a simulator topic or service:
+    sim_topic('sim1', SIM_OBSERVATION) == '/sim1/observation'."""
+    return normalize_namespace(namespace).rstrip("/") + "/" + name
+
+
+# ------------------------------------------------------------------ executors
+EXECUTORS = ("events", "single")
+
+
+def make_executor(kind: str = "events", context=None):
+    """`events` (rclpy.experimental.EventsExecutor, the fastest here) or `single`
+    (imports rclpy when called, not when this module is imported)."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind == "single":
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f"unknown executor {kind!r}; valid: {', '.join(EXECUTORS)}")
