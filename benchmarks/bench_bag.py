@@ -69,7 +69,7 @@ def main() -> None:
 
     from gargaml_learner.bag import BagWriter, open_bag
     from gargaml_learner.bag.definitions import default_registry
-    from gargaml_learner.bag.topics import TRANSITION_TOPIC, TRANSITION_TYPE
+    from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
     from gargaml_learner.bag.transitions import read_transitions
     from gargaml_learner.bag.writer import DEFAULT_CHUNK_SIZE
 

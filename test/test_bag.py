@@ -15,7 +15,7 @@ import yaml
 import gargaml_learner
 from gargaml_learner.bag import BagError, BagWriter, open_bag
 from gargaml_learner.bag.definitions import default_registry, find_interface_file
-from gargaml_learner.bag.topics import TRANSITION_TOPIC, TRANSITION_TYPE
+from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
 from gargaml_learner.bag.transitions import Episode, episode_to_transitions, read_transitions
 
 STRING = "std_msgs/msg/String"

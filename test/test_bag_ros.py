@@ -15,7 +15,7 @@ import pytest
 import gargaml_learner
 from gargaml_learner.bag import BagWriter, open_bag
 from gargaml_learner.bag.definitions import default_registry
-from gargaml_learner.bag.topics import TRANSITION_TOPIC, TRANSITION_TYPE
+from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
 
 pytestmark = pytest.mark.ros
 

@@ -47,7 +47,8 @@ class Probe:
         from geometry_msgs.msg import PointStamped
         from gargaml_msgs.msg import GripperCommand, GripperCommandArray, Observation, ObservationArray, SimStatus
         from gargaml_msgs.srv import Reset, SetTask
-        from fetch_sim_node.node import LATCHED_1, RELIABLE_10
+        from fetch_sim_node import interface as iface
+        LATCHED_1, RELIABLE_10 = iface.LATCHED_1.to_rclpy(), iface.RELIABLE_10.to_rclpy()
 
         self.ns = ns
         self.ctx = Context()

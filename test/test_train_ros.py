@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from gargaml_learner.bag.topics import (EPISODE_TOPIC, EPISODE_TYPE, STATUS_TOPIC, STATUS_TYPE,
+from fetch_sim_node.interface import (EPISODE_TOPIC, EPISODE_TYPE, STATUS_TOPIC, STATUS_TYPE,
                                         TRANSITION_TOPIC, TRANSITION_TYPE)
 
 from test_train_support import (TINY, child_env, descendants, gargaml_argv, metrics_rows, run_gargaml,  # noqa: F401

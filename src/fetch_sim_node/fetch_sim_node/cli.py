@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import argparse
 
-from .sim import GOAL_SPLITS, TASKS
+from .interface import EXECUTORS, MODES, SIM_NAMESPACE
+from .sim import GOAL_SPLITS, REWARD_TYPES, TASKS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -16,16 +17,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--task", default="FetchReach", choices=TASKS)
     parser.add_argument("--seed", type=int, default=-1, help="base seed, instance i gets seed + i (< 0: unseeded)")
     parser.add_argument("--goal-split", default="all", choices=GOAL_SPLITS)
-    parser.add_argument("--reward-type", default="binary", choices=("binary", "negative"))
-    parser.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"),
+    parser.add_argument("--reward-type", default="binary", choices=REWARD_TYPES)
+    parser.add_argument("--mode", default="lockstep", choices=MODES,
                         help="lockstep: one step per command; realtime: 25 Hz with the latest command")
     parser.add_argument("--num-envs", type=int, default=1, help="environment instances in this node")
-    parser.add_argument("--namespace", default="/fetch_sim", help="node namespace (default /fetch_sim)")
+    parser.add_argument("--namespace", default=SIM_NAMESPACE, help=f"node namespace (default {SIM_NAMESPACE})")
     parser.add_argument("--auto-reset", action="store_true", help="realtime: reset episodes at the time limit")
     parser.add_argument("--publish-images", action="store_true",
                         help="publish <ns>/image (needs offscreen OpenGL: MUJOCO_GL=egl or osmesa)")
     parser.add_argument("--image-rate-hz", type=float, default=5.0)
-    parser.add_argument("--executor", default="events", choices=("events", "single"))
+    parser.add_argument("--executor", default="events", choices=EXECUTORS)
     parser.set_defaults(func=run)
 
 

@@ -15,16 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sim import TASKS, FetchVecEnv, goal_success
-
-ACTION_SIZE = 4
-GOAL_SIZE = 3
-MODES = ("lockstep", "realtime")
-REWARD_TYPES = ("binary", "negative")
+from .interface import ACTION_SIZE, SEQ_MAX, SEQ_MIN
+from .sim import FetchVecEnv, InvalidActionError, goal_success, validate_action
 
 
 class CommandRejected(ValueError):
-    """A command that is not applied (NaN/inf, wrong size, bad env index)."""
+    """A command that is not applied (NaN/inf, wrong size, bad env index, seq out of range)."""
 
 
 @dataclass
@@ -44,10 +40,8 @@ class SimHost:
                  reward_type: str = "binary", seed: int | None = None):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
-        if reward_type not in REWARD_TYPES:
-            raise ValueError(f"unknown reward_type {reward_type!r}; valid: {', '.join(REWARD_TYPES)}")
         self.num_envs = int(num_envs)
-        self.reward_type = reward_type
+        self.reward_type = reward_type     # FetchVecEnv refuses an unknown one
         self.vec = FetchVecEnv(self.num_envs, task=task, goal_split=goal_split,
                                reward_type=reward_type, seed=seed)
         self.counters = Counters()
@@ -59,7 +53,7 @@ class SimHost:
         self.reward = np.zeros(n, dtype=np.float64)
         self.success = np.zeros(n, dtype=bool)
         self.is_first = np.ones(n, dtype=bool)
-        self.command_seq = np.zeros(n, dtype=np.int64)
+        self.command_seq = np.zeros(n, dtype=np.uint64)   # the commands' uint64 seq
         self.obs: dict[str, np.ndarray] = {}
         # observations exist from the start; then the generators are re-seeded so
         # that the first reset() a client asks for is the same as the first
@@ -95,29 +89,48 @@ class SimHost:
         """Env indices as an int array; empty/None means all instances in order."""
         if indices is None or len(indices) == 0:
             return self._all
-        idx = np.asarray(indices, dtype=np.int64).reshape(-1)
+        try:
+            idx = np.asarray(indices).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise CommandRejected(f"env indices are not a list of integers: {exc}") from None
+        if idx.dtype.kind not in "iu":      # a float index would be truncated silently
+            raise CommandRejected(f"env indices must be integers, got {idx.tolist()}")
         if idx.min() < 0 or idx.max() >= self.num_envs:
             raise CommandRejected(f"env index out of range 0..{self.num_envs - 1}: {idx.tolist()}")
+        idx = idx.astype(np.int64)
         if len(np.unique(idx)) != len(idx):
             raise CommandRejected(f"duplicate env indices: {idx.tolist()}")
         return idx
 
     def check_actions(self, actions, count: int) -> np.ndarray:
-        """[count, 4] finite float64 actions, clipped to [-1, 1] (clipping counted)."""
+        """`count` instances' actions, flat (a message's 4 values per instance, row-major) or
+        [count, 4], as finite float64 [count, 4] clipped to [-1, 1] (clipping counted)."""
         if isinstance(actions, array.array) and actions.typecode == "d":
-            a = np.frombuffer(actions, dtype=np.float64)       # the message's buffer, no copy
+            raw = np.frombuffer(actions, dtype=np.float64)        # the message's buffer, no copy
         else:
-            a = np.asarray(actions, dtype=np.float64)
-        if a.size != count * ACTION_SIZE:
+            try:
+                raw = np.asarray(actions)
+            except (TypeError, ValueError, OverflowError) as exc:
+                raise CommandRejected(f"action is not a numeric array: {exc}") from None
+        if raw.size != count * ACTION_SIZE:
             raise CommandRejected(
-                f"expected {count} x {ACTION_SIZE} = {count * ACTION_SIZE} action values, got {a.size}")
-        a = a.reshape(count, ACTION_SIZE)
-        if not np.isfinite(a).all():
-            raise CommandRejected("action contains NaN or inf")
-        if np.abs(a).max() > 1.0:
+                f"expected {count} x {ACTION_SIZE} = {count * ACTION_SIZE} action values, got {raw.size}")
+        try:
+            a = validate_action(raw.reshape(count, ACTION_SIZE), batch=count)
+        except InvalidActionError as exc:
+            raise CommandRejected(str(exc)) from None
+        if not np.array_equal(a, raw.reshape(count, ACTION_SIZE)):   # validate_action clipped
             self.counters.commands_clipped += 1
-            return np.clip(a, -1.0, 1.0)
-        return a.copy() if not a.flags.writeable else a
+        return a
+
+    @staticmethod
+    def check_seq(seq) -> int:
+        """A command's seq as an int in the uint64 range the messages carry."""
+        if isinstance(seq, (bool, np.bool_)) or not isinstance(seq, (int, np.integer)):
+            raise CommandRejected(f"seq must be an integer, got {type(seq).__name__}")
+        if not SEQ_MIN <= int(seq) <= SEQ_MAX:
+            raise CommandRejected(f"seq {seq} is out of range {SEQ_MIN}..2**64-1")
+        return int(seq)
 
     def reject(self) -> None:
         self.counters.commands_rejected += 1
@@ -125,22 +138,23 @@ class SimHost:
     # ------------------------------------------------------------ stepping
     def step(self, indices, actions, seq: int = 0) -> np.ndarray:
         """Step the addressed instances once; returns the indices stepped.
-        Raises `CommandRejected` with nothing stepped on bad input (the caller
-        counts rejections with `reject()`)."""
+        Every field is checked before anything steps: on bad input `CommandRejected`
+        is raised with nothing changed (the caller counts rejections with `reject()`)."""
         everyone = indices is None or len(indices) == 0
         idx = self._all if everyone else self.check_indices(indices)
         a = self.check_actions(actions, len(idx))
+        seq = self.check_seq(seq)
         if everyone or (len(idx) == self.num_envs and np.array_equal(idx, self._all)):
-            obs, rew, suc = self.vec.step(a)
+            obs, rew, suc = self.vec.advance(a)
             self._store_all(obs)
             self.reward[:] = rew
             self.success[:] = suc
         else:
-            for row, i in enumerate(idx):
-                o, r, s = self.envs[i].step(a[row])
-                self._store_one(i, o)
-                self.reward[i] = r
-                self.success[i] = s
+            obs, rew, suc = self.vec.advance(a, idx)
+            for i in idx:
+                self._store_one(i, {k: v[i] for k, v in obs.items()})
+            self.reward[idx] = rew[idx]
+            self.success[idx] = suc[idx]
         self.step_count[idx] += 1
         self.is_first[idx] = False
         self.command_seq[idx] = seq

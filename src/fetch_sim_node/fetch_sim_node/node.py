@@ -2,9 +2,10 @@
 
 A thin adapter: parameters are declared up front, callbacks only convert
 messages and call into `SimHost` (host.py), and every callback catches its
-exceptions so bad input never kills the node. Topic and service names are
-relative, so `--ros-args -r __ns:=/sim1` moves the whole interface (default
-namespace `/fetch_sim`). See docs/ROS_INTERFACE.md for the protocol.
+exceptions so bad input never kills the node. Names, message types and QoS
+come from `interface.py`; topic and service names are relative, so
+`--ros-args -r __ns:=/sim1` moves the whole interface (default namespace
+`/fetch_sim`). See docs/ROS_INTERFACE.md for the protocol.
 
     python -m fetch_sim_node.node --ros-args -r __ns:=/sim1 -p task:=FetchPush -p num_envs:=4
 """
@@ -12,7 +13,6 @@ from __future__ import annotations
 
 import functools
 import os
-import signal
 import sys
 import time
 import traceback
@@ -20,30 +20,30 @@ import traceback
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PointStamped
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
 from gargaml_msgs.msg import GripperCommand, GripperCommandArray, Observation, ObservationArray, SimStatus
 from gargaml_msgs.srv import Reset, SetTask
 
-from .host import MODES, CommandRejected, SimHost
+from . import interface as iface
+from .host import CommandRejected, SimHost
 from .ros_convert import fill_observation, fill_observation_array
-from .sim import GOAL_SPLITS, TASKS
+from .sim import GOAL_SPLITS, REWARD_TYPES, TASKS
 from .offscreen_gl import NO_GL_HINT
 from .sim.render import table_camera
+from .stop_signals import StopSignals
 
-NODE_NAME = "sim"
-DEFAULT_NAMESPACE = "/fetch_sim"
-GOAL_FRAMES = ("", "world", "map")
-
-# parameter -> (default, description)
+# parameter -> (default, description). Only `task` and `goal_split` change after
+# start-up, and only through the set_task service (the parameters follow it); the
+# others are read-only, so `ros2 param set` is refused instead of silently ignored.
 PARAMETERS = {
-    "task": ("FetchReach", f"one of {', '.join(TASKS)}"),
+    "task": ("FetchReach", f"one of {', '.join(TASKS)}; change it with the set_task service"),
     "seed": (-1, "base seed (instance i gets seed + i); < 0: unseeded"),
-    "goal_split": ("all", f"one of {', '.join(GOAL_SPLITS)}"),
-    "reward_type": ("binary", "binary (0/1) or negative (-1/0)"),
+    "goal_split": ("all", f"one of {', '.join(GOAL_SPLITS)}; change it with the set_task service"),
+    "reward_type": ("binary", f"one of {', '.join(REWARD_TYPES)} (binary 0/1, negative -1/0)"),
     "mode": ("lockstep", "lockstep: one step per command; realtime: 25 Hz timer with the latest command"),
     "num_envs": (1, "environment instances hosted by this node"),
     "auto_reset": (False, "realtime mode: reset an instance when its episode reaches max_episode_steps"),
@@ -53,11 +53,7 @@ PARAMETERS = {
     "image_height": (240, "image height, pixels"),
     "image_camera": ("", "a camera of the model (e.g. head_camera_rgb); empty: a fixed view of the table"),
 }
-
-RELIABLE_10 = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
-                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-LATCHED_1 = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
-                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+TASK_PARAMETERS = ("task", "goal_split")
 
 
 def _guarded(func):
@@ -67,9 +63,7 @@ def _guarded(func):
         try:
             return func(self, *args)
         except Exception as exc:  # noqa: BLE001 - a callback must never raise
-            self.host.counters.callback_errors += 1
-            self._warn(f"{func.__name__} failed: {exc!r}\n{traceback.format_exc(limit=4)}", error=True)
-            self._status_dirty = True
+            self._internal_error(func.__name__, exc)
             return None
     return wrapper
 
@@ -79,39 +73,25 @@ class FetchSimNode(Node):
 
     def __init__(self, parameter_overrides: dict | None = None, namespace: str | None = None, **kwargs):
         overrides = [Parameter(k, value=v) for k, v in (parameter_overrides or {}).items()]
-        super().__init__(NODE_NAME, namespace=namespace or DEFAULT_NAMESPACE,
+        super().__init__(iface.SIM_NODE_NAME, namespace=namespace or iface.SIM_NAMESPACE,
                          parameter_overrides=overrides, **kwargs)
-        for name, (default, description) in PARAMETERS.items():
-            self.declare_parameter(name, default, _descriptor(description))
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
-        if p["mode"] not in MODES:
-            raise ValueError(f"parameter mode must be one of {', '.join(MODES)}, got {p['mode']!r}")
+        p = self._declare_parameters()
+        if p["mode"] not in iface.MODES:
+            raise ValueError(f"parameter mode must be one of {', '.join(iface.MODES)}, got {p['mode']!r}")
         self.mode = p["mode"]
         self.auto_reset = bool(p["auto_reset"])
         seed = int(p["seed"])
         self.host = SimHost(int(p["num_envs"]), task=p["task"], goal_split=p["goal_split"],
                             reward_type=p["reward_type"], seed=seed if seed >= 0 else None)
         n = self.host.num_envs
-        self.held = np.zeros((n, 4))          # realtime: latest command per instance
-        self.held_seq = np.zeros(n, dtype=np.int64)
+        self.held = np.zeros((n, iface.ACTION_SIZE))       # realtime: latest command per instance
+        self.held_seq = np.zeros(n, dtype=np.uint64)       # ... and its uint64 seq
         self._last_warning = ""
         self._throttle: dict[str, tuple[float, int]] = {}
         self._status_dirty = True
         self._last_status = 0.0
         self._batch_msg = ObservationArray()
-
-        self.obs_pub = self.create_publisher(Observation, "observation", max(10, 2 * n))
-        self.batch_pub = self.create_publisher(ObservationArray, "observation_batch", RELIABLE_10)
-        self.status_pub = self.create_publisher(SimStatus, "status", LATCHED_1)
-        self.create_subscription(GripperCommand, "command", self.on_command, RELIABLE_10)
-        self.create_subscription(GripperCommandArray, "command_batch", self.on_command_batch, RELIABLE_10)
-        self.create_subscription(PointStamped, "goal", self.on_goal, RELIABLE_10)
-        self.create_service(SetTask, "set_task", self.on_set_task)
-        self.create_service(Reset, "reset", self.on_reset)
-        self.create_timer(0.2, self.on_status_timer)
-        if self.mode == "realtime":
-            self.create_timer(self.host.envs[0].dt, self.on_realtime_tick)
-
+        self._create_topics_and_services(n)
         self.renderer = None
         self.image_pub = None
         if p["publish_images"]:
@@ -121,26 +101,70 @@ class FetchSimNode(Node):
             f"{n} x {self.host.task} ({self.host.goal_split}, {self.host.reward_type} reward), "
             f"mode {self.mode}, seed {seed if seed >= 0 else 'none'}, namespace {self.get_namespace()}")
 
-    # ------------------------------------------------------------ helpers
-    def _warn(self, text: str, error: bool = False) -> None:
-        """Log a warning (or error), throttled to one a second per kind (the text
-        up to its first ':'), with the number suppressed meanwhile."""
+    def _declare_parameters(self) -> dict:
+        """Declare PARAMETERS (all but task/goal_split read-only); returns their values."""
+        for name, (default, description) in PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=description, read_only=name not in TASK_PARAMETERS))
+        self._syncing_task_parameters = False
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        return {name: self.get_parameter(name).value for name in PARAMETERS}
+
+    def _create_topics_and_services(self, num_envs: int) -> None:
+        reliable, latched = iface.RELIABLE_10.to_rclpy(), iface.LATCHED_1.to_rclpy()
+        self.obs_pub = self.create_publisher(Observation, iface.SIM_OBSERVATION,
+                                             iface.observation_qos(num_envs).to_rclpy())
+        self.batch_pub = self.create_publisher(ObservationArray, iface.SIM_OBSERVATION_BATCH, reliable)
+        self.status_pub = self.create_publisher(SimStatus, iface.SIM_STATUS, latched)
+        self.create_subscription(GripperCommand, iface.SIM_COMMAND, self.on_command, reliable)
+        self.create_subscription(GripperCommandArray, iface.SIM_COMMAND_BATCH, self.on_command_batch, reliable)
+        self.create_subscription(PointStamped, iface.SIM_GOAL, self.on_goal, reliable)
+        self.create_service(SetTask, iface.SIM_SET_TASK, self.on_set_task)
+        self.create_service(Reset, iface.SIM_RESET, self.on_reset)
+        self.create_timer(0.2, self.on_status_timer)
+        if self.mode == "realtime":
+            self.create_timer(self.host.envs[0].dt, self.on_realtime_tick)
+
+    # ------------------------------------------------------------ logging
+    # rclpy's logger raises ValueError when one call site logs at two severities
+    # (it keys its state by the calling instruction), so warnings and errors each
+    # have their own call below; a callback never picks the severity at run time.
+    def _warn(self, text: str) -> None:
+        """Log a warning, throttled to one a second per kind (the text up to its first ':')."""
+        text = self._throttled(text)
+        if text is not None:
+            self.get_logger().warning(text)
+
+    def _error(self, text: str) -> None:
+        """Log an error, throttled like _warn."""
+        text = self._throttled(text)
+        if text is not None:
+            self.get_logger().error(text)
+
+    def _throttled(self, text: str) -> str | None:
+        """The text to log now (with the number suppressed meanwhile), or None to drop it."""
         self._last_warning = text.splitlines()[0][:300]
         kind = text.split(":", 1)[0]
         now = time.monotonic()
         last, suppressed = self._throttle.get(kind, (-1e9, 0))
         if now - last < 1.0:
             self._throttle[kind] = (last, suppressed + 1)
-            return
+            return None
         self._throttle[kind] = (now, 0)
-        if suppressed:
-            text = f"{text} ({suppressed} more like this in the last second)"
-        log = self.get_logger()
-        (log.error if error else log.warning)(text)
+        return f"{text} ({suppressed} more like this in the last second)" if suppressed else text
+
+    def _internal_error(self, what: str, exc: Exception) -> None:
+        """Count and log an unexpected exception of a callback."""
+        self.host.counters.callback_errors += 1
+        self._status_dirty = True
+        try:
+            self._error(f"{what} failed: {exc!r}\n{traceback.format_exc(limit=4)}")
+        except Exception:  # noqa: BLE001 - logging must not be what kills the node
+            pass
 
     def _stamp(self, header) -> None:
         header.stamp = self.get_clock().now().to_msg()
-        header.frame_id = "world"
+        header.frame_id = iface.WORLD_FRAME
 
     def publish_observations(self, idx, command_seq: int | None = None, accepted: bool = True,
                              message: str = "", per_env: bool = True) -> None:
@@ -161,8 +185,17 @@ class FetchSimNode(Node):
                 self.obs_pub.publish(msg)
 
     def _rejected(self, text: str) -> None:
+        self.host.reject()
         self._status_dirty = True
         self._warn(f"rejected command: {text} ({self.host.counters.commands_rejected} rejected so far)")
+
+    def _hold(self, indices, actions, seq) -> np.ndarray:
+        """Realtime mode: keep a command for the next tick (checked completely first)."""
+        idx = self.host.check_indices(indices)
+        seq = self.host.check_seq(seq)
+        self.held[idx] = self.host.check_actions(actions, len(idx))
+        self.held_seq[idx] = seq
+        return idx
 
     # ------------------------------------------------------------ commands
     @_guarded
@@ -170,54 +203,53 @@ class FetchSimNode(Node):
         """One instance's command: lockstep steps it now, realtime holds it."""
         action = (msg.dx, msg.dy, msg.dz, msg.gripper)
         try:
-            idx = self.host.check_indices([msg.env_index])
             if self.mode == "lockstep":
-                self.host.step(idx, action, seq=msg.seq)
+                idx = self.host.step([msg.env_index], action, seq=msg.seq)
                 self.publish_observations(idx, per_env=False)
                 out = Observation()
                 self._stamp(out.header)
                 self.obs_pub.publish(fill_observation(out, self.host, int(idx[0])))
             else:
-                self.held[idx] = self.host.check_actions(action, 1)
-                self.held_seq[idx] = msg.seq
+                self._hold([msg.env_index], action, msg.seq)
         except CommandRejected as exc:
-            self.host.reject()
             self._rejected(str(exc))
 
     @_guarded
     def on_command_batch(self, msg: GripperCommandArray) -> None:
-        """Batched lockstep protocol: exactly one ObservationArray reply per message."""
-        op = msg.op
+        """Batched lockstep protocol: exactly one ObservationArray reply per message,
+        also when the command is rejected or fails (so the client never hangs)."""
+        everyone = np.arange(self.host.num_envs)
         try:
-            if op == GripperCommandArray.STEP:
-                if self.mode == "lockstep":
-                    idx = self.host.step(msg.env_indices, msg.actions, seq=msg.seq)
-                else:
-                    idx = self.host.check_indices(msg.env_indices)
-                    self.held[idx] = self.host.check_actions(msg.actions, len(idx))
-                    self.held_seq[idx] = msg.seq
-                    return   # the next tick publishes
-            elif op == GripperCommandArray.RESET:
-                idx = self.host.reset(msg.env_indices, seed=msg.seed if msg.seed >= 0 else None)
-                self.held[idx] = 0.0
-            elif op == GripperCommandArray.QUERY:
-                idx = self.host.check_indices(msg.env_indices)
-            else:
-                raise CommandRejected(f"unknown op {op} (STEP=0, RESET=1, QUERY=2)")
+            idx = self._apply_batch(msg)
         except CommandRejected as exc:
-            self.host.reject()
             self._rejected(str(exc))
-            self.publish_observations(np.arange(self.host.num_envs), msg.seq, accepted=False,
-                                      message=str(exc), per_env=False)
+            self.publish_observations(everyone, msg.seq, accepted=False, message=str(exc), per_env=False)
             return
-        except Exception as exc:  # noqa: BLE001 - still answer, so the client does not hang
-            self.host.counters.callback_errors += 1
-            self._status_dirty = True
-            self._warn(f"command_batch failed: {exc!r}\n{traceback.format_exc(limit=4)}", error=True)
-            self.publish_observations(np.arange(self.host.num_envs), msg.seq, accepted=False,
+        except Exception as exc:  # noqa: BLE001 - still answer
+            self._internal_error("command_batch", exc)
+            self.publish_observations(everyone, msg.seq, accepted=False,
                                       message=f"internal error: {exc!r}", per_env=False)
             return
-        self.publish_observations(idx, msg.seq)
+        if idx is not None:
+            self.publish_observations(idx, msg.seq)
+
+    def _apply_batch(self, msg: GripperCommandArray):
+        """Apply one batch command; the indices to answer with, or None when a realtime
+        tick answers. Each host call checks every field before it changes anything."""
+        op = msg.op
+        if op == GripperCommandArray.STEP:
+            if self.mode == "lockstep":
+                return self.host.step(msg.env_indices, msg.actions, seq=msg.seq)
+            self._hold(msg.env_indices, msg.actions, msg.seq)
+            return None
+        if op == GripperCommandArray.RESET:
+            idx = self.host.reset(msg.env_indices, seed=msg.seed if msg.seed >= 0 else None)
+            self.held[idx] = 0.0
+            return idx
+        if op == GripperCommandArray.QUERY:
+            return self.host.check_indices(msg.env_indices)
+        raise CommandRejected(f"unknown op {op} (STEP={GripperCommandArray.STEP}, "
+                              f"RESET={GripperCommandArray.RESET}, QUERY={GripperCommandArray.QUERY})")
 
     @_guarded
     def on_realtime_tick(self) -> None:
@@ -239,11 +271,11 @@ class FetchSimNode(Node):
     def on_goal(self, msg: PointStamped) -> None:
         """A hand-published goal, applied to every instance of the node."""
         xyz = (msg.point.x, msg.point.y, msg.point.z)
-        if msg.header.frame_id not in GOAL_FRAMES:
+        if msg.header.frame_id not in iface.GOAL_FRAMES:
             self.host.counters.goals_refused += 1
             self._status_dirty = True
             self._warn(f"goal refused: frame_id {msg.header.frame_id!r} is not one of "
-                       f"{', '.join(repr(f) for f in GOAL_FRAMES)} (goals are in the world frame)")
+                       f"{', '.join(repr(f) for f in iface.GOAL_FRAMES)} (goals are in the world frame)")
             return
         try:
             idx = self.host.set_goal(xyz)
@@ -259,6 +291,7 @@ class FetchSimNode(Node):
         try:
             self.host.set_task(request.task, goal_split=request.goal_split or None,
                                seed=request.seed if request.seed >= 0 else None)
+            self._sync_task_parameters()
             response.success = True
             response.message = f"{self.host.task} ({self.host.goal_split})"
             self.held[:] = 0.0
@@ -269,14 +302,13 @@ class FetchSimNode(Node):
             response.message = str(exc)
             self._warn(f"set_task refused: {exc}")
         except Exception as exc:  # noqa: BLE001
-            self.host.counters.callback_errors += 1
+            self._internal_error("set_task", exc)
             response.success = False
             response.message = f"internal error: {exc!r}"
-            self._warn(f"set_task failed: {exc!r}\n{traceback.format_exc(limit=4)}", error=True)
         self._status_dirty = True
         response.observation_size = self.host.observation_size
-        response.goal_size = 3
-        response.action_size = 4
+        response.goal_size = iface.GOAL_SIZE
+        response.action_size = iface.ACTION_SIZE
         response.num_envs = self.host.num_envs
         return response
 
@@ -290,7 +322,7 @@ class FetchSimNode(Node):
             for i in idx:
                 msg = Observation()
                 msg.header.stamp = stamp
-                msg.header.frame_id = "world"
+                msg.header.frame_id = iface.WORLD_FRAME
                 response.observations.append(fill_observation(msg, self.host, int(i)))
             response.success = True
             response.message = f"reset {len(idx)} instance(s)"
@@ -300,6 +332,31 @@ class FetchSimNode(Node):
             response.message = str(exc)
             self._warn(f"reset refused: {exc}")
         return response
+
+    # ------------------------------------------------------------ parameters
+    def on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """`ros2 param set` of task / goal_split: refused with the way that works (the
+        set_task service); the node itself sets them to follow set_task. The other
+        parameters are read-only (rclpy refuses them before this is called)."""
+        if self._syncing_task_parameters:
+            return SetParametersResult(successful=True)
+        names = [p.name for p in params if p.name in TASK_PARAMETERS]
+        if not names:
+            return SetParametersResult(successful=True)
+        ns = self.get_namespace()
+        return SetParametersResult(successful=False, reason=(
+            f"{', '.join(names)} change only through the set_task service, which resets every instance: "
+            f"ros2 service call {iface.sim_topic(ns, iface.SIM_SET_TASK)} {iface.SET_TASK_TYPE} "
+            "\"{task: FetchPush, goal_split: all, seed: -1}\""))
+
+    def _sync_task_parameters(self) -> None:
+        """Make the task / goal_split parameters say what the host now runs."""
+        self._syncing_task_parameters = True
+        try:
+            self.set_parameters([Parameter("task", value=self.host.task),
+                                 Parameter("goal_split", value=self.host.goal_split)])
+        finally:
+            self._syncing_task_parameters = False
 
     # ------------------------------------------------------------ status
     def status_message(self) -> SimStatus:
@@ -361,7 +418,7 @@ class FetchSimNode(Node):
                 f"(MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')}: {exc!r}); images stay OFF. "
                 f"To get images: {NO_GL_HINT}.")
             return
-        self.image_pub = self.create_publisher(Image, "image", qos_profile_sensor_data)
+        self.image_pub = self.create_publisher(Image, iface.SIM_IMAGE, iface.SENSOR_DATA.to_rclpy())
         self.create_timer(1.0 / max(rate_hz, 0.1), self.on_image_timer)
         self.get_logger().info(f"publishing {width}x{height} images at {rate_hz:g} Hz on {self.image_pub.topic_name}")
 
@@ -395,30 +452,11 @@ class FetchSimNode(Node):
         super().destroy_node()
 
 
-def _descriptor(description: str):
-    from rcl_interfaces.msg import ParameterDescriptor
-    return ParameterDescriptor(description=description)
-
-
 # ---------------------------------------------------------------- running
-def make_executor(kind: str = "events", context=None):
-    """`events` (rclpy.experimental.EventsExecutor, the fastest here) or `single`."""
-    if kind == "events":
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    if kind == "single":
-        from rclpy.executors import SingleThreadedExecutor
-        return SingleThreadedExecutor(context=context)
-    raise ValueError(f"unknown executor {kind!r}; valid: events, single")
-
-
-PARENT_ENV = "GARGAML_SIM_PARENT_PID"
-
-
 def _watched_parent() -> int | None:
     """The pid in $GARGAML_SIM_PARENT_PID (set by start_sim_process): the node exits
     when it stops being its parent, so a killed learner leaves no orphan simulator."""
-    value = os.environ.get(PARENT_ENV, "")
+    value = os.environ.get(iface.SIM_PARENT_PID_ENV, "")
     try:
         pid = int(value)
     except ValueError:
@@ -432,45 +470,43 @@ def run(parameter_overrides: dict | None = None, namespace: str | None = None,
 
     The executor's spin() is not used: EventsExecutor.spin() busy-loops and
     ignores signals in these wheels, so the loop is `spin_once(0.1)` with our
-    own signal handlers setting a flag."""
+    own signal handlers (StopSignals) setting a flag."""
     from rclpy.signals import SignalHandlerOptions
-    stop = {"signal": None}
-
-    def on_signal(signum, _frame):
-        stop["signal"] = signum
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = None
-    ex = None
-    try:
+    with StopSignals() as stop:       # kept through the clean-up below, too
+        node = ex = None
         try:
-            node = FetchSimNode(parameter_overrides, namespace)
-        except Exception as exc:  # noqa: BLE001 - bad parameters: a message, not a traceback
-            print(f"fetch_sim_node: cannot start: {exc}", file=sys.stderr)
-            return 2
-        ex = make_executor(executor)
-        ex.add_node(node)
-        parent = _watched_parent()
-        next_check = time.monotonic() + 0.5
-        while stop["signal"] is None and rclpy.ok():
-            ex.spin_once(timeout_sec=0.1)
-            if parent is not None and time.monotonic() >= next_check:
-                next_check = time.monotonic() + 0.5
-                if os.getppid() != parent:
-                    node.get_logger().warning(f"parent process {parent} is gone: shutting down")
-                    return 0
-        if stop["signal"] is not None:
-            node.get_logger().info(f"signal {signal.Signals(stop['signal']).name}: shutting down")
-        return 0
-    finally:
-        if ex is not None:
-            ex.shutdown(timeout_sec=1.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+            try:
+                node = FetchSimNode(parameter_overrides, namespace)
+            except Exception as exc:  # noqa: BLE001 - bad parameters: a message, not a traceback
+                print(f"fetch_sim_node: cannot start: {exc}", file=sys.stderr)
+                return 2
+            ex = iface.make_executor(executor)
+            ex.add_node(node)
+            _spin_until_stopped(node, ex, stop)
+            return 0
+        finally:
+            if ex is not None:
+                ex.shutdown(timeout_sec=1.0)
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+
+
+def _spin_until_stopped(node: FetchSimNode, ex, stop: StopSignals) -> None:
+    """Spin until a stop signal, rclpy's shutdown, or (when watched) the parent's exit."""
+    parent = _watched_parent()
+    next_check = time.monotonic() + 0.5
+    while not stop.requested and rclpy.ok():
+        ex.spin_once(timeout_sec=0.1)
+        if parent is not None and time.monotonic() >= next_check:
+            next_check = time.monotonic() + 0.5
+            if os.getppid() != parent:
+                node.get_logger().warning(f"parent process {parent} is gone: shutting down")
+                return
+    if stop.requested:
+        node.get_logger().info(f"signal {stop.name}: shutting down")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -479,7 +515,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.utilities import remove_ros_args
     argv = sys.argv if argv is None else argv
     parser = argparse.ArgumentParser(prog="fetch_sim_node sim", description=__doc__.splitlines()[0])
-    parser.add_argument("--executor", choices=("events", "single"), default="events")
+    parser.add_argument("--executor", choices=iface.EXECUTORS, default="events")
     opts = parser.parse_args(remove_ros_args(argv)[1:])
     return run(args=argv, executor=opts.executor)
 

@@ -12,8 +12,7 @@ import numpy as np
 
 from gargaml_msgs.msg import GripperCommandArray, Observation, ObservationArray
 
-GOAL_SIZE = 3
-ACTION_SIZE = 4
+from .interface import GOAL_SIZE
 
 
 def f64(values) -> array.array:

@@ -5,12 +5,10 @@ Nothing here imports rclpy at import time (only `gargaml bag record/play` and
 serialising rclpy message objects do)."""
 from .errors import BagError
 from .reader import Bag, BagMessage, open_bag, read_messages
-from .topics import (
-    COMMAND_TOPIC, EPISODE_TOPIC, OBSERVATION_TOPIC, STATUS_TOPIC, TRANSITION_TOPIC,
-)
+from fetch_sim_node.interface import EPISODE_TOPIC, STATUS_TOPIC, TRANSITION_TOPIC
 from .writer import BagWriter
 
 __all__ = [
     "BagError", "BagWriter", "Bag", "BagMessage", "open_bag", "read_messages",
-    "TRANSITION_TOPIC", "EPISODE_TOPIC", "STATUS_TOPIC", "OBSERVATION_TOPIC", "COMMAND_TOPIC",
+    "TRANSITION_TOPIC", "EPISODE_TOPIC", "STATUS_TOPIC",
 ]

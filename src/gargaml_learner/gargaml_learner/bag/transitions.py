@@ -32,7 +32,7 @@ import numpy as np
 
 from .errors import BagError
 from .reader import open_bag
-from .topics import TRANSITION_TOPIC, TRANSITION_TYPE
+from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
 
 
 @dataclass

@@ -11,7 +11,7 @@ import argparse
 import math
 import time
 
-from ..bag.topics import normalize_namespace
+from fetch_sim_node import interface as iface
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -19,7 +19,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("x", type=float)
     parser.add_argument("y", type=float)
     parser.add_argument("z", type=float)
-    parser.add_argument("--namespace", default="/fetch_sim", help="simulator node namespace (default /fetch_sim)")
+    parser.add_argument("--namespace", default=iface.SIM_NAMESPACE,
+                        help=f"simulator node namespace (default {iface.SIM_NAMESPACE})")
     parser.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for confirmation")
     parser.set_defaults(func=run)
 
@@ -33,26 +34,26 @@ def run(args: argparse.Namespace) -> int:
     import rclpy
     from geometry_msgs.msg import PointStamped
     from gargaml_msgs.msg import Observation, SimStatus
-    from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
     rclpy.init()
     node = rclpy.create_node("gargaml_goal")
-    ns = normalize_namespace(args.namespace)
+    ns = iface.normalize_namespace(args.namespace)
     seen: list[Observation] = []
-    node.create_subscription(Observation, f"{ns}/observation", seen.append, 10)
+    node.create_subscription(Observation, iface.sim_topic(ns, iface.SIM_OBSERVATION), seen.append,
+                             iface.RELIABLE_10.to_rclpy())
     # the node's latched health counters: a refused goal increments goals_refused and sets
     # last_warning, so a refusal is reported at once, with the simulator's reason
     statuses: list[SimStatus] = []
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    node.create_subscription(SimStatus, f"{ns}/status", statuses.append, latched)
-    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-    pub = node.create_publisher(PointStamped, f"{ns}/goal", qos)
+    node.create_subscription(SimStatus, iface.sim_topic(ns, iface.SIM_STATUS), statuses.append,
+                             iface.LATCHED_1.to_rclpy())
+    goal_topic = iface.sim_topic(ns, iface.SIM_GOAL)
+    pub = node.create_publisher(PointStamped, goal_topic, iface.RELIABLE_10.to_rclpy())
     try:
         deadline = time.monotonic() + args.timeout
         while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
         if pub.get_subscription_count() == 0:
-            print(f"error: no simulator subscribes to {ns}/goal (is `gargaml sim` running in this ROS_DOMAIN_ID?)")
+            print(f"error: no simulator subscribes to {goal_topic} (is `gargaml sim` running in this ROS_DOMAIN_ID?)")
             return 1
         settle = min(deadline, time.monotonic() + 0.5)  # the latched status arrives soon after matching
         while not statuses and time.monotonic() < settle:
@@ -61,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         msg = PointStamped()
         now = node.get_clock().now()
         msg.header.stamp = now.to_msg()
-        msg.header.frame_id = "world"
+        msg.header.frame_id = iface.WORLD_FRAME
         msg.point.x, msg.point.y, msg.point.z = goal
         seen.clear()
         statuses.clear()
@@ -79,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
                     print(f"error: goal {goal} refused by {ns}: {st.last_warning.removeprefix('goal refused: ')}")
                     return 1
             statuses.clear()
-        print(f"goal published to {ns}/goal but no observation confirmed it within {args.timeout:.0f} s: "
+        print(f"goal published to {goal_topic} but no observation confirmed it within {args.timeout:.0f} s: "
               "the simulator refused it (outside the workspace?) or is not stepping; see its log")
         return 1
     finally:

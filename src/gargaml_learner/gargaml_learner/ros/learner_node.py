@@ -18,9 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bag.topics import (COMMAND_ARRAY_TYPE, EPISODE_TOPIC, EPISODE_TYPE, OBSERVATION_ARRAY_TYPE,
-                          SIM_COMMAND_BATCH, SIM_OBSERVATION_BATCH, STATUS_TOPIC, STATUS_TYPE,
-                          TRANSITION_TOPIC, TRANSITION_TYPE, sim_topic)
+from fetch_sim_node.interface import (COMMAND_ARRAY_TYPE, EPISODE_TOPIC, EPISODE_TYPE, LATCHED_1,
+                                      OBSERVATION_ARRAY_TYPE, RELIABLE_10, RELIABLE_100, SIM_COMMAND_BATCH,
+                                      SIM_OBSERVATION_BATCH, STATUS_TOPIC, STATUS_TYPE, TRANSITION_TOPIC,
+                                      TRANSITION_TYPE, sim_topic)
+
+# the QoS LearnerNode offers its topics with; the bag records the same (so `bag play`
+# republishes /gargaml/status latched, as the live node does). Transitions go to the
+# bag only, recorded as a default reliable publisher would offer them.
+TRANSITION_QOS, EPISODE_QOS, STATUS_QOS = RELIABLE_10, RELIABLE_100, LATCHED_1
 
 
 class ExperienceBag:
@@ -42,14 +48,11 @@ class ExperienceBag:
         else:
             self.writer = BagWriter.open_for_resume(self.directory, keep_files=resume_epochs,
                                                     custom_data=custom)
-        from ..bag.qos import default_qos
-        # recorded with the QoS that LearnerNode offers them with (so `bag play` republishes
-        # /gargaml/status latched, as the live node does)
-        for name, msgtype, qos in ((TRANSITION_TOPIC, TRANSITION_TYPE, default_qos()),
-                                   (EPISODE_TOPIC, EPISODE_TYPE, default_qos(depth=100)),
-                                   (STATUS_TOPIC, STATUS_TYPE, default_qos(depth=1, durability="transient_local"))):
+        for name, msgtype, qos in ((TRANSITION_TOPIC, TRANSITION_TYPE, TRANSITION_QOS),
+                                   (EPISODE_TOPIC, EPISODE_TYPE, EPISODE_QOS),
+                                   (STATUS_TOPIC, STATUS_TYPE, STATUS_QOS)):
             if name not in self.writer.topics:
-                self.writer.add_topic(name, msgtype, qos)
+                self.writer.add_topic(name, msgtype, qos.as_dict())
 
     def tap_simulator(self, namespace: str) -> None:
         """Record a simulator's lockstep traffic (see LearnerNode.on_sim_message)."""
@@ -82,7 +85,6 @@ class LearnerNode:
     def __init__(self, run_id: str, algo: str, epochs: int, bag: ExperienceBag | None = None,
                  node_name: str = "gargaml_learner") -> None:
         import rclpy
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from rclpy.serialization import serialize_message
 
         from gargaml_msgs.msg import EpisodeResult, TrainingStatus
@@ -101,11 +103,8 @@ class LearnerNode:
         from ..bag.transitions import encode_transition_cdr
         self._encode_transition = encode_transition_cdr
         self._EpisodeResult, self._TrainingStatus = EpisodeResult, TrainingStatus
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.episode_pub = self.node.create_publisher(EpisodeResult, EPISODE_TOPIC, reliable)
-        self.status_pub = self.node.create_publisher(TrainingStatus, STATUS_TOPIC, latched)
+        self.episode_pub = self.node.create_publisher(EpisodeResult, EPISODE_TOPIC, EPISODE_QOS.to_rclpy())
+        self.status_pub = self.node.create_publisher(TrainingStatus, STATUS_TOPIC, STATUS_QOS.to_rclpy())
         self.epoch = 0
         self.env_steps = 0
         self.grad_updates = 0

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import signal
 import sys
 import time
 from contextlib import ExitStack
 
 import numpy as np
 
-from ..bag.topics import normalize_namespace
+from fetch_sim_node import interface as iface
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint", required=True, help="checkpoint written by `gargaml train` (checkpoints/last.pt)")
     p.add_argument("--task", choices=TASKS, help="task (default: the checkpoint's evaluation task)")
     p.add_argument("--goal-split", choices=GOAL_SPLITS, default="test", help="zone of the random goals")
-    p.add_argument("--namespace", default="/fetch_sim", help="simulator namespace")
+    p.add_argument("--namespace", default=iface.SIM_NAMESPACE, help="simulator namespace")
     p.add_argument("--attach", action="store_true", help="use a simulator already running in realtime mode")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: until Ctrl-C)")
@@ -50,7 +49,7 @@ def load_policy(checkpoint: str):
     try:
         cfg = Config.from_dict(state["config"])
         obs_dim = int(state["trainer"]["obs_dim"])
-        algo = make_algorithm(cfg, obs_dim, 3, 4, default_reward_fn(cfg.reward_type), np.random.default_rng(0))
+        algo = make_algorithm(cfg, obs_dim, iface.GOAL_SIZE, iface.ACTION_SIZE, default_reward_fn(cfg.reward_type), np.random.default_rng(0))
         algo.load_initialisation(state["algorithm"])
     except (KeyError, TypeError, ValueError, RuntimeError) as e:  # RuntimeError: state_dict mismatch
         raise CheckpointError(f"{checkpoint}: not a usable gargaml training checkpoint ({e})") from None
@@ -74,46 +73,52 @@ def run(args: argparse.Namespace) -> int:
     task = args.task or default_task
 
     import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
 
-    from gargaml_msgs.msg import GripperCommand, Observation
+    from fetch_sim_node.stop_signals import StopSignals
     from .sim_client import start_sim_process, stop_sim_process
 
-    ns = normalize_namespace(args.namespace)
+    ns = iface.normalize_namespace(args.namespace)
     with ExitStack() as stack:
         if not args.attach:
             proc = start_sim_process(ns, task=task, goal_split=args.goal_split, seed=args.seed, mode="realtime",
                                      num_envs=1, publish_images=bool(args.publish_images))
             stack.callback(stop_sim_process, proc)
-        rclpy.init()
+        # rclpy's handlers would shut the context down before the summary is printed
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         stack.callback(rclpy.try_shutdown)
+        stop = stack.enter_context(StopSignals())
         node = rclpy.create_node("gargaml_run")
         stack.callback(node.destroy_node)
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        cmd_pub = node.create_publisher(GripperCommand, f"{ns}/command", reliable)
-        driver = LiveDriver(node, policy, cmd_pub, GripperCommand, episode_steps=args.episode_steps)
-        node.create_subscription(Observation, f"{ns}/observation", driver.on_observation, reliable)
-        if not args.attach:
-            from gargaml_msgs.srv import SetTask
-            client = node.create_client(SetTask, f"{ns}/set_task")
-            driver.reset_client = client
-        stop = {"flag": False}
-        signal.signal(signal.SIGTERM, lambda *_: stop.update(flag=True))
+        driver = _make_driver(node, ns, policy, args)
         print(f"[run] policy of {args.checkpoint} on {task} via {ns} (realtime 25 Hz); "
               f"set goals with `gargaml goal X Y Z --namespace {ns}`; Ctrl-C stops")
         t_end = time.monotonic() + args.duration if args.duration > 0 else math.inf
-        try:
-            while rclpy.ok() and not stop["flag"] and time.monotonic() < t_end:
-                rclpy.spin_once(node, timeout_sec=0.1)
-                driver.report_if_due()
-                if driver.last_obs_time and time.monotonic() - driver.last_obs_time > 5.0:
-                    print(f"[run] no observation from {ns}/observation for 5 s: is the simulator in realtime mode?",
-                          file=sys.stderr)
-                    driver.last_obs_time = time.monotonic()
-        except KeyboardInterrupt:
-            pass
+        while rclpy.ok() and not stop.requested and time.monotonic() < t_end:
+            rclpy.spin_once(node, timeout_sec=0.1)
+            driver.report_if_due()
+            if driver.last_obs_time and time.monotonic() - driver.last_obs_time > 5.0:
+                print(f"[run] no observation from {iface.sim_topic(ns, iface.SIM_OBSERVATION)} for 5 s: "
+                      "is the simulator in realtime mode?", file=sys.stderr)
+                driver.last_obs_time = time.monotonic()
         print(f"[run] {driver.summary()}")
     return 0
+
+
+def _make_driver(node, ns: str, policy, args: argparse.Namespace) -> "LiveDriver":
+    """The LiveDriver wired to the simulator's command / observation topics (and its
+    set_task service, for the episode resets of a simulator started here)."""
+    from gargaml_msgs.msg import GripperCommand, Observation
+
+    reliable = iface.RELIABLE_10.to_rclpy()
+    cmd_pub = node.create_publisher(GripperCommand, iface.sim_topic(ns, iface.SIM_COMMAND), reliable)
+    driver = LiveDriver(node, policy, cmd_pub, GripperCommand, episode_steps=args.episode_steps)
+    node.create_subscription(Observation, iface.sim_topic(ns, iface.SIM_OBSERVATION), driver.on_observation,
+                             reliable)
+    if not args.attach:
+        from gargaml_msgs.srv import SetTask
+        driver.reset_client = node.create_client(SetTask, iface.sim_topic(ns, iface.SIM_SET_TASK))
+    return driver
 
 
 class LiveDriver:

@@ -28,18 +28,17 @@ from typing import Iterable
 
 import numpy as np
 
-from ..bag.topics import SIM_COMMAND_BATCH, SIM_OBSERVATION_BATCH, normalize_namespace, sim_topic
-from fetch_sim_node.sim import (
+from fetch_sim_node import interface as iface
+# the MuJoCo-free parts of the simulator package only: the learner never loads the physics
+from fetch_sim_node.sim.actions import validate_action
+from fetch_sim_node.sim.errors import (
     GoalOutOfWorkspaceError,
     InvalidActionError,
     SimError,
     UnknownGoalSplitError,
     UnknownTaskError,
-    goal_reward,
 )
-
-ACTION_SIZE = 4
-GOAL_SIZE = 3
+from fetch_sim_node.sim.reward import goal_reward
 
 
 _EMPTY_F64 = array.array("d")
@@ -69,6 +68,10 @@ class _Link:
         self.num_envs = 0
         self.cmd = None           # the reused GripperCommandArray (publish serialises at once)
 
+    def topic(self, name: str) -> str:
+        """The absolute name of the node's topic or service `name`."""
+        return iface.sim_topic(self.ns, name)
+
     def command(self, op: int, seed: int = -1, actions=None):
         from fetch_sim_node.ros_convert import f64
         msg = self.cmd
@@ -93,14 +96,14 @@ class RosSimClient:
         included); it may raise (e.g. KeyboardInterrupt on a stop request).
     """
 
-    goal_size = GOAL_SIZE
-    action_size = ACTION_SIZE
+    goal_size = iface.GOAL_SIZE
+    action_size = iface.ACTION_SIZE
     #: optional tap `(topic, msg) -> None` seeing every command sent and every reply
     #: received (the learner records them in its bag). The command objects are reused
     #: from step to step: serialise (or copy) them inside the tap, do not keep them.
     on_message = None
 
-    def __init__(self, namespaces: str | Iterable[str] = "/fetch_sim", *, timeout: float = 10.0,
+    def __init__(self, namespaces: str | Iterable[str] = iface.SIM_NAMESPACE, *, timeout: float = 10.0,
                  connect_timeout: float = 30.0, executor: str = "events", spin: str = "inline",
                  node_name: str | None = None, interrupt=None):
         import rclpy
@@ -110,11 +113,9 @@ class RosSimClient:
         from gargaml_msgs.msg import GripperCommandArray, ObservationArray
         from gargaml_msgs.srv import Reset, SetTask
 
-        from fetch_sim_node.node import RELIABLE_10, make_executor
-
         if isinstance(namespaces, str):
             namespaces = [namespaces]
-        names = [normalize_namespace(ns) for ns in namespaces]
+        names = [iface.normalize_namespace(ns) for ns in namespaces]
         if not names:
             raise ValueError("at least one simulator namespace is needed")
         if len(set(names)) != len(names):
@@ -139,15 +140,16 @@ class RosSimClient:
             self._node = rclpy.create_node(node_name or f"sim_client_{os.getpid()}_{_CLIENTS[0]}",
                                            context=self._context)
             self.links = [_Link(ns) for ns in names]
-            for k, link in enumerate(self.links):
+            reliable = iface.RELIABLE_10.to_rclpy()
+            for link in self.links:
                 link.cmd = GripperCommandArray()
-                link.pub = self._node.create_publisher(GripperCommandArray, sim_topic(link.ns, SIM_COMMAND_BATCH),
-                                                       RELIABLE_10)
-                self._node.create_subscription(ObservationArray, sim_topic(link.ns, SIM_OBSERVATION_BATCH),
-                                               self._make_callback(link), RELIABLE_10)
-                link.set_task_client = self._node.create_client(SetTask, f"{link.ns}/set_task")
-                link.reset_client = self._node.create_client(Reset, f"{link.ns}/reset")
-            self._executor = make_executor(executor, context=self._context)
+                link.pub = self._node.create_publisher(GripperCommandArray, link.topic(iface.SIM_COMMAND_BATCH),
+                                                       reliable)
+                self._node.create_subscription(ObservationArray, link.topic(iface.SIM_OBSERVATION_BATCH),
+                                               self._make_callback(link), reliable)
+                link.set_task_client = self._node.create_client(SetTask, link.topic(iface.SIM_SET_TASK))
+                link.reset_client = self._node.create_client(Reset, link.topic(iface.SIM_RESET))
+            self._executor = iface.make_executor(executor, context=self._context)
             self._executor.add_node(self._node)
             self._thread = None
             if spin == "thread":
@@ -216,7 +218,7 @@ class RosSimClient:
             msg.seq = self._seq
             link.pub.publish(msg)
             if self.on_message is not None:
-                self.on_message(sim_topic(link.ns, SIM_COMMAND_BATCH), msg)
+                self.on_message(link.topic(iface.SIM_COMMAND_BATCH), msg)
         self._wait(lambda: all(link.reply is not None for link in links), self.timeout,
                    lambda: "simulator not responding: no reply within "
                            f"{self.timeout:g} s from {', '.join(l.ns for l in links if l.reply is None)} "
@@ -227,7 +229,7 @@ class RosSimClient:
             reply = link.reply
             link.meta = reply
             if self.on_message is not None:
-                self.on_message(sim_topic(link.ns, SIM_OBSERVATION_BATCH), reply)
+                self.on_message(link.topic(iface.SIM_OBSERVATION_BATCH), reply)
             if not reply.accepted:
                 raise InvalidActionError(f"simulator {link.ns} rejected the command: {reply.message}")
             replies.append(reply)
@@ -258,7 +260,7 @@ class RosSimClient:
             while link.reply is None:
                 if time.monotonic() > deadline:
                     raise SimulatorTimeout(
-                        f"simulator not responding: no node answered on {link.ns}/command_batch within "
+                        f"simulator not responding: no node answered on {link.topic(iface.SIM_COMMAND_BATCH)} within "
                         f"{timeout:g} s (start one with `gargaml sim --namespace {link.ns}` or "
                         "start_sim_process; same ROS_DOMAIN_ID?)")
                 if link.pub.get_subscription_count() > 0:
@@ -344,11 +346,9 @@ class RosSimClient:
 
     def step(self, actions):
         """Step every instance once: actions [N, 4] -> (obs dict [N, ...], rewards [N], successes [N])."""
+        validate_action(actions, batch=self._num_envs)     # the simulator's own check, before sending
+        # sent unclipped: the node clips, and counts it in status.commands_clipped
         a = np.asarray(actions, dtype=np.float64)
-        if a.shape != (self._num_envs, ACTION_SIZE):
-            raise InvalidActionError(f"actions must have shape ({self._num_envs}, {ACTION_SIZE}), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise InvalidActionError("actions contain NaN or inf")
         op = self._GripperCommandArray.STEP
         if len(self.links) == 1:
             link = self.links[0]
@@ -374,7 +374,7 @@ class RosSimClient:
         for link in self.links:
             if not link.set_task_client.service_is_ready():
                 self._wait(link.set_task_client.service_is_ready, self.timeout,
-                           f"simulator not responding: service {link.ns}/set_task not available "
+                           f"simulator not responding: service {link.topic(iface.SIM_SET_TASK)} not available "
                            f"within {self.timeout:g} s")
             req = SetTask.Request()
             req.task = task
@@ -410,15 +410,15 @@ class RosSimClient:
         the node; check with query())."""
         from geometry_msgs.msg import PointStamped
         if not hasattr(self, "_goal_pubs"):
-            from fetch_sim_node.node import RELIABLE_10
-            self._goal_pubs = [self._node.create_publisher(PointStamped, f"{l.ns}/goal", RELIABLE_10)
+            self._goal_pubs = [self._node.create_publisher(PointStamped, l.topic(iface.SIM_GOAL),
+                                                           iface.RELIABLE_10.to_rclpy())
                                for l in self.links]
         g = np.asarray(xyz, dtype=np.float64).reshape(-1)
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
-            raise GoalOutOfWorkspaceError(f"goal must be 3 finite values, got {g.tolist()}")
+        if g.shape != (iface.GOAL_SIZE,) or not np.all(np.isfinite(g)):
+            raise GoalOutOfWorkspaceError(f"goal must be {iface.GOAL_SIZE} finite values, got {g.tolist()}")
         for pub in self._goal_pubs:
             msg = PointStamped()
-            msg.header.frame_id = "world"
+            msg.header.frame_id = iface.WORLD_FRAME
             msg.point.x, msg.point.y, msg.point.z = (float(v) for v in g)
             pub.publish(msg)
 
@@ -466,10 +466,10 @@ def _param_text(value) -> str:
     return str(value)
 
 
-def sim_command(namespace: str = "/fetch_sim", executor: str = "events", **params) -> list[str]:
+def sim_command(namespace: str = iface.SIM_NAMESPACE, executor: str = "events", **params) -> list[str]:
     """The argv that starts a simulator node: python -m fetch_sim_node.node --ros-args ..."""
     argv = [sys.executable, "-m", "fetch_sim_node.node", "--executor", executor,
-            "--ros-args", "-r", f"__ns:={normalize_namespace(namespace)}"]
+            "--ros-args", "-r", f"__ns:={iface.normalize_namespace(namespace)}"]
     for key, value in params.items():
         if value is None:
             continue
@@ -477,7 +477,7 @@ def sim_command(namespace: str = "/fetch_sim", executor: str = "events", **param
     return argv
 
 
-def start_sim_process(namespace: str = "/fetch_sim", *, executor: str = "events", env: dict | None = None,
+def start_sim_process(namespace: str = iface.SIM_NAMESPACE, *, executor: str = "events", env: dict | None = None,
                       stdout=None, stderr=None, **params) -> subprocess.Popen:
     """Start a simulator node as a child process in its own process group.
 
@@ -487,7 +487,7 @@ def start_sim_process(namespace: str = "/fetch_sim", *, executor: str = "events"
     its parent pid, passed in $GARGAML_SIM_PARENT_PID), so no orphan is left."""
     full_env = dict(os.environ if env is None else env)
     full_env.setdefault("OMP_NUM_THREADS", "1")
-    full_env["GARGAML_SIM_PARENT_PID"] = str(os.getpid())   # the node exits if we die
+    full_env[iface.SIM_PARENT_PID_ENV] = str(os.getpid())   # the node exits if we die
     return subprocess.Popen(sim_command(namespace, executor, **params), env=full_env,
                             stdout=stdout, stderr=stderr, start_new_session=True)
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import yaml
 
-from ..bag.topics import SIM_NAMESPACE, normalize_namespace
+from fetch_sim_node.interface import ACTION_SIZE, GOAL_SIZE, SIM_NAMESPACE, normalize_namespace
 
 RUN_FILE = "run.yaml"  # run_id, bag directory, simulator namespaces of a run (for --resume)
 
@@ -186,7 +186,7 @@ def start_simulators(stack: ExitStack, namespaces: list[str], cfg, log_dir: Path
 class OfflineEnv:
     """Stands in for a simulator in offline runs: knows sizes, refuses to step."""
 
-    goal_size, action_size, num_envs = 3, 4, 1
+    goal_size, action_size, num_envs = GOAL_SIZE, ACTION_SIZE, 1
 
     def __init__(self, task: str, max_episode_steps: int) -> None:
         from fetch_sim_node.sim import MAX_EPISODE_STEPS
