@@ -18,6 +18,8 @@ from typing import Any, Iterable
 
 import yaml
 
+from fetch_sim_node.sim.reward import check_reward_type
+
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 ALGORITHMS = ("sac_her", "mtl", "gargaml")
 
@@ -104,8 +106,10 @@ class Config:
             raise ConfigError(f"{self.algorithm} needs a non-empty train_tasks list")
         if self.precision not in ("float32", "bfloat16"):
             raise ConfigError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
-        if self.reward_type not in ("binary", "negative"):
-            raise ConfigError(f"reward_type must be 'binary' or 'negative', got {self.reward_type!r}")
+        try:
+            check_reward_type(self.reward_type)
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
         if self.device != "cpu":
             raise ConfigError(f"device {self.device!r} is not supported: the core runs on the CPU (device: cpu)")
         self._validate_numbers()
