@@ -1,7 +1,9 @@
-"""Nothing under gargaml_learner/core imports rclpy or ROS message packages."""
+"""The import boundaries: nothing under gargaml_learner/core imports rclpy or ROS message
+packages; the ROS interface module (fetch_sim_node.interface) loads neither rclpy nor
+MuJoCo; the learner's ROS side never loads MuJoCo (the simulator's physics)."""
 from __future__ import annotations
 
-from import_scan import imported_modules
+from import_scan import imported_modules, top_level_imports
 import subprocess
 import sys
 from pathlib import Path
@@ -27,3 +29,48 @@ def test_importing_core_loads_no_ros_module():
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+import fetch_sim_node.interface as interface  # noqa: E402
+import gargaml_learner.ros as learner_ros  # noqa: E402
+
+INTERFACE = Path(interface.__file__).resolve()
+LEARNER_ROS = Path(learner_ros.__file__).resolve().parent
+#: the parts of fetch_sim_node the learner's ROS side may use: none of them loads MuJoCo
+MUJOCO_FREE = ("fetch_sim_node.interface", "fetch_sim_node.ros_convert", "fetch_sim_node.stop_signals",
+               "fetch_sim_node.sim.actions", "fetch_sim_node.sim.errors", "fetch_sim_node.sim.reward")
+
+
+def _loaded_after(imports: str, prefixes: tuple[str, ...]) -> list[str]:
+    """Modules with one of `prefixes` that a fresh interpreter has loaded after `imports`."""
+    code = (f"import sys; {imports}; "
+            f"print([m for m in sys.modules if m.split('.')[0] in {prefixes!r}])")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return eval(r.stdout.strip().splitlines()[-1])
+
+
+def test_interface_module_imports_only_the_standard_library():
+    mods = top_level_imports(INTERFACE)
+    assert mods and all(m.split(".")[0] in ("__future__", "dataclasses") for m in mods), mods
+
+
+def test_importing_the_interface_loads_neither_rclpy_nor_mujoco():
+    assert _loaded_after("import fetch_sim_node.interface", ("rclpy", "mujoco", "gargaml_msgs", "numpy")) == []
+
+
+def test_learner_ros_client_uses_only_mujoco_free_simulator_modules():
+    """Every fetch_sim_node import of the learner's ROS code, also inside functions (the
+    client once imported fetch_sim_node.node for a QoS constant and pulled in MuJoCo)."""
+    # not run_cli / train_cli: they start simulators and list the tasks in their --help
+    for name in ("sim_client.py", "learner_node.py", "goal_cli.py", "__init__.py"):
+        f = LEARNER_ROS / name
+        for n in imported_modules(f):
+            if n.startswith("fetch_sim_node") or n.startswith("mujoco"):
+                assert n in MUJOCO_FREE, f"{f.name} imports {n}"
+
+
+def test_importing_the_learner_ros_client_loads_no_mujoco():
+    imports = ("import gargaml_learner.ros.sim_client, gargaml_learner.ros.learner_node, "
+               "fetch_sim_node.ros_convert; from gargaml_learner.ros import RosSimClient")
+    assert _loaded_after(imports, ("mujoco",)) == []

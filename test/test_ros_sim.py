@@ -564,3 +564,237 @@ def test_simulator_exits_when_its_parent_dies(children):
     finally:
         if _alive(sim_pid):
             os.kill(sim_pid, signal.SIGKILL)
+
+
+# ---------------------------------------------------------------- issue 9 item 1 (over ROS)
+def test_seq_2_63_after_a_nan_command_keeps_the_node_alive(children, probe_factory):
+    """Issue 9 item 1: a NaN command, then a STEP with seq = 2**63, made the node exit with
+    `ValueError: Logger severity cannot be changed between calls`. seq is uint64, so the
+    step is valid: it is answered (seq echoed) and the node keeps answering."""
+    ns = _ns("seq")
+    proc = _start(children, ns, task="FetchReach", num_envs=2, seed=4)
+    p = probe_factory(ns)
+    p.wait_ready()
+    G = p.GripperCommandArray
+    assert not p.send_batch(G.STEP, actions=[float("nan")] * 8).accepted
+    p.seq = 2**63 - 1                       # send_batch sends seq + 1
+    r = p.send_batch(G.STEP, actions=np.zeros(8))
+    assert r.accepted and r.command_seq == 2**63, r.message
+    assert list(_arrays(r)["step"]) == [1, 1]
+    nan = p.send_batch(G.STEP, actions=[float("nan")] * 8)     # still answered, nothing stepped
+    assert not nan.accepted and list(_arrays(nan)["step"]) == [1, 1]
+    p.seq = 2**64 - 2
+    assert p.send_batch(G.STEP, actions=np.zeros(8)).command_seq == 2**64 - 1
+    p.spin_until(lambda: p.status and p.status[-1].commands_rejected == 2, 10, "status")
+    assert p.status[-1].callback_errors == 0 and proc.poll() is None
+
+
+# ---------------------------------------------------------------- issue 9 item 10 (parameters)
+class ParameterProbe:
+    """rcl_interfaces parameter service clients of one node, on the Probe's context."""
+
+    def __init__(self, probe: Probe, node_name: str):
+        from rcl_interfaces.srv import GetParameters, SetParameters
+        self.p = probe
+        self.get_cli = probe.node.create_client(GetParameters, f"{node_name}/get_parameters")
+        self.set_cli = probe.node.create_client(SetParameters, f"{node_name}/set_parameters")
+        self.GetParameters, self.SetParameters = GetParameters, SetParameters
+        probe.spin_until(lambda: self.get_cli.service_is_ready() and self.set_cli.service_is_ready(),
+                         20, "parameter services")
+
+    def get(self, name: str):
+        res = self.p.call(self.get_cli, self.GetParameters.Request(names=[name]))
+        from rclpy.parameter import parameter_value_to_python
+        return parameter_value_to_python(res.values[0])
+
+    def set(self, name: str, value):
+        from rclpy.parameter import Parameter
+        req = self.SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        return self.p.call(self.set_cli, req).results[0]
+
+
+def test_parameters_are_read_only_or_follow_set_task(children, probe_factory):
+    """Issue 9 item 10: `ros2 param set task FetchPush` and `num_envs -3` answered success and
+    changed nothing; after set_task the task parameter still named the old task."""
+    ns = _ns("param")
+    proc = _start(children, ns, task="FetchReach", num_envs=1)
+    p = probe_factory(ns)
+    p.wait_ready()
+    params = ParameterProbe(p, f"{ns}/sim")
+    res = params.set("task", "FetchPush")
+    assert not res.successful and "set_task" in res.reason, res.reason
+    res = params.set("num_envs", -3)
+    assert not res.successful and "read-only" in res.reason, res.reason
+    for name, value in (("seed", 5), ("mode", "realtime"), ("reward_type", "negative"), ("goal_split", "test")):
+        assert not params.set(name, value).successful, name
+    assert params.get("task") == "FetchReach" and params.get("num_envs") == 1
+    assert p.query().task == "FetchReach"
+    res = p.call(p.set_task_cli, p.SetTask.Request(task="FetchPush", goal_split="test", seed=-1))
+    assert res.success, res.message
+    assert (params.get("task"), params.get("goal_split")) == ("FetchPush", "test")
+    res = p.call(p.set_task_cli, p.SetTask.Request(task="FetchFly", goal_split="", seed=-1))
+    assert not res.success and params.get("task") == "FetchPush"      # a refused set_task changes nothing
+    assert proc.poll() is None
+
+
+# ---------------------------------------------------------------- the node's callbacks in-process
+class InProcessNode:
+    """A FetchSimNode on a private context, its callbacks called directly (no executor):
+    the node's own code path for every message, a thousand times faster than the graph.
+    `replies` records every ObservationArray the node publishes."""
+
+    def __init__(self, **params):
+        from rclpy.context import Context
+        from rclpy.signals import SignalHandlerOptions
+        from fetch_sim_node.node import FetchSimNode
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = FetchSimNode(params, _ns("inproc"), context=self.ctx)
+        self.replies: list[tuple[int, bool, str]] = []
+        publish = self.node.batch_pub.publish
+
+        def record(msg):                      # the node reuses its message: copy what we check
+            self.replies.append((msg.command_seq, msg.accepted, msg.message))
+            publish(msg)
+        self.node.batch_pub.publish = record
+
+    def snapshot(self) -> dict:
+        h = self.node.host
+        return {"physics": [e.get_state()["physics"].copy() for e in h.envs],
+                "obs": {k: v.copy() for k, v in h.obs.items()}, "task": (h.task, h.goal_split),
+                "arrays": [a.copy() for a in (h.step_count, h.episode, h.command_seq, self.node.held)]}
+
+    def assert_unchanged(self, before: dict) -> None:
+        after = self.snapshot()
+        assert after["task"] == before["task"]
+        for a, b in zip(before["physics"], after["physics"]):
+            np.testing.assert_array_equal(a, b)
+        for k in before["obs"]:
+            np.testing.assert_array_equal(before["obs"][k], after["obs"][k])
+        for a, b in zip(before["arrays"], after["arrays"]):
+            np.testing.assert_array_equal(a, b)
+
+    def close(self):
+        self.node.destroy_node()
+        self.ctx.try_shutdown()
+
+
+@pytest.fixture(scope="module")
+def inproc():
+    n = InProcessNode(task="FetchReach", num_envs=3, seed=2)
+    yield n
+    n.close()
+
+
+def test_an_internal_error_after_a_rejection_is_answered(inproc, monkeypatch):
+    """Issue 9 item 1's second half: the error path logged at error severity from the call
+    site that had logged the rejection's warning, and rclpy's logger raised ValueError out
+    of the callback (no reply; with the real executor, the node died)."""
+    from fetch_sim_node.ros_convert import make_command_array
+    from gargaml_msgs.msg import GripperCommandArray as Cmd
+    errors = inproc.node.host.counters.callback_errors
+    inproc.node.on_command_batch(make_command_array(1, Cmd.STEP, actions=[float("nan")] * 12))
+    monkeypatch.setattr(inproc.node.host, "step", lambda *a, **k: 1 / 0)
+    inproc.node.on_command_batch(make_command_array(2, Cmd.STEP, actions=[0.0] * 12))
+    monkeypatch.undo()
+    inproc.node.on_command_batch(make_command_array(3, Cmd.STEP, actions=[float("nan")] * 12))
+    assert [(s, a) for s, a, _ in inproc.replies[-3:]] == [(1, False), (2, False), (3, False)]
+    assert "internal error: ZeroDivisionError" in inproc.replies[-2][2]
+    assert inproc.node.host.counters.callback_errors == errors + 1
+
+
+NODE_FUZZ = settings(max_examples=300, deadline=None, derandomize=True,
+                     suppress_health_check=list(HealthCheck))
+any_float = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+def _indices_ok(indices, n) -> bool:
+    return all(i < n for i in indices) and len(set(indices)) == len(indices)
+
+
+@NODE_FUZZ
+@given(seq=st.integers(0, 2**64 - 1), op=st.one_of(st.integers(0, 3), st.integers(0, 255)),
+       indices=st.one_of(st.lists(st.integers(0, 3), max_size=4), st.lists(st.integers(0, 2**32 - 1), max_size=3)),
+       actions=st.one_of(st.lists(any_float, max_size=13), st.lists(st.floats(-3, 3), min_size=12, max_size=12)),
+       seed=st.integers(-2**63, 2**63 - 1))
+def test_fuzz_command_batch_is_answered_once_and_rejections_change_nothing(inproc, seq, op, indices, actions, seed):
+    """Every GripperCommandArray field over its full range, through the node's callback:
+    exactly one reply echoing seq, accepted exactly when the command is valid, and a
+    rejected command leaves every instance as it was."""
+    from gargaml_msgs.msg import GripperCommandArray as Cmd
+    msg = Cmd(seq=seq, op=op, seed=seed, env_indices=indices, actions=actions)
+    n = inproc.node.host.num_envs
+    count = len(indices) or n
+    valid = _indices_ok(indices, n) and (
+        op in (Cmd.RESET, Cmd.QUERY)
+        or (op == Cmd.STEP and len(actions) == 4 * count and bool(np.all(np.isfinite(actions)))))
+    before, replies, errors = inproc.snapshot(), len(inproc.replies), inproc.node.host.counters.callback_errors
+    inproc.node.on_command_batch(msg)
+    assert len(inproc.replies) == replies + 1
+    got_seq, accepted, text = inproc.replies[-1]
+    assert got_seq == seq and accepted == valid, (text, msg)
+    if not valid:
+        assert text
+        inproc.assert_unchanged(before)
+    assert inproc.node.host.counters.callback_errors == errors
+
+
+@NODE_FUZZ
+@given(xyz=st.tuples(any_float, any_float, any_float) | st.tuples(st.floats(1.0, 1.6), st.floats(0.3, 1.2),
+                                                                 st.floats(0.3, 1.0)),
+       frame=st.one_of(st.sampled_from(["", "world", "map", "base_link"]), st.text(max_size=5)))
+def test_fuzz_goals_are_applied_or_refused_cleanly(inproc, xyz, frame):
+    """Hand-published goals, any floats and frame ids: applied to every instance, or refused
+    (counted) with the goals unchanged; never a callback error."""
+    from geometry_msgs.msg import PointStamped
+    msg = PointStamped()
+    msg.header.frame_id = frame
+    msg.point.x, msg.point.y, msg.point.z = xyz
+    h = inproc.node.host
+    goals, refused, errors = h.obs["desired_goal"].copy(), h.counters.goals_refused, h.counters.callback_errors
+    inproc.node.on_goal(msg)
+    if h.counters.goals_refused == refused:
+        assert frame in ("", "world", "map") and np.all(np.isfinite(xyz))
+        np.testing.assert_array_equal(h.obs["desired_goal"], np.tile(xyz, (h.num_envs, 1)))
+    else:
+        assert h.counters.goals_refused == refused + 1
+        np.testing.assert_array_equal(h.obs["desired_goal"], goals)
+    assert h.counters.callback_errors == errors
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(task=st.one_of(st.sampled_from(TASKS), st.text(max_size=12)),
+       split=st.one_of(st.sampled_from(["", "train", "test", "all"]), st.text(max_size=6)),
+       seed=st.integers(-2**63, 2**63 - 1))
+def test_fuzz_set_task_requests(inproc, task, split, seed):
+    """SetTask requests, any strings and seeds: success exactly for a known task and split,
+    the task parameters follow a success, and a refusal changes nothing."""
+    from gargaml_msgs.srv import SetTask
+    from fetch_sim_node.sim import GOAL_SPLITS
+    node = inproc.node
+    before, errors = inproc.snapshot(), node.host.counters.callback_errors
+    res = node.on_set_task(SetTask.Request(task=task, goal_split=split, seed=seed), SetTask.Response())
+    assert res.success == (task in TASKS and (split == "" or split in GOAL_SPLITS)), res.message
+    assert res.message and res.action_size == 4 and res.goal_size == 3
+    if res.success:
+        assert node.get_parameter("task").value == task == node.host.task
+    else:
+        inproc.assert_unchanged(before)
+    assert node.get_parameter("goal_split").value == node.host.goal_split
+    assert node.host.counters.callback_errors == errors
+
+
+@NODE_FUZZ
+@given(seed=st.integers(-2**63, 2**63 - 1), env_index=st.one_of(st.integers(-2**31, 2**31 - 1), st.integers(-1, 4)))
+def test_fuzz_reset_requests(inproc, seed, env_index):
+    """Reset requests over the full int64 seed / int32 index ranges: success exactly for an
+    index < num_envs (negative: all), with one observation per reset instance."""
+    from gargaml_msgs.srv import Reset
+    n = inproc.node.host.num_envs
+    before = inproc.snapshot()
+    res = inproc.node.on_reset(Reset.Request(seed=seed, env_index=env_index), Reset.Response())
+    assert res.success == (env_index < n), res.message
+    if res.success:
+        assert len(res.observations) == (n if env_index < 0 else 1)
+    else:
+        inproc.assert_unchanged(before)

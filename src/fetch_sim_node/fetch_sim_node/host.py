@@ -140,10 +140,10 @@ class SimHost:
         """Step the addressed instances once; returns the indices stepped.
         Every field is checked before anything steps: on bad input `CommandRejected`
         is raised with nothing changed (the caller counts rejections with `reject()`)."""
+        seq = self.check_seq(seq)
         everyone = indices is None or len(indices) == 0
         idx = self._all if everyone else self.check_indices(indices)
-        a = self.check_actions(actions, len(idx))
-        seq = self.check_seq(seq)
+        a = self.check_actions(actions, len(idx))    # last: it counts clipping
         if everyone or (len(idx) == self.num_envs and np.array_equal(idx, self._all)):
             obs, rew, suc = self.vec.advance(a)
             self._store_all(obs)

@@ -345,7 +345,7 @@ class FetchSimNode(Node):
             return SetParametersResult(successful=True)
         ns = self.get_namespace()
         return SetParametersResult(successful=False, reason=(
-            f"{', '.join(names)} change only through the set_task service, which resets every instance: "
+            f"{' and '.join(names)}: changed only by the set_task service (it resets every instance): "
             f"ros2 service call {iface.sim_topic(ns, iface.SIM_SET_TASK)} {iface.SET_TASK_TYPE} "
             "\"{task: FetchPush, goal_split: all, seed: -1}\""))
 

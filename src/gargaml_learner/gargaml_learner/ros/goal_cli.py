@@ -11,7 +11,7 @@ import argparse
 import math
 import time
 
-from fetch_sim_node import interface as iface
+import fetch_sim_node.interface as iface
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -19,7 +19,7 @@ from contextlib import ExitStack
 
 import numpy as np
 
-from fetch_sim_node import interface as iface
+import fetch_sim_node.interface as iface
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

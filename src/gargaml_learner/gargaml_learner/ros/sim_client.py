@@ -28,7 +28,7 @@ from typing import Iterable
 
 import numpy as np
 
-from fetch_sim_node import interface as iface
+import fetch_sim_node.interface as iface
 # the MuJoCo-free parts of the simulator package only: the learner never loads the physics
 from fetch_sim_node.sim.actions import validate_action
 from fetch_sim_node.sim.errors import (
