@@ -67,25 +67,35 @@ def run(args: argparse.Namespace) -> int:
         seen.clear()
         statuses.clear()
         pub.publish(msg)
-        while time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            for obs in seen:
-                if all(abs(a - b) < 1e-4 for a, b in zip(obs.desired_goal, goal)):
-                    print(f"goal set: {goal} (task {obs.task}, distance {_distance(obs):.3f} m)")
-                    return 0
-            for st in statuses:
-                stamp_ns = st.header.stamp.sec * 1_000_000_000 + st.header.stamp.nanosec
-                if (int(st.goals_refused) > baseline if baseline is not None else
-                        stamp_ns >= now.nanoseconds and st.last_warning.startswith("goal refused")):
-                    print(f"error: goal {goal} refused by {ns}: {st.last_warning.removeprefix('goal refused: ')}")
-                    return 1
-            statuses.clear()
+        rc = _await_answer(rclpy, node, goal, ns, seen, statuses, baseline, now.nanoseconds, deadline)
+        if rc is not None:
+            return rc
         print(f"goal published to {goal_topic} but no observation confirmed it within {args.timeout:.0f} s: "
               "the simulator refused it (outside the workspace?) or is not stepping; see its log")
         return 1
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _await_answer(rclpy, node, goal, ns: str, seen: list, statuses: list, baseline, sent_ns: int,
+                  deadline: float) -> int | None:
+    """Spin until an observation shows the goal (0) or the status reports its refusal (1),
+    printing which; None at the deadline."""
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        for obs in seen:
+            if all(abs(a - b) < 1e-4 for a, b in zip(obs.desired_goal, goal)):
+                print(f"goal set: {goal} (task {obs.task}, distance {_distance(obs):.3f} m)")
+                return 0
+        for st in statuses:
+            stamp_ns = st.header.stamp.sec * 1_000_000_000 + st.header.stamp.nanosec
+            if (int(st.goals_refused) > baseline if baseline is not None else
+                    stamp_ns >= sent_ns and st.last_warning.startswith("goal refused")):
+                print(f"error: goal {goal} refused by {ns}: {st.last_warning.removeprefix('goal refused: ')}")
+                return 1
+        statuses.clear()
+    return None
 
 
 def _distance(obs) -> float:

@@ -73,7 +73,6 @@ def run(args: argparse.Namespace) -> int:
     task = args.task or default_task
 
     import rclpy
-    from rclpy.signals import SignalHandlerOptions
 
     from fetch_sim_node.stop_signals import StopSignals
     from .sim_client import start_sim_process, stop_sim_process
@@ -84,8 +83,10 @@ def run(args: argparse.Namespace) -> int:
             proc = start_sim_process(ns, task=task, goal_split=args.goal_split, seed=args.seed, mode="realtime",
                                      num_envs=1, publish_images=bool(args.publish_images))
             stack.callback(stop_sim_process, proc)
-        # rclpy's handlers would shut the context down before the summary is printed
-        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        # the default init: with SignalHandlerOptions.NO the first observation arrived ~2.7 s
+        # later here (measured, cause unknown; test_run_policy_of_trained_checkpoint_live).
+        # StopSignals then takes SIGINT/SIGTERM over, so the summary is still printed.
+        rclpy.init()
         stack.callback(rclpy.try_shutdown)
         stop = stack.enter_context(StopSignals())
         node = rclpy.create_node("gargaml_run")
