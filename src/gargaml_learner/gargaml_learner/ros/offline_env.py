@@ -1,6 +1,8 @@
 """The environment of an offline run (`gargaml train --from-bag` without `--eval-sim`)."""
 from __future__ import annotations
 
+from fetch_sim_node.interface import ACTION_SIZE, GOAL_SIZE
+
 
 class OfflineEnv:
     """Stands in for a simulator when none is running: knows the sizes, refuses to step.
@@ -9,7 +11,7 @@ class OfflineEnv:
     (and the dry-run restore that checks a checkpoint before a run starts) have no simulator.
     """
 
-    goal_size, action_size, num_envs = 3, 4, 1
+    goal_size, action_size, num_envs = GOAL_SIZE, ACTION_SIZE, 1
 
     def __init__(self, task: str, max_episode_steps: int) -> None:
         from fetch_sim_node.sim import MAX_EPISODE_STEPS

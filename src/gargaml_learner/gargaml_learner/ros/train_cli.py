@@ -123,11 +123,11 @@ def _train(plan) -> int:
     """One attempt: the parts in the order they are used, all stopped when it ends."""
     from ..core import CheckpointError, ConfigError
     from .progress import ProgressReporter
-    from .train_session import (GracefulStop, build_trainer, fill_from_bags, open_env, open_recorder,
+    from .train_session import (build_trainer, fill_from_bags, open_env, open_recorder, stop_on_signals,
                                 train_loop)
 
     with ExitStack() as stack:
-        stop = GracefulStop(stack)
+        stop = stop_on_signals(stack)
         env, plan = open_env(stack, plan, stop)
         recorder = open_recorder(stack, plan, env)
         progress = ProgressReporter(plan.cfg, enabled=plan.progress)

@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from ..bag.topics import SIM_NAMESPACE, normalize_namespace
+from fetch_sim_node.interface import SIM_NAMESPACE, normalize_namespace
 
 RUN_FILE = "run.yaml"  # run_id, bag directory, simulator namespaces of a run (for --resume)
 

@@ -6,7 +6,6 @@ started is stopped on every way out (Ctrl-C, a simulator failure, an error).
 """
 from __future__ import annotations
 
-import signal
 import sys
 from contextlib import ExitStack
 from dataclasses import dataclass
@@ -14,38 +13,21 @@ from pathlib import Path
 
 import yaml
 
+from fetch_sim_node.stop_signals import StopSignals
+
 from .progress import ProgressReporter, format_pct
 from .train_plan import RUN_FILE, TrainError, TrainPlan
 
 
-class GracefulStop:
-    """Ctrl-C / SIGTERM stop training at a safe point.
-
-    The first signal only sets a flag; `check()` (called after every env step and
-    episode, and between epochs) then raises KeyboardInterrupt in plain Python.
-    Raising from the signal handler itself could land inside rclpy's C++ executor
-    (pybind11 then turns it into an unrelated RuntimeError). A second signal stops
-    at once (e.g. when a simulator no longer answers).
-    """
-
-    def __init__(self, stack: ExitStack) -> None:
-        self.requested = False
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            previous = signal.signal(signum, self._handle)
-            stack.callback(signal.signal, signum, previous)
-
-    def _handle(self, signum, frame) -> None:
-        if self.requested:
-            raise KeyboardInterrupt
-        self.requested = True
-
-    def check(self, _arg=None) -> None:
-        if self.requested:
-            raise KeyboardInterrupt
+def stop_on_signals(stack: ExitStack) -> StopSignals:
+    """Ctrl-C / SIGTERM: stop training at the next safe point (`check()` runs after every env
+    step and episode, between epochs, and inside every wait for a simulator); a second signal
+    stops at once (e.g. when a simulator no longer answers)."""
+    return stack.enter_context(StopSignals(second_raises=True))
 
 
 # ---------------------------------------------------------------------------- the environment
-def open_env(stack: ExitStack, plan: TrainPlan, stop: GracefulStop):
+def open_env(stack: ExitStack, plan: TrainPlan, stop: StopSignals):
     """The env the trainer steps: simulator nodes over ROS, in-process, or none (offline).
 
     Returns (env, plan); the plan's num_envs follows what the connected simulators host.
@@ -149,7 +131,7 @@ class TensorBoardEpochs:
 
 
 def build_trainer(stack: ExitStack, plan: TrainPlan, env, rec: Recorder, progress: ProgressReporter,
-                  stop: GracefulStop):
+                  stop: StopSignals):
     """A new trainer (and run.yaml), or the resumed one, with the recorder's and progress callbacks."""
     from ..core import Trainer
     node = rec.node
@@ -190,7 +172,7 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 # ---------------------------------------------------------------------------- the loop
-def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReporter, stop: GracefulStop) -> int:
+def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReporter, stop: StopSignals) -> int:
     """Epochs until the plan's count. Ctrl-C ends with a resume hint (130); a simulator
     failure propagates to the caller, which may restart the simulators and resume."""
     if rec.node is not None:
