@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import time
@@ -185,3 +186,50 @@ def test_run_heals_from_simulator_killed_twice(tmp_path):
     strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
     ref_strip = [{k: v for k, v in r.items() if k != "wall_time_s"} for r in metrics_rows(tmp_path / "ref" / "runs" / "heal")]
     assert strip == ref_strip
+
+
+def test_learner_sigkilled_at_random_points_resumes_to_a_complete_run(tmp_path):
+    """SIGKILL the learner's whole process group at 6 random points (fixed seed): while a
+    resume is still starting (opening the bag, restoring the checkpoint, connecting), or a
+    random time into an epoch; each time continue with --resume. The run ends with every epoch
+    once and a bag holding exactly epochs x episodes x steps training transitions."""
+    import random
+    rng = random.Random(20261215)
+    epochs, episodes = 8, 4
+    # (epochs to finish first: 0 = kill during start-up, delay in s after that)
+    plan = [(1, rng.uniform(0.0, 1.0))] + [(rng.choice([0, 1]), rng.uniform(0.0, 1.5)) for _ in range(5)]
+    args = ["--epochs", str(epochs), "--seed", "3", "--run-dir", "runs/kill", *TINY]
+    run_dir, bag_dir = tmp_path / "runs" / "kill", tmp_path / "bags" / "kill"
+    ns = unique_ns("kills")
+    for k, (advance, delay) in enumerate(plan + [(None, None)]):
+        argv = ["train", *args, "--sim-namespace", ns] if k == 0 else ["train", "--resume", "runs/kill", "--no-progress"]
+        done_before = len(metrics_rows(run_dir))
+        proc = subprocess.Popen(gargaml_argv(*argv), cwd=tmp_path, env=child_env(), stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, start_new_session=True)
+        try:
+            if advance is None:  # the last resume runs to the end
+                assert proc.wait(timeout=180) == 0, f"the final resume failed after {k} kills"
+                break
+            deadline = time.monotonic() + 120
+            while len(metrics_rows(run_dir)) < done_before + advance:
+                assert proc.poll() is None, f"attempt {k} ended before its kill"
+                assert time.monotonic() < deadline
+                time.sleep(0.01)
+            time.sleep(delay)
+            assert proc.poll() is None, f"attempt {k} ended before its kill"
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=30)
+            deadline = time.monotonic() + 10
+            while sim_pids(ns) and time.monotonic() < deadline:  # the orphaned simulator exits by itself
+                time.sleep(0.05)
+        finally:
+            kill_sims(ns)
+    rows = metrics_rows(run_dir)
+    assert [int(r["epoch"]) for r in rows] == list(range(1, epochs + 1))
+    eps = _episodes(bag_dir)
+    assert eps.duplicates == 0 and eps.dropped == [], (eps.duplicates, eps.dropped[:3])
+    train_eps = [e for e in eps if not e.is_eval]
+    assert len(train_eps) == epochs * episodes
+    assert sum(e.T for e in train_eps) == epochs * episodes * 50 == int(rows[-1]["env_steps"])
+    meta = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["relative_file_paths"] == [f"kill_{k}.mcap" for k in range(epochs)]
