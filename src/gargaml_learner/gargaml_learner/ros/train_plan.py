@@ -114,7 +114,6 @@ def _new_plan(args: argparse.Namespace) -> TrainPlan:
 def build_config(args: argparse.Namespace):
     """The run's Config from preset + flags + --set overrides, validated."""
     from ..core.config import ConfigError, load_config
-    from fetch_sim_node.sim import MAX_EPISODE_STEPS, TASKS
 
     kwargs = {key: getattr(args, flag) for flag, key in FLAG_KEYS if getattr(args, flag) is not None}
     if args.no_progress:
@@ -129,14 +128,20 @@ def build_config(args: argparse.Namespace):
             if key in kwargs and message.startswith(f"{key} "):
                 message = f"--{flag.replace('_', '-')}: {message}"
         raise TrainError(message) from None
-    for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task, *(cfg.eval_tasks or ())]):
-        if task not in TASKS:
-            raise TrainError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
-    if cfg.max_episode_steps > MAX_EPISODE_STEPS:
-        raise TrainError(f"max_episode_steps {cfg.max_episode_steps} > the simulator's {MAX_EPISODE_STEPS}")
+    check_against_simulator(cfg)
     if cfg.init_checkpoint and not Path(cfg.init_checkpoint).is_file():
         raise TrainError(f"--init {cfg.init_checkpoint}: no such file")
     return cfg
+
+
+def check_against_simulator(cfg, where: str = "") -> None:
+    """What only the simulator knows: task names and the episode length it supports."""
+    from fetch_sim_node.sim import MAX_EPISODE_STEPS, TASKS
+    for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task, *(cfg.eval_tasks or ())]):
+        if task not in TASKS:
+            raise TrainError(f"{where}unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+    if cfg.max_episode_steps > MAX_EPISODE_STEPS:
+        raise TrainError(f"{where}max_episode_steps {cfg.max_episode_steps} > the simulator's {MAX_EPISODE_STEPS}")
 
 
 def default_run_name(cfg) -> str:
@@ -193,6 +198,7 @@ def _saved_config(run_dir: Path, args: argparse.Namespace):
         cfg = load_run_config(run_dir)
     except ConfigError as e:
         raise TrainError(f"--resume {run_dir}: {e}") from None
+    check_against_simulator(cfg, f"--resume {run_dir}: config.yaml: ")
     changes = {}
     if args.epochs is not None:
         if args.epochs < cfg.epochs:
@@ -249,16 +255,16 @@ def _dry_run_restore(cfg, run_dir: Path | None, what: str) -> int:
     from ..core import CheckpointError, Trainer
     from .offline_env import OfflineEnv
 
-    env = OfflineEnv(cfg.tasks[0], cfg.max_episode_steps)
     try:
+        env = OfflineEnv(cfg.tasks[0], cfg.max_episode_steps)
         if run_dir is None:
             Trainer(cfg, env, progress=False)
             return 0
         trainer = Trainer.resume(run_dir, env, progress=False, write_metrics=False)
         return int(trainer.epoch)
     except CheckpointError as e:
-        raise TrainError(f"{what}: {e}") from None
-    except (KeyError, TypeError, ValueError, IndexError, AttributeError, RuntimeError) as e:
+        raise TrainError(f"{what}: {' '.join(str(e).split())[:400]}") from None
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError, RuntimeError, ArithmeticError) as e:
         detail = " ".join(str(e).split())[:300]
         raise TrainError(f"{what}: the checkpoint is damaged or belongs to another kind of run "
                          f"({type(e).__name__}: {detail})") from None
