@@ -45,8 +45,28 @@ def two_hosts():
                 pytest.skip(f"cannot set up the veth pair ({' '.join(step)}): {r.stderr.strip()}")
         yield a, f"{net}.1", b, f"{net}.2"
     finally:
-        _ip("netns", "del", a)
-        _ip("netns", "del", b)
+        for ns in (a, b):
+            _stop_everything_in(ns)
+            _ip("netns", "del", ns)
+
+
+def _stop_everything_in(ns: str, timeout: float = 10.0) -> None:
+    """SIGKILL every process still in the namespace and wait until none is left."""
+    import signal
+    import time
+
+    deadline = time.monotonic() + timeout
+    while True:
+        pids = [int(p) for p in _ip("netns", "pids", ns).stdout.split()]
+        if not pids:
+            return
+        assert time.monotonic() < deadline, f"processes left in {ns}: {pids}"
+        for pid in pids:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        time.sleep(0.05)
 
 
 def _in_netns(ns: str, peer: str, argv: list[str]) -> list[str]:
