@@ -96,9 +96,6 @@ class TypeRegistry:
         self._hashes: dict[str, str] = {}
 
     # -- types -------------------------------------------------------------
-    def knows(self, msgtype: str) -> bool:
-        return normalize_type(msgtype) in self.typestore.fielddefs
-
     def ensure(self, msgtype: str) -> str:
         """Make sure `msgtype` (and its dependencies) are in the typestore; returns 'pkg/msg/T'."""
         msgtype = normalize_type(msgtype)
@@ -130,10 +127,6 @@ class TypeRegistry:
             raise BagError(f"cannot parse {path}: {exc}") from None
         for dep in _msg_dependencies(text, pkg):
             self._collect(normalize_type(dep), types, seen)
-
-    def register_msg(self, msgtype: str, text: str) -> None:
-        """Register a type from .msg text (a definition that is not installed)."""
-        self.typestore.register(get_types_from_msg(text, normalize_type(msgtype)))
 
     # -- definitions and hashes -------------------------------------------------
     def definition(self, msgtype: str) -> tuple[str, str]:

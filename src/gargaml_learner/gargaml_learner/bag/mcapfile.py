@@ -1,29 +1,39 @@
-"""Low-level, tolerant inspection of MCAP files.
+"""What an MCAP file holds, also when it is damaged.
 
 `scan(path)` tells whether a file is complete (footer + summary) and what it
-holds; for a file without summary/footer (a writer killed mid-file) it walks
-the records from the start and stops at the first incomplete or corrupt one,
-so everything up to the last complete chunk is recovered. `iter_records`
-yields the messages of such a file. Parsing uses the `mcap` package's record
-classes; decompression zstandard/lz4.
+holds. A complete file is described from its summary (`mcap.reader`); a file
+without one (a writer killed mid-file) is read with `mcap.stream_reader.
+StreamReader` up to the first record that is cut off or corrupt, so everything
+up to the last complete chunk is recovered (a chunk counts whole or not at all;
+its CRC is checked). `iter_records` yields the messages of such a file.
+
+What the library does not do, and this module adds: telling a split that a
+killed writer left without even a header (`HeaderlessFile`, skipped by the
+readers) from a file that is not MCAP at all, and saying where and why a
+damaged file stops.
 """
 from __future__ import annotations
 
-import io
+import mmap
 import struct
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
-from mcap.data_stream import ReadDataStream
-from mcap.records import Channel, Chunk, Metadata, Schema
+from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 
 from .errors import BagError
 
 MAGIC = b"\x89MCAP0\r\n"
-OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06
-OP_METADATA, OP_DATA_END = 0x0C, 0x0F
+OP_FOOTER = 0x02
+_FOOTER_SIZE = 9 + 8 + 8 + 4  # opcode, length, summary_start, summary_offset_start, summary_crc
+_RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
+
+
+class HeaderlessFile(BagError):
+    """A file that is empty or ends before its MCAP header is complete: a split whose writer
+    was killed before it flushed anything. It holds no messages; readers skip it."""
 
 
 @dataclass
@@ -66,149 +76,140 @@ class McapScan:
                 out[ch.topic] = out.get(ch.topic, 0) + n
         return out
 
+    def count_message(self, channel_id: int, log_time: int) -> None:
+        if self.message_count == 0:
+            self.start_ns = self.end_ns = log_time
+        else:
+            self.start_ns = min(self.start_ns, log_time)
+            self.end_ns = max(self.end_ns, log_time)
+        self.counts[channel_id] = self.counts.get(channel_id, 0) + 1
 
-def _check_magic(path: Path, fh) -> None:
-    head = fh.read(8)
-    if not head:
-        raise BagError(f"{path}: empty file (0 bytes), not an MCAP file")
-    if head != MAGIC:
+
+def _channel_info(channel: Channel, schema: Schema | None) -> ChannelInfo:
+    return ChannelInfo(
+        id=channel.id, topic=channel.topic, message_encoding=channel.message_encoding,
+        schema_name=schema.name if schema else "", schema_encoding=schema.encoding if schema else "",
+        schema_data=bytes(schema.data).decode("utf-8", "replace") if schema else "",
+        metadata=dict(channel.metadata))
+
+
+def _check_start(path: Path, size: int, head: bytes) -> None:
+    """BagError unless `head` (the first bytes) can start an MCAP file."""
+    if size == 0:
+        raise HeaderlessFile(f"{path}: empty file (0 bytes), not an MCAP file")
+    if len(head) < len(MAGIC) and MAGIC.startswith(head):
+        raise HeaderlessFile(f"{path}: only {len(head)} bytes of the MCAP magic (a split whose "
+                             f"writer was killed before it wrote its header)")
+    if head[:len(MAGIC)] != MAGIC:
         raise BagError(f"{path}: not an MCAP file (bad magic {head[:8]!r})")
 
 
-def _decompress(chunk: Chunk) -> bytes:
-    if chunk.compression == "zstd":
-        import zstandard
-
-        data = zstandard.ZstdDecompressor().decompress(
-            chunk.data, max_output_size=chunk.uncompressed_size)
-    elif chunk.compression == "lz4":
-        import lz4.frame  # type: ignore
-
-        data = lz4.frame.decompress(chunk.data)
-    elif chunk.compression == "":
-        data = bytes(chunk.data)
-    else:
-        raise ValueError(f"unsupported chunk compression {chunk.compression!r}")
-    if len(data) != chunk.uncompressed_size:
-        raise ValueError("chunk size mismatch")
-    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
-        raise ValueError("chunk CRC mismatch")
-    return data
+def _raise_for_header(path: Path, view: mmap.mmap, size: int, exc: Exception) -> None:
+    """The first record after the magic did not read: cut off (killed writer) or corrupt."""
+    start = len(MAGIC)
+    cut = size - start < _RECORD_HEAD.size or \
+        _RECORD_HEAD.unpack_from(view, start)[1] > size - start - _RECORD_HEAD.size
+    if cut:
+        raise HeaderlessFile(f"{path}: the file ends inside its MCAP header ({size} bytes; a split "
+                             f"whose writer was killed before it wrote its header)")
+    raise BagError(f"{path}: not an MCAP file (corrupt header record: {type(exc).__name__}: {exc})")
 
 
-def _walk(buf: memoryview) -> Iterator[tuple[int, memoryview]]:
-    """(opcode, body) of the records in an in-memory run of records (chunk contents)."""
-    pos, end = 0, len(buf)
-    while pos < end:
-        if end - pos < 9:
-            raise ValueError("partial record header inside chunk")
-        op, length = struct.unpack_from("<BQ", buf, pos)
-        pos += 9
-        if length > end - pos:
-            raise ValueError("record overruns chunk")
-        yield op, buf[pos:pos + length]
-        pos += length
+def _damage(view: mmap.mmap, end: int, size: int, exc: Exception) -> str:
+    """Why reading stopped at byte `end` (the end of the last complete record)."""
+    remaining = size - end
+    if remaining == 0:
+        return "file ends without footer (writer did not close it)"
+    if remaining < _RECORD_HEAD.size:
+        return "file ends inside a record header"
+    op, length = _RECORD_HEAD.unpack_from(view, end)
+    if length > remaining - _RECORD_HEAD.size:
+        return f"record (opcode {op:#04x}, {length} bytes) at byte {end} is cut off: file has {size} bytes"
+    return f"corrupt record (opcode {op:#04x}) at byte {end}: {type(exc).__name__}: {exc}"
 
 
-class _Walker:
-    """Sequential record reader of one file, tolerant of a truncated tail."""
+class _Records:
+    """Turns the StreamReader's records into scan entries and messages, a chunk at a time."""
 
-    def __init__(self, path: Path, want_messages: bool) -> None:
-        self.path = Path(path)
-        self.want_messages = want_messages
-        self.scan = McapScan(path=self.path, size=self.path.stat().st_size)
-        self._schemas: dict[int, Schema] = {}
+    def __init__(self, scan: McapScan) -> None:
+        self.scan = scan
+        self.schemas: dict[int, Schema] = {}
 
-    def _on_record(self, op: int, body: memoryview) -> Iterator[tuple[ChannelInfo, int, int, bytes]]:
+    def take(self, record) -> list[tuple[ChannelInfo, int, int, bytes]]:
         scan = self.scan
-        if op == OP_SCHEMA:
-            s = Schema.read(ReadDataStream(io.BytesIO(body)))
-            self._schemas[s.id] = s
-        elif op == OP_CHANNEL:
-            c = Channel.read(ReadDataStream(io.BytesIO(body)))
-            s = self._schemas.get(c.schema_id)
-            scan.channels[c.id] = ChannelInfo(
-                id=c.id, topic=c.topic, message_encoding=c.message_encoding,
-                schema_name=s.name if s else "", schema_encoding=s.encoding if s else "",
-                schema_data=bytes(s.data).decode("utf-8", "replace") if s else "",
-                metadata=dict(c.metadata))
-            scan.counts.setdefault(c.id, 0)
-        elif op == OP_MESSAGE:
-            channel_id, sequence, log_time, _pub = struct.unpack_from("<HIQQ", body, 0)
-            ch = scan.channels.get(channel_id)
-            if ch is None:
-                raise ValueError(f"message on unknown channel {channel_id}")
-            scan.counts[channel_id] = scan.counts.get(channel_id, 0) + 1
-            if scan.message_count == 1:
-                scan.start_ns = scan.end_ns = log_time
-            else:
-                scan.start_ns = min(scan.start_ns, log_time)
-                scan.end_ns = max(scan.end_ns, log_time)
-            if self.want_messages:
-                yield ch, log_time, sequence, bytes(body[22:])
-        elif op == OP_METADATA:
-            m = Metadata.read(ReadDataStream(io.BytesIO(body)))
-            scan.metadata[m.name] = dict(m.metadata)
+        if isinstance(record, Header):
+            scan.profile, scan.library = record.profile, record.library
+        elif isinstance(record, Metadata):
+            scan.metadata[record.name] = dict(record.metadata)
+        elif isinstance(record, Chunk):
+            messages = self._apply(breakup_chunk(record, validate_crc=True))
+            scan.chunks += 1
+            scan.compression.add(record.compression or "none")
+            return messages
+        elif isinstance(record, (Schema, Channel, Message)):
+            return self._apply([record])
+        return []
 
-    def records(self) -> Iterator[tuple[ChannelInfo, int, int, bytes]]:
-        scan = self.scan
-        with open(self.path, "rb") as fh:
-            _check_magic(self.path, fh)
-            offset = 8
-            first = True
-            while True:
-                hdr = fh.read(9)
-                if not hdr:
-                    scan.problem = "file ends without footer (writer did not close it)"
-                    break
-                if len(hdr) < 9:
-                    scan.problem = "file ends inside a record header"
-                    break
-                op, length = struct.unpack("<BQ", hdr)
-                if first:
-                    first = False
-                    if op != OP_HEADER:
-                        raise BagError(f"{self.path}: not an MCAP file (first record opcode {op:#x})")
-                if length > scan.size - offset - 9:
-                    scan.problem = (f"record (opcode {op:#04x}, {length} bytes) at byte {offset} "
-                                    f"is cut off: file has {scan.size} bytes")
-                    break
-                body = memoryview(fh.read(length))
-                try:
-                    if op == OP_HEADER:
-                        stream = ReadDataStream(io.BytesIO(body))
-                        scan.profile = stream.read_prefixed_string()
-                        scan.library = stream.read_prefixed_string()
-                    elif op == OP_FOOTER:
-                        scan.truncated_at = None
-                        scan.problem = None
-                        scan.complete = fh.read(8) == MAGIC
-                        if not scan.complete:
-                            scan.problem = "footer not followed by the closing magic"
-                            scan.truncated_at = offset
-                        return
-                    elif op == OP_CHUNK:
-                        chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
-                        data = _decompress(chunk)
-                        # parse the whole chunk before yielding: a chunk counts whole or not at all
-                        pending = []
-                        for iop, ibody in _walk(memoryview(data)):
-                            pending.extend(self._on_record(iop, ibody))
-                        scan.chunks += 1
-                        scan.compression.add(chunk.compression or "none")
-                        yield from pending
-                    elif op == OP_DATA_END:
-                        pass
-                    else:
-                        yield from self._on_record(op, body)
-                except BagError:
-                    raise
-                except Exception as exc:  # corrupt record: stop here, keep what came before
-                    scan.problem = f"corrupt record (opcode {op:#04x}) at byte {offset}: {exc}"
-                    break
-                offset += 9 + length
-                scan.truncated_at = offset
-        scan.truncated_at = offset
+    def _apply(self, records: list) -> list[tuple[ChannelInfo, int, int, bytes]]:
+        """Schemas, channels and messages of one chunk; nothing is kept if one of them is bad."""
+        schemas, channels = dict(self.schemas), dict(self.scan.channels)
+        messages = []
+        for r in records:
+            if isinstance(r, Schema):
+                schemas[r.id] = r
+            elif isinstance(r, Channel):
+                channels[r.id] = _channel_info(r, schemas.get(r.schema_id))
+            elif isinstance(r, Message):
+                ch = channels.get(r.channel_id)
+                if ch is None:
+                    raise ValueError(f"message on unknown channel {r.channel_id}")
+                messages.append((ch, r.log_time, r.sequence, r.data))
+        self.schemas, self.scan.channels = schemas, channels
+        for cid in channels:
+            self.scan.counts.setdefault(cid, 0)
+        for ch, log_time, _seq, _data in messages:
+            self.scan.count_message(ch.id, log_time)
+        return messages
+
+
+def _walk(path: Path, view: mmap.mmap, scan: McapScan) -> Iterator[tuple[ChannelInfo, int, int, bytes]]:
+    # record_size_limit: no record is longer than the file; a damaged length must not make
+    # the reader allocate more
+    records = StreamReader(view, emit_chunks=True, validate_crcs=True,
+                           record_size_limit=scan.size).records
+    taker = _Records(scan)
+    end, last = len(MAGIC), None
+    while True:
+        try:
+            record = next(records)
+            messages = taker.take(record)
+        except StopIteration:  # footer and closing magic read
+            scan.complete, scan.truncated_at, scan.problem = True, None, None
+            return
+        except Exception as exc:  # cut off or corrupt: stop here, keep what came before
+            if last is None:
+                _raise_for_header(path, view, scan.size, exc)
+            scan.truncated_at = end
+            scan.problem = ("footer not followed by the closing magic" if isinstance(last, Footer)
+                            else _damage(view, end, scan.size, exc))
+            return
+        if last is None and not isinstance(record, Header):
+            raise BagError(f"{path}: not an MCAP file (first record is a {type(record).__name__}, "
+                           f"not a Header)")
+        last, end = record, view.tell()
+        scan.truncated_at = end
+        yield from messages
+
+
+def _read(path: Path, scan: McapScan) -> Iterator[tuple[ChannelInfo, int, int, bytes]]:
+    try:
+        with open(path, "rb") as fh:
+            _check_start(path, scan.size, fh.read(len(MAGIC)))
+            view = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+    except OSError as exc:
+        raise BagError(f"{path}: cannot open: {exc.strerror}") from None
+    with view:
+        yield from _walk(path, view, scan)
 
 
 def has_footer(path: Path) -> bool:
@@ -216,19 +217,19 @@ def has_footer(path: Path) -> bool:
     path = Path(path)
     try:
         size = path.stat().st_size
-        if size < 8 + 9 + 37:
+        if size < len(MAGIC) * 2 + _FOOTER_SIZE:
             return False
         with open(path, "rb") as fh:
-            if fh.read(8) != MAGIC:
+            if fh.read(len(MAGIC)) != MAGIC:
                 return False
-            fh.seek(-37, 2)
-            tail = fh.read(37)
-        return tail[-8:] == MAGIC and tail[0] == OP_FOOTER
+            fh.seek(-(_FOOTER_SIZE + len(MAGIC)), 2)
+            tail = fh.read(_FOOTER_SIZE + len(MAGIC))
+        return tail[-len(MAGIC):] == MAGIC and tail[0] == OP_FOOTER
     except OSError:
         return False
 
 
-def _scan_summary(path: Path) -> McapScan | None:
+def _scan_summary(path: Path, size: int) -> McapScan | None:
     """Summary-based scan of a complete file; None when the summary is unusable."""
     from mcap.reader import make_reader
 
@@ -239,60 +240,48 @@ def _scan_summary(path: Path) -> McapScan | None:
             summary = reader.get_summary()
             if summary is None or summary.statistics is None:
                 return None
-            scan = McapScan(path=path, size=path.stat().st_size, profile=header.profile,
+            scan = McapScan(path=path, size=size, profile=header.profile,
                             library=header.library, complete=True)
             for cid, c in summary.channels.items():
-                s = summary.schemas.get(c.schema_id)
-                scan.channels[cid] = ChannelInfo(
-                    id=cid, topic=c.topic, message_encoding=c.message_encoding,
-                    schema_name=s.name if s else "", schema_encoding=s.encoding if s else "",
-                    schema_data=bytes(s.data).decode("utf-8", "replace") if s else "",
-                    metadata=dict(c.metadata))
+                scan.channels[cid] = _channel_info(c, summary.schemas.get(c.schema_id))
                 scan.counts[cid] = 0
-            for cid, n in summary.statistics.channel_message_counts.items():
-                scan.counts[cid] = n
-            if summary.statistics.message_count:
-                scan.start_ns = summary.statistics.message_start_time
-                scan.end_ns = summary.statistics.message_end_time
-            scan.chunks = summary.statistics.chunk_count
+            stats = summary.statistics
+            scan.counts.update(stats.channel_message_counts)
+            if stats.message_count:
+                scan.start_ns, scan.end_ns = stats.message_start_time, stats.message_end_time
+            scan.chunks = stats.chunk_count
             scan.compression = {ci.compression or "none" for ci in summary.chunk_indexes.values()}
-            try:
-                for m in reader.iter_metadata():
-                    scan.metadata[m.name] = dict(m.metadata)
-            except Exception:
-                pass
+            scan.metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
             return scan
-    except Exception:
+    except Exception:  # a damaged summary: read the file from the start instead
         return None
 
 
 def scan(path: Path | str) -> McapScan:
-    """What a file holds and whether it is complete (BagError if it is not MCAP at all)."""
+    """What a file holds and whether it is complete.
+
+    BagError if it is not MCAP at all; HeaderlessFile (a BagError) if it is empty or its
+    header is cut off."""
     path = Path(path)
     try:
-        with open(path, "rb") as fh:
-            _check_magic(path, fh)
+        size = path.stat().st_size
     except OSError as exc:
         raise BagError(f"{path}: cannot open: {exc.strerror}") from None
     if has_footer(path):
-        result = _scan_summary(path)
+        result = _scan_summary(path, size)
         if result is not None:
             return result
-    walker = _Walker(path, want_messages=False)
-    for _ in walker.records():
+    result = McapScan(path=path, size=size)
+    for _ in _read(path, result):
         pass
-    return walker.scan
+    return result
 
 
 def iter_records(path: Path | str) -> Iterator[tuple[ChannelInfo, int, int, bytes]]:
     """(channel, log_time, sequence, CDR bytes) in file order, up to the last complete record."""
-    walker = _Walker(Path(path), want_messages=True)
-    yield from walker.records()
-
-
-def stream_scan(path: Path | str) -> McapScan:
-    """Full sequential scan (ignores the summary)."""
-    walker = _Walker(Path(path), want_messages=False)
-    for _ in walker.records():
-        pass
-    return walker.scan
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise BagError(f"{path}: cannot open: {exc.strerror}") from None
+    yield from _read(path, McapScan(path=path, size=size))

@@ -12,6 +12,7 @@ cannot be decoded, raises `BagError` naming the file and the problem.
 """
 from __future__ import annotations
 
+import logging
 import os
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -20,10 +21,12 @@ from typing import Any, Iterable, Iterator, NamedTuple
 
 from .definitions import TypeRegistry, default_registry
 from .errors import BagError
-from .mcapfile import ChannelInfo, McapScan, iter_records, scan as scan_file
+from .mcapfile import ChannelInfo, HeaderlessFile, McapScan, iter_records, scan as scan_file
 from .metadata import METADATA_FILE, BagInfo, read_metadata
 from .qos import parse_qos_yaml
 from .writer import split_file_name
+
+log = logging.getLogger(__name__)
 
 
 class BagMessage(NamedTuple):
@@ -38,7 +41,7 @@ class BagMessage(NamedTuple):
 @dataclass
 class FileReport:
     path: Path
-    status: str  # ok | truncated | missing
+    status: str  # ok | truncated | missing | skipped (empty or headerless: no messages)
     listed: bool  # listed in metadata.yaml
     message_count: int = 0
     topic_counts: dict[str, int] = field(default_factory=dict)
@@ -54,6 +57,8 @@ class FileReport:
         name = self.path.name
         if self.status == "missing":
             return f"{name}: MISSING (listed in metadata.yaml, not on disk)"
+        if self.status == "skipped":
+            return f"{name}: SKIPPED, {self.size} bytes: {self.problem}"
         text = f"{name}: {self.message_count} messages, {self.size} bytes"
         if not self.listed:
             text += " (not listed in metadata.yaml)"
@@ -109,51 +114,76 @@ class Bag:
         self.files.append(self._report(path, s, listed=True))
 
     def _open_directory(self) -> None:
+        self._read_directory_metadata()
         d = self.path
-        meta_path = d / METADATA_FILE
-        if meta_path.exists():
-            try:
-                self.metadata = read_metadata(d)
-            except BagError as exc:
-                self.problems.append(f"{exc}; the bag was recovered from its files")
-            else:
-                if self.metadata.storage_identifier not in ("mcap", ""):
-                    raise BagError(f"{meta_path}: storage {self.metadata.storage_identifier!r} is not "
-                                   f"supported (only mcap)")
-                if self.metadata.compression_mode.lower() in ("file", "message"):
-                    raise BagError(f"{meta_path}: compression_mode "
-                                   f"{self.metadata.compression_mode!r} is not supported")
-        else:
-            self.problems.append(f"{meta_path.name} missing; the bag was recovered from its files")
         present = sorted((p for p in d.iterdir() if p.suffix == ".mcap" and p.is_file()),
                          key=_file_sort_key)
-        listed = [f.path for f in self.metadata.files] if self.metadata else []
-        listed_names = {Path(p).name for p in listed}
+        listed = [Path(f.path).name for f in self.metadata.files] if self.metadata else []
         if not present and not listed:
             others = [p.name for p in d.iterdir()]
             if any(n.endswith(".db3") for n in others):
                 raise BagError(f"{d}: sqlite3 (.db3) bag; only MCAP storage is supported")
             raise BagError(f"{d}: not a bag: no .mcap files" + ("" if others else " (empty directory)"))
-        for rel in listed:
-            p = d / Path(rel).name
+        for name in listed:
+            p = d / name
             if not p.exists():
                 self.files.append(FileReport(path=p, status="missing", listed=True))
                 self.problems.append(f"{p.name} is listed in metadata.yaml but missing")
+        skipped = []
         for p in present:
-            s = scan_file(p)
-            rep = self._report(p, s, listed=p.name in listed_names)
+            try:
+                s = scan_file(p)
+            except HeaderlessFile as exc:
+                skipped.append(exc)
+                self._skip(p, exc, listed=p.name in listed)
+                continue
+            rep = self._report(p, s, listed=p.name in listed)
             if not rep.listed and self.metadata is not None:
                 self.problems.append(f"{p.name} is not listed in metadata.yaml (recovered)")
             self.files.append(rep)
+        if self.metadata is None and not self.readable_files and skipped:
+            raise BagError(f"{d}: not a bag: no readable .mcap files and no {METADATA_FILE} "
+                           f"({'; '.join(map(str, skipped))})")
         self.files.sort(key=lambda f: _file_sort_key(f.path))
-        if self.metadata is not None:
-            by_name = {Path(f.path).name: f for f in self.metadata.files}
-            for rep in self.files:
-                m = by_name.get(rep.path.name)
-                if m is not None and rep.status == "ok" and m.message_count and \
-                        m.message_count != rep.message_count:
-                    self.problems.append(f"{rep.path.name}: metadata.yaml says {m.message_count} "
-                                         f"messages, the file holds {rep.message_count}")
+        self._check_counts()
+
+    def _read_directory_metadata(self) -> None:
+        meta_path = self.path / METADATA_FILE
+        if not meta_path.exists():
+            self.problems.append(f"{meta_path.name} missing; the bag was recovered from its files")
+            return
+        try:
+            self.metadata = read_metadata(self.path)
+        except BagError as exc:
+            self.problems.append(f"{exc}; the bag was recovered from its files")
+            return
+        if self.metadata.storage_identifier not in ("mcap", ""):
+            raise BagError(f"{meta_path}: storage {self.metadata.storage_identifier!r} is not "
+                           f"supported (only mcap)")
+        if self.metadata.compression_mode.lower() in ("file", "message"):
+            raise BagError(f"{meta_path}: compression_mode "
+                           f"{self.metadata.compression_mode!r} is not supported")
+
+    def _skip(self, path: Path, exc: HeaderlessFile, listed: bool) -> None:
+        """An empty or headerless split (a writer killed before its first flush): no messages."""
+        size = path.stat().st_size
+        problem = str(exc).removeprefix(f"{path}: ")
+        self.files.append(FileReport(path=path, status="skipped", listed=listed, size=size,
+                                     problem=problem))
+        self.problems.append(f"{path.name} skipped: {problem}")
+        log.warning("warning: %s: skipping %s: %s (`gargaml bag repair %s` removes it)",
+                    self.path, path.name, problem, self.path)
+
+    def _check_counts(self) -> None:
+        if self.metadata is None:
+            return
+        by_name = {Path(f.path).name: f for f in self.metadata.files}
+        for rep in self.files:
+            m = by_name.get(rep.path.name)
+            if m is not None and rep.status == "ok" and m.message_count and \
+                    m.message_count != rep.message_count:
+                self.problems.append(f"{rep.path.name}: metadata.yaml says {m.message_count} "
+                                     f"messages, the file holds {rep.message_count}")
 
     def _report(self, path: Path, s: McapScan, listed: bool) -> FileReport:
         if s.profile != "ros2":
@@ -205,7 +235,7 @@ class Bag:
     # -- properties ----------------------------------------------------------------
     @property
     def readable_files(self) -> list[FileReport]:
-        return [f for f in self.files if f.status != "missing"]
+        return [f for f in self.files if f.status in ("ok", "truncated")]
 
     @property
     def message_count(self) -> int:
@@ -392,15 +422,6 @@ class Bag:
         else:
             lines.append("Recovery report:   bag is complete")
         return "\n".join(lines)
-
-    def close(self) -> None:
-        pass
-
-    def __enter__(self) -> "Bag":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
 
 
 def _decode(deserialize, data, msgtype: str, path, topic: str, ts: int):

@@ -5,6 +5,8 @@
   chunks); the original is kept beside it as ``<file>.damaged`` (not a
   ``.mcap``, so no reader picks it up) unless ``keep_damaged=False``;
 - a file from which nothing could be recovered is moved aside the same way;
+- an empty or headerless split (a writer killed before its first flush; no
+  messages) is deleted;
 - metadata.yaml is rewritten from the files actually present (QoS and
   custom_data kept from the old metadata.yaml when it is readable, otherwise
   taken from the files' channel metadata).
@@ -32,6 +34,7 @@ class RepairResult:
     rewritten: list[str] = field(default_factory=list)  # truncated files made complete
     set_aside: list[str] = field(default_factory=list)  # originals kept as .damaged
     dropped_missing: list[str] = field(default_factory=list)  # listed before, not on disk
+    removed: list[str] = field(default_factory=list)  # empty or headerless splits deleted
     message_count: int = 0
     changed: bool = False
 
@@ -43,6 +46,8 @@ class RepairResult:
             lines.append(f"  kept the damaged original as {f}")
         for f in self.dropped_missing:
             lines.append(f"  removed missing {f} from metadata.yaml")
+        for f in self.removed:
+            lines.append(f"  deleted {f}: empty or without MCAP header (no messages)")
         if not self.changed:
             lines.append("  nothing to repair: the bag was complete (metadata.yaml rewritten anyway)")
         return "\n".join(lines)
@@ -84,20 +89,12 @@ def _rewrite(rep, info: BagInfo, dst: Path) -> int:
     return count
 
 
-def repair(path: str | os.PathLike, keep_damaged: bool = True) -> RepairResult:
-    """Repair the bag directory at `path` (see module doc). BagError if it is not a bag."""
-    directory = Path(path)
-    if not directory.is_dir():
-        raise BagError(f"{directory}: repair needs a bag directory")
-    bag = open_bag(directory)
-    result = RepairResult(directory=directory, changed=bag.damaged)
+def _new_info(bag) -> BagInfo:
+    """metadata.yaml's contents for the files that hold messages (QoS, custom_data kept)."""
     old_topics = {t.name: t for t in bag.metadata.topics} if bag.metadata else {}
     custom = bag.metadata.custom_data if bag.metadata else _embedded_custom_data(bag)
     info = BagInfo(custom_data=dict(custom))
-    for rep in bag.files:
-        if rep.status == "missing":
-            result.dropped_missing.append(rep.path.name)
-            continue
+    for rep in bag.readable_files:
         if rep.message_count == 0 and rep.status == "truncated":
             continue
         info.files.append(FileInfo(rep.path.name, rep.start_ns, max(0, rep.end_ns - rep.start_ns),
@@ -111,33 +108,52 @@ def repair(path: str | os.PathLike, keep_damaged: bool = True) -> RepairResult:
     if old_topics:  # keep metadata.yaml's topic order
         order = {n: i for i, n in enumerate(old_topics)}
         info.topics.sort(key=lambda t: (order.get(t.name, len(order)), t.name))
+    return info
 
+
+def _fix_truncated(rep, info: BagInfo, keep_damaged: bool, result: RepairResult) -> None:
+    """Rewrite a truncated file with its recovered messages; the original goes aside."""
+    aside = rep.path.with_name(rep.path.name + ".damaged")
+    if aside.exists():
+        raise BagError(f"{aside}: exists already; move it away before repairing again")
+    tmp = rep.path.with_name(rep.path.name + ".repair.tmp")
+    if rep.message_count:
+        tmp.unlink(missing_ok=True)
+        n = _rewrite(rep, info, tmp)
+        if n != rep.message_count:
+            tmp.unlink()
+            raise BagError(f"{rep.path}: recovered {n} messages on rewrite, expected "
+                           f"{rep.message_count}; the file changed while repairing?")
+        result.rewritten.append(rep.path.name)
+    if keep_damaged:
+        os.replace(rep.path, aside)
+        result.set_aside.append(aside.name)
+    else:
+        rep.path.unlink()
+    if rep.message_count:
+        os.replace(tmp, rep.path)
+
+
+def repair(path: str | os.PathLike, keep_damaged: bool = True) -> RepairResult:
+    """Repair the bag directory at `path` (see module doc). BagError if it is not a bag."""
+    directory = Path(path)
+    if not directory.is_dir():
+        raise BagError(f"{directory}: repair needs a bag directory")
+    bag = open_bag(directory)
+    result = RepairResult(directory=directory, changed=bag.damaged)
+    info = _new_info(bag)
+    result.dropped_missing = [rep.path.name for rep in bag.files if rep.status == "missing"]
     for rep in bag.files:
-        if rep.status != "truncated":
-            continue
-        aside = rep.path.with_name(rep.path.name + ".damaged")
-        if aside.exists():
-            raise BagError(f"{aside}: exists already; move it away before repairing again")
-        if rep.message_count:
-            tmp = rep.path.with_name(rep.path.name + ".repair.tmp")
-            tmp.unlink(missing_ok=True)
-            n = _rewrite(rep, info, tmp)
-            if n != rep.message_count:
-                tmp.unlink()
-                raise BagError(f"{rep.path}: recovered {n} messages on rewrite, expected "
-                               f"{rep.message_count}; the file changed while repairing?")
-            result.rewritten.append(rep.path.name)
-        if keep_damaged:
-            os.replace(rep.path, aside)
-            result.set_aside.append(aside.name)
-        else:
-            rep.path.unlink()
-        if rep.message_count:
-            os.replace(tmp, rep.path)
+        if rep.status == "truncated":
+            _fix_truncated(rep, info, keep_damaged, result)
     write_metadata(directory, info)
     for p in directory.iterdir():
         if p.name == METADATA_FILE + ".tmp":
             p.unlink()
+    for rep in bag.files:  # after metadata.yaml: it never lists them, so any moment is safe
+        if rep.status == "skipped":
+            rep.path.unlink()
+            result.removed.append(rep.path.name)
     result.files = [f.path for f in info.files]
     result.message_count = info.message_count
     return result

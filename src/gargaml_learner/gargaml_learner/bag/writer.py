@@ -300,12 +300,6 @@ class BagWriter:
         t._file_count += 1
         self._file_count += 1
 
-    def write_many(self, topic: str | Topic, items) -> None:
-        """Write (timestamp, msg) pairs to one topic."""
-        t = topic if isinstance(topic, Topic) else self._topics[topic]
-        for ts, msg in items:
-            self.write(t, msg, ts)
-
     def _pending_info(self) -> BagInfo:
         """Metadata of closed files plus the file about to be closed."""
         info = BagInfo(files=list(self.info.files), custom_data=self.info.custom_data)
