@@ -8,6 +8,8 @@ Prints messages/s and MB/s (of CDR payload) for:
   write  raw mcap.writer.Writer, pre-serialised bytes  (baseline: no rosbag2 layer)
   write  rosbags rosbag2.Writer, pre-serialised bytes  (reference)
   read   open_bag().messages(raw=True) / decoded, read_transitions, raw mcap reader
+  codec  encode_transition_cdr and rosbags deserialize_cdr alone (the Transition codec), and
+         their share of wall time at the rate training makes transitions
 Each figure is the best of --repeat interleaved rounds. Run: python benchmarks/bench_bag.py
 """
 from __future__ import annotations
@@ -54,6 +56,35 @@ def round_robin(fns: dict, repeat: int) -> dict:
         for k, fn in fns.items():
             times[k].append(fn())
     return {k: min(v) for k, v in times.items()}
+
+
+#: transitions/s a training run makes on this machine (docs/BAGS.md): the codec's budget
+TRAINING_TRANSITIONS_PER_S = 230
+
+
+def codec_rates(fields: list[dict], raw: list[bytes], repeat: int) -> dict[str, float]:
+    """msgs/s of the Transition codec alone: rosbags' serialiser and deserialiser."""
+    from gargaml_learner.bag.definitions import default_registry
+    from gargaml_learner.bag.topics import TRANSITION_TYPE
+    from gargaml_learner.bag.transitions import encode_transition_cdr
+
+    deserialize = default_registry().typestore.deserialize_cdr
+
+    def encode():
+        t0 = time.perf_counter()
+        for f in fields:
+            encode_transition_cdr(**f)
+        return time.perf_counter() - t0
+
+    def decode():
+        t0 = time.perf_counter()
+        for r in raw:
+            deserialize(r, TRANSITION_TYPE)
+        return time.perf_counter() - t0
+
+    best = round_robin({"encode_transition_cdr (rosbags)": encode,
+                        "deserialize_cdr (rosbags)": decode}, repeat)
+    return {k: len(raw) / el for k, el in best.items()}
 
 
 def main() -> None:
@@ -205,6 +236,10 @@ def main() -> None:
     print(f"{'read path':34s} {'msgs/s':>10s} {'MB/s':>7s}")
     for k, el in reads.items():
         print(f"{k:34s} {n / el:10,.0f} {payload_mb / el:7.1f}")
+    print(f"{'Transition codec':34s} {'msgs/s':>10s}  share of wall time at "
+          f"{TRAINING_TRANSITIONS_PER_S} transitions/s")
+    for k, rate in codec_rates(fields, raw, args.repeat).items():
+        print(f"{k:34s} {rate:10,.0f}  {100 * TRAINING_TRANSITIONS_PER_S / rate:.2f}%")
     shutil.rmtree(tmp, ignore_errors=True)
 
 

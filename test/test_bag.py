@@ -445,43 +445,51 @@ def test_read_transitions_rebuilds_episodes_exactly(tmp_path):
     assert len(with_partial) == 9 and sum(not e.complete for e in with_partial) == 2
 
 
-def test_fast_transition_decoder_matches_rosbags():
+#: Transition CDR as the project's hand-written encoder wrote it before rosbags' serialiser
+#: replaced it (GOLDEN_FIELDS): the on-disk format must not change.
+GOLDEN_CDR = bytes.fromhex(
+    "0001000000f1536515cd5b0703000000616200000700000072756e2dc3bc00000a00000046657463685075736800"
+    "000003000000110000002a00000019000000000000002549123e2549923eb76ddb3e2549123f6edb363fb76d5b3f"
+    "0000803f2549923f4992a43f6edbb63f9224c93fb76ddb3fdbb6ed3f000000409224094025491240b76d1b404992"
+    "2440dbb62d406edb3640000040409224494025495240b76d5b400000803f0000004000004040000080bf0000003f"
+    "0000803ecdcccc3dcdcc4cbe9a99993ecdccccbe000080bf1900000000000000398ee33d398e633eabaaaa3e398e"
+    "e33ee4380e3fabaa2a3f721c473f398e633f0000803fe4388e3fc7719c3fabaaaa3f8ee3b83f721cc73f5555d53f"
+    "398ee33f1cc7f13f00000040721c0740e4380e4055551540c7711c40398e2340abaa2a40000080400000a0400000"
+    "c040000101")
+GOLDEN_FIELDS = dict(
+    run_id="run-ü", task="FetchPush", env_index=3, episode=17, step=42,
+    observation=np.arange(25, dtype=np.float32) / 7, achieved_goal=np.array([1, 2, 3], np.float32),
+    desired_goal=np.array([-1, .5, .25], np.float32), action=np.array([.1, -.2, .3, -.4], np.float32),
+    reward=-1.0, next_observation=np.arange(25, dtype=np.float32) / 9,
+    next_achieved_goal=np.array([4, 5, 6], np.float32), success=False, done=True, is_eval=True,
+    stamp_ns=1_700_000_000_123_456_789, frame_id="ab")
+
+
+def test_transition_encoding_unchanged_and_old_bags_read(tmp_path):
+    from gargaml_learner.bag.transitions import encode_transition_cdr
+
+    assert encode_transition_cdr(**GOLDEN_FIELDS) == GOLDEN_CDR
+    # a bag holding the old encoder's bytes reads back to the same values
+    bag = tmp_path / "old"
+    w = BagWriter(bag)
+    t = w.add_topic(TRANSITION_TOPIC, TRANSITION_TYPE)
+    w.write(t, GOLDEN_CDR, 5)
+    w.close()
+    (msg,) = [m.message for m in open_bag(bag).messages()]
+    for k, v in GOLDEN_FIELDS.items():
+        if k == "stamp_ns":
+            assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == v
+        elif k == "frame_id":
+            assert msg.header.frame_id == v
+        else:
+            np.testing.assert_array_equal(getattr(msg, k), v, err_msg=k)
+    with pytest.raises(BagError, match="cannot serialise a Transition.*array length"):
+        encode_transition_cdr(**{**GOLDEN_FIELDS, "action": np.zeros(3, np.float32)})
+
+
+def test_transition_encoder_matches_rclpy():
     from gargaml_msgs.msg import Transition
-    from rclpy.serialization import serialize_message
-
-    from gargaml_learner.bag.transitions import decode_transition_cdr
-
-    reg = default_registry()
-    reg.ensure(TRANSITION_TYPE)
-    rng = np.random.default_rng(3)
-    for i in range(50):
-        m = Transition()
-        m.header.frame_id = "x" * (i % 5)
-        m.header.stamp.sec, m.header.stamp.nanosec = i, 7 * i
-        m.run_id, m.task = "rün" + "y" * (i % 3), ["FetchReach", "FetchPush"][i % 2]
-        m.env_index, m.episode, m.step = i % 4, i // 3, i % 50
-        m.observation = rng.standard_normal(i % 26).astype(np.float32).tolist()
-        m.next_observation = rng.standard_normal(i % 26).astype(np.float32).tolist()
-        m.achieved_goal, m.desired_goal, m.next_achieved_goal = ([float(x) for x in rng.standard_normal(3)]
-                                                                for _ in range(3))
-        m.action = [float(x) for x in rng.uniform(-1, 1, 4)]
-        m.reward = float(i % 2)
-        m.success, m.done, m.is_eval = bool(i % 2), bool(i % 3 == 0), bool(i % 5 == 0)
-        data = serialize_message(m)
-        ref = reg.deserialize(data, TRANSITION_TYPE)
-        fast = decode_transition_cdr(data)
-        for f in ("run_id", "task", "env_index", "episode", "step", "reward", "success", "done", "is_eval"):
-            assert getattr(fast, f) == getattr(ref, f), f
-        for f in ("observation", "achieved_goal", "desired_goal", "action", "next_observation",
-                  "next_achieved_goal"):
-            np.testing.assert_array_equal(getattr(fast, f), getattr(ref, f), err_msg=f)
-    with pytest.raises(ValueError):
-        decode_transition_cdr(b"\x00\x01\x00\x00" + b"\x00" * 20)
-
-
-def test_fast_transition_encoder_matches_rosbags_and_rclpy():
-    from gargaml_msgs.msg import Transition
-    from rclpy.serialization import deserialize_message
+    from rclpy.serialization import deserialize_message, serialize_message
 
     from gargaml_learner.bag.transitions import encode_transition_cdr
 
@@ -496,14 +504,15 @@ def test_fast_transition_encoder_matches_rosbags_and_rclpy():
                   step=3 * i, reward=float(i % 2), success=bool(i % 2), done=i % 3 == 0,
                   is_eval=i % 5 == 0, stamp_ns=i * 10**9 + 5 * i, frame_id="f" * (i % 4), **f)
         data = encode_transition_cdr(**kw)
-        ref = reg.deserialize(data, TRANSITION_TYPE)
-        assert bytes(reg.typestore.serialize_cdr(ref, TRANSITION_TYPE)) == data
         m = deserialize_message(data, Transition)
         assert (m.run_id, m.task, m.step, m.done, m.is_eval) == (kw["run_id"], kw["task"], 3 * i,
                                                                  kw["done"], kw["is_eval"])
         assert (m.header.stamp.sec, m.header.stamp.nanosec) == (i, 5 * i)
         np.testing.assert_array_equal(np.asarray(m.observation, np.float32), f["observation"])
         np.testing.assert_array_equal(np.asarray(m.next_achieved_goal, np.float32), f["next_achieved_goal"])
+        # rclpy's own bytes decode (rosbags) to the same message
+        ref = reg.deserialize(serialize_message(m), TRANSITION_TYPE)
+        assert bytes(reg.typestore.serialize_cdr(ref, TRANSITION_TYPE)) == data
 
 
 def test_cli_info_repair_episodes(tmp_path, capsys):

@@ -17,15 +17,16 @@ An episode is complete when its steps are exactly 0..T-1 and the last one has
 and reported in ``.dropped`` unless ``include_partial=True``. Identical
 duplicate transitions are ignored; conflicting duplicates drop the episode.
 Damaged bags are read as far as they can be (see reader.py) and their reports
-are kept in ``.bag_reports``.
+are kept in ``.bag_reports``. Messages are decoded by rosbags from the
+definition embedded in the bag, so bags of older Transition definitions read too;
+``encode_transition_cdr`` serialises with rosbags' typestore.
 """
 from __future__ import annotations
 
 import os
-import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Iterable
 
 import numpy as np
@@ -67,7 +68,7 @@ class DroppedEpisode:
     reason: str
 
 
-class Episodes(list):
+class BagEpisodes(list):
     """A list of `Episode` with `.dropped`, `.duplicates` and `.bag_reports`."""
 
     def __init__(self, items=(), dropped=None, duplicates: int = 0, bag_reports=None,
@@ -98,61 +99,16 @@ class Episodes(list):
         return text
 
 
-_U32 = struct.Struct("<I")
-_3U32 = struct.Struct("<III")
+@lru_cache(maxsize=1)  # one lookup, not one per message
+def _transition_types():
+    """The rosbags classes of Transition and its header, from the project's .msg files."""
+    from .definitions import default_registry
 
-
-def decode_transition_cdr(data: bytes) -> SimpleNamespace:
-    """Fast decoder of a little-endian CDR gargaml_msgs/msg/Transition (the current definition).
-
-    Equivalent to rosbags' deserialize_cdr for the fields read_transitions uses;
-    the test suite checks it against rosbags. Raises ValueError on malformed data.
-    """
-    try:
-        return _decode_transition_cdr(data)
-    except (struct.error, IndexError, TypeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"malformed Transition CDR: {exc}") from None
-
-
-def _decode_transition_cdr(data: bytes) -> SimpleNamespace:
-    if data[0:2] != b"\x00\x01":
-        raise ValueError("not little-endian CDR")
-    buf = memoryview(data)
-    pos = 4 + 8  # encapsulation header, header.stamp (int32 sec, uint32 nanosec)
-    strings = []
-    for _ in range(3):  # header.frame_id, run_id, task
-        pos = (pos + 3) & ~3
-        (n,) = _U32.unpack_from(buf, pos)
-        pos += 4
-        strings.append(bytes(buf[pos:pos + n - 1]).decode() if n else "")
-        pos += n
-    pos = (pos + 3) & ~3
-    env_index, episode, step = _3U32.unpack_from(buf, pos)
-    pos += 12
-    (n_obs,) = _U32.unpack_from(buf, pos)
-    pos += 4
-    obs = np.frombuffer(buf, np.float32, n_obs, pos)
-    pos += 4 * n_obs
-    fixed = np.frombuffer(buf, np.float32, 11, pos)  # achieved 3, desired 3, action 4, reward
-    pos += 4 * 11
-    (n_next,) = _U32.unpack_from(buf, pos)
-    pos += 4
-    nxt = np.frombuffer(buf, np.float32, n_next + 3, pos)
-    pos += 4 * (n_next + 3)
-    if pos + 3 > len(buf):
-        raise ValueError("Transition CDR too short")
-    return SimpleNamespace(
-        run_id=strings[1], task=strings[2], env_index=env_index, episode=episode, step=step,
-        observation=obs, achieved_goal=fixed[0:3], desired_goal=fixed[3:6], action=fixed[6:10],
-        reward=float(fixed[10]), next_observation=nxt[:n_next], next_achieved_goal=nxt[n_next:],
-        success=bool(buf[pos]), done=bool(buf[pos + 1]), is_eval=bool(buf[pos + 2]))
-
-
-def _pad4(parts: list, size: int) -> int:
-    pad = (-size) & 3
-    if pad:
-        parts.append(b"\x00" * pad)
-    return size + pad
+    reg = default_registry()
+    reg.ensure(TRANSITION_TYPE)
+    types = reg.typestore.types
+    return (reg.typestore, types[TRANSITION_TYPE], types["std_msgs/msg/Header"],
+            types["builtin_interfaces/msg/Time"])
 
 
 def encode_transition_cdr(*, run_id: str, task: str, env_index: int, episode: int, step: int,
@@ -161,33 +117,25 @@ def encode_transition_cdr(*, run_id: str, task: str, env_index: int, episode: in
                           is_eval: bool = False, stamp_ns: int = 0, frame_id: str = "") -> bytes:
     """CDR bytes of a gargaml_msgs/msg/Transition from plain values / numpy arrays, without rclpy.
 
-    Byte-identical to rosbags' serialize_cdr (zero padding) and decoded by rclpy's
-    deserialize_message to the same message (rclpy's own serialize_message leaves
-    the alignment padding bytes uninitialised, so its bytes can differ there); the
-    tests check both. Fast path for writing transitions from the ROS-free training
-    loop: ``writer.write(topic, encode_transition_cdr(...))``."""
-    parts = [b"\x00\x01\x00\x00",
-             struct.pack("<iI", int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000))]
-    size = 8  # relative to the end of the encapsulation header
-    for text in (frame_id, run_id, task):
-        raw = text.encode()
-        size = _pad4(parts, size)
-        parts.append(_U32.pack(len(raw) + 1))
-        parts.append(raw + b"\x00")
-        size += 4 + len(raw) + 1
-    size = _pad4(parts, size)
-    obs = np.ascontiguousarray(observation, dtype="<f4").ravel()
-    nxt = np.ascontiguousarray(next_observation, dtype="<f4").ravel()
-    fixed = np.empty(11, dtype="<f4")
-    fixed[0:3] = achieved_goal
-    fixed[3:6] = desired_goal
-    fixed[6:10] = action
-    fixed[10] = reward
-    parts += [_3U32.pack(int(env_index), int(episode), int(step)), _U32.pack(obs.size), obs.tobytes(),
-              fixed.tobytes(), _U32.pack(nxt.size), nxt.tobytes(),
-              np.asarray(next_achieved_goal, dtype="<f4").reshape(3).tobytes(),
-              bytes((bool(success), bool(done), bool(is_eval)))]
-    return b"".join(parts)
+    Serialised by rosbags' typestore (zero padding bytes; rclpy's serialize_message leaves
+    them uninitialised, so its bytes can differ there, never its decoded message). For the
+    ROS-free training loop: ``writer.write(topic, encode_transition_cdr(...))``."""
+    store, Transition, Header, Time = _transition_types()
+    f32 = np.float32
+    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    try:  # the arrays too: a wrong size or type is the caller's bad input
+        msg = Transition(
+            header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=frame_id),
+            run_id=run_id, task=task, env_index=int(env_index), episode=int(episode), step=int(step),
+            observation=np.asarray(observation, f32).ravel(), achieved_goal=np.asarray(achieved_goal, f32),
+            desired_goal=np.asarray(desired_goal, f32), action=np.asarray(action, f32),
+            reward=float(reward), next_observation=np.asarray(next_observation, f32).ravel(),
+            next_achieved_goal=np.asarray(next_achieved_goal, f32),
+            success=bool(success), done=bool(done), is_eval=bool(is_eval))
+        return bytes(store.serialize_cdr(msg, TRANSITION_TYPE))
+    except Exception as exc:
+        raise BagError(f"cannot serialise a Transition (step {step} of episode {episode}): "
+                       f"{type(exc).__name__}: {exc}") from None
 
 
 def _as_paths(bag_paths) -> list[Path]:
@@ -203,69 +151,97 @@ def _same(a, b) -> bool:
             and np.array_equal(a.action, b.action))
 
 
-def read_transitions(bag_paths: str | os.PathLike | Iterable[str | os.PathLike], *,
-                     include_partial: bool = False, include_eval: bool = True,
-                     tasks: Iterable[str] | None = None,
-                     topic: str = TRANSITION_TOPIC) -> Episodes:
-    """Rebuild episodes from the Transition messages of the given bags (see module doc)."""
-    task_filter = set(tasks) if tasks is not None else None
-    groups: dict[tuple, dict[int, object]] = {}
-    first_ts: dict[tuple, int] = {}
-    conflicts: set[tuple] = set()
-    duplicates = 0
-    count = 0
-    reports: dict[str, str] = {}
-    for path in _as_paths(bag_paths):
-        bag = open_bag(path)
-        if bag.damaged:
-            reports[str(path)] = bag.report()
-        info = bag.topics.get(topic)
-        if info is None:
-            continue
+@dataclass
+class _Groups:
+    """Transitions grouped by episode while reading, before they become Episodes."""
+
+    steps: dict = field(default_factory=dict)  # key -> {step: message}
+    first_ts: dict = field(default_factory=dict)  # key -> earliest receive time
+    conflicts: set = field(default_factory=set)
+    duplicates: int = 0
+    count: int = 0
+
+    def add(self, msg, ts: int) -> None:
+        # is_eval too, so that evaluation and training episodes never mix even if numbered alike
+        key = (msg.run_id, msg.task, int(msg.env_index), int(msg.episode), bool(msg.is_eval))
+        steps = self.steps.setdefault(key, {})
+        step = int(msg.step)
+        old = steps.get(step)
+        if old is not None:
+            if _same(old, msg):
+                self.duplicates += 1
+                return
+            self.conflicts.add(key)
+        steps[step] = msg
+        if key not in self.first_ts or ts < self.first_ts[key]:
+            self.first_ts[key] = ts
+
+
+def _read_bag(path: Path, topic: str, groups: _Groups, include_eval: bool,
+              task_filter: set[str] | None) -> str | None:
+    """Add the bag's transitions to `groups`; returns its report when it is damaged."""
+    bag = open_bag(path)
+    info = bag.topics.get(topic)
+    if info is not None:
         if info.type != TRANSITION_TYPE:
             raise BagError(f"{path}: topic {topic} holds {info.type!r} messages, "
                            f"expected {TRANSITION_TYPE}")
-        from .definitions import default_registry
+        for _topic, _type, ts, msg in bag.messages(topics=[topic]):
+            groups.count += 1
+            if (include_eval or not msg.is_eval) and (task_filter is None or msg.task in task_filter):
+                groups.add(msg, ts)
+    return bag.report() if bag.damaged else None
 
-        fast = info.type_hash == default_registry().rihs01(TRANSITION_TYPE)
-        for _topic, _type, ts, msg in bag.messages(topics=[topic], raw=fast):
-            if fast:
-                try:
-                    msg = decode_transition_cdr(msg)
-                except ValueError as exc:
-                    raise BagError(f"{path}: malformed Transition message at {ts}: {exc}") from None
-            count += 1
-            if not include_eval and msg.is_eval:
-                continue
-            if task_filter is not None and msg.task not in task_filter:
-                continue
-            # is_eval too, so that evaluation and training episodes never mix even if numbered alike
-            key = (msg.run_id, msg.task, int(msg.env_index), int(msg.episode), bool(msg.is_eval))
-            steps = groups.setdefault(key, {})
-            step = int(msg.step)
-            old = steps.get(step)
-            if old is not None:
-                if _same(old, msg):
-                    duplicates += 1
-                    continue
-                conflicts.add(key)
-            steps[step] = msg
-            if key not in first_ts or ts < first_ts[key]:
-                first_ts[key] = ts
+
+def _drop_reason(key, steps: dict, conflicts: set) -> str | None:
+    order = sorted(steps)
+    if key in conflicts:
+        return "conflicting duplicate transitions"
+    if order != list(range(len(order))):
+        missing = sorted(set(range(order[-1] + 1)) - set(order))
+        return f"missing steps {missing[:10]}{'...' if len(missing) > 10 else ''}"
+    if not steps[order[-1]].done:
+        return f"no done flag after step {order[-1]} (episode cut off)"
+    return None
+
+
+def _episode(key, msgs: list, complete: bool, first_ts: int) -> Episode:
+    T = len(msgs)
+    obs = np.empty((T + 1, len(msgs[0].observation)), dtype=np.float32)
+    ag = np.empty((T + 1, 3), dtype=np.float32)
+    for i, m in enumerate(msgs):
+        obs[i] = m.observation
+        ag[i] = m.achieved_goal
+    obs[T] = msgs[-1].next_observation
+    ag[T] = msgs[-1].next_achieved_goal
+    return Episode(
+        run_id=key[0], task=key[1], env_index=key[2], episode=key[3], is_eval=bool(msgs[0].is_eval),
+        obs=obs, achieved_goal=ag,
+        desired_goal=np.asarray(msgs[0].desired_goal, dtype=np.float32).copy(),
+        actions=np.stack([np.asarray(m.action, dtype=np.float32) for m in msgs]),
+        rewards=np.array([m.reward for m in msgs], dtype=np.float32),
+        successes=np.array([m.success for m in msgs], dtype=bool),
+        complete=complete, first_timestamp=first_ts)
+
+
+def read_transitions(bag_paths: str | os.PathLike | Iterable[str | os.PathLike], *,
+                     include_partial: bool = False, include_eval: bool = True,
+                     tasks: Iterable[str] | None = None,
+                     topic: str = TRANSITION_TOPIC) -> BagEpisodes:
+    """Rebuild episodes from the Transition messages of the given bags (see module doc)."""
+    task_filter = set(tasks) if tasks is not None else None
+    groups = _Groups()
+    reports: dict[str, str] = {}
+    for path in _as_paths(bag_paths):
+        report = _read_bag(path, topic, groups, include_eval, task_filter)
+        if report is not None:
+            reports[str(path)] = report
     episodes: list[Episode] = []
     dropped: list[DroppedEpisode] = []
-    for key in sorted(groups, key=lambda k: (first_ts[k], k)):
-        steps = groups[key]
+    for key in sorted(groups.steps, key=lambda k: (groups.first_ts[k], k)):
+        steps = groups.steps[key]
         order = sorted(steps)
-        T = len(order)
-        reason = None
-        if key in conflicts:
-            reason = "conflicting duplicate transitions"
-        elif order != list(range(T)):
-            missing = sorted(set(range(order[-1] + 1)) - set(order))
-            reason = f"missing steps {missing[:10]}{'...' if len(missing) > 10 else ''}"
-        elif not steps[order[-1]].done:
-            reason = f"no done flag after step {order[-1]} (episode cut off)"
+        reason = _drop_reason(key, steps, groups.conflicts)
         dims = {len(steps[s].observation) for s in order} | {len(steps[s].next_observation) for s in order}
         if reason is None and len(dims) != 1:
             reason = f"inconsistent observation sizes {sorted(dims)}"
@@ -273,37 +249,14 @@ def read_transitions(bag_paths: str | os.PathLike | Iterable[str | os.PathLike],
             dropped.append(DroppedEpisode(key=key[:4], steps=order, reason=reason))
             if not include_partial or len(dims) != 1:
                 continue
-        msgs = [steps[s] for s in order]
-        obs = np.empty((T + 1, len(msgs[0].observation)), dtype=np.float32)
-        ag = np.empty((T + 1, 3), dtype=np.float32)
-        for i, m in enumerate(msgs):
-            obs[i] = m.observation
-            ag[i] = m.achieved_goal
-        obs[T] = msgs[-1].next_observation
-        ag[T] = msgs[-1].next_achieved_goal
-        episodes.append(Episode(
-            run_id=key[0], task=key[1], env_index=key[2], episode=key[3],
-            is_eval=bool(msgs[0].is_eval),
-            obs=obs, achieved_goal=ag,
-            desired_goal=np.asarray(msgs[0].desired_goal, dtype=np.float32).copy(),
-            actions=np.stack([np.asarray(m.action, dtype=np.float32) for m in msgs]),
-            rewards=np.array([m.reward for m in msgs], dtype=np.float32),
-            successes=np.array([m.success for m in msgs], dtype=bool),
-            complete=reason is None, first_timestamp=first_ts[key]))
-    return Episodes(episodes, dropped=dropped, duplicates=duplicates, bag_reports=reports,
-                    transitions=count)
+        episodes.append(_episode(key, [steps[s] for s in order], reason is None, groups.first_ts[key]))
+    return BagEpisodes(episodes, dropped=dropped, duplicates=groups.duplicates, bag_reports=reports,
+                       transitions=groups.count)
 
 
 def episode_to_transitions(ep: Episode, run_id: str | None = None, stamp_ns: int = 0):
     """The rclpy-free inverse: rosbags Transition objects of an episode (tests, tools)."""
-    from .definitions import default_registry
-
-    reg = default_registry()
-    reg.ensure(TRANSITION_TYPE)
-    types = reg.typestore.types
-    Transition = types[TRANSITION_TYPE]
-    Header = types["std_msgs/msg/Header"]
-    Time = types["builtin_interfaces/msg/Time"]
+    _store, Transition, Header, Time = _transition_types()
     out = []
     for t in range(ep.T):
         ns = stamp_ns + t

@@ -134,8 +134,8 @@ class LearnerNode:
         ag, next_ag = batch["achieved_goal"].astype(f32), batch["next_achieved_goal"].astype(f32)
         goal, action = batch["desired_goal"].astype(f32), batch["action"].astype(f32)
         reward, success = batch["reward"], batch["success"]
-        # the bag module's CDR encoder: the bytes rclpy's serialize_message would give (tested
-        # there), 3x faster than filling an rclpy message, and with zeroed padding bytes
+        # the bag module's encoder (rosbags' serialiser): decodes like rclpy's serialize_message
+        # (tested there), from numpy arrays without filling an rclpy message, zeroed padding
         encode, write = self._encode_transition, self.bag.write
         for i in range(n):
             write(TRANSITION_TOPIC, encode(
