@@ -14,8 +14,10 @@ damaged file stops.
 """
 from __future__ import annotations
 
+import hashlib
 import mmap
 import struct
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
@@ -27,7 +29,8 @@ from .errors import BagError
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_FOOTER = 0x02
-_FOOTER_SIZE = 9 + 8 + 8 + 4  # opcode, length, summary_start, summary_offset_start, summary_crc
+_FOOTER = struct.Struct("<BQQQI")  # opcode, length, summary_start, summary_offset_start, summary_crc
+_FOOTER_SIZE = _FOOTER.size
 _RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
 
 
@@ -63,6 +66,7 @@ class McapScan:
     truncated_at: int | None = None  # end of the last complete record (damaged files)
     problem: str | None = None  # why reading stopped early
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    duplicate_chunks: int = 0  # chunks found twice, read once
 
     @property
     def message_count(self) -> int:
@@ -128,12 +132,30 @@ def _damage(view: mmap.mmap, end: int, size: int, exc: Exception) -> str:
     return f"corrupt record (opcode {op:#04x}) at byte {end}: {type(exc).__name__}: {exc}"
 
 
+def _check_framing(view: mmap.mmap, start: int, stop: int, record) -> None:
+    """ValueError for what the StreamReader reads without complaint but no writer writes: the
+    invalid opcode 0x00 (zeroed bytes read as empty records) and a chunk record longer than
+    its fields (a zeroed chunk body reads as an empty chunk). Without this check a reader
+    would skip the damage and go on after a hole."""
+    pos = start
+    while pos < stop:
+        op, length = _RECORD_HEAD.unpack_from(view, pos)
+        if op == 0:
+            raise ValueError(f"invalid opcode 0x00 at byte {pos}")
+        last, pos = length, pos + _RECORD_HEAD.size + length
+    if isinstance(record, Chunk):
+        fields = 8 + 8 + 8 + 4 + 4 + len(record.compression.encode()) + 8 + len(record.data)
+        if last != fields:
+            raise ValueError(f"chunk record of {last} bytes holds {fields} bytes of fields")
+
+
 class _Records:
     """Turns the StreamReader's records into scan entries and messages, a chunk at a time."""
 
     def __init__(self, scan: McapScan) -> None:
         self.scan = scan
         self.schemas: dict[int, Schema] = {}
+        self.chunk_digests: set[bytes] = set()
 
     def take(self, record) -> list[tuple[ChannelInfo, int, int, bytes]]:
         scan = self.scan
@@ -142,7 +164,13 @@ class _Records:
         elif isinstance(record, Metadata):
             scan.metadata[record.name] = dict(record.metadata)
         elif isinstance(record, Chunk):
+            # a chunk written twice (a damaged copy) would repeat its messages: read it once
+            digest = hashlib.blake2b(record.data, digest_size=16).digest()
+            if digest in self.chunk_digests:
+                scan.duplicate_chunks += 1
+                return []
             messages = self._apply(breakup_chunk(record, validate_crc=True))
+            self.chunk_digests.add(digest)
             scan.chunks += 1
             scan.compression.add(record.compression or "none")
             return messages
@@ -182,6 +210,7 @@ def _walk(path: Path, view: mmap.mmap, scan: McapScan) -> Iterator[tuple[Channel
     while True:
         try:
             record = next(records)
+            _check_framing(view, end, view.tell(), record)
             messages = taker.take(record)
         except StopIteration:  # footer and closing magic read
             scan.complete, scan.truncated_at, scan.problem = True, None, None
@@ -229,12 +258,28 @@ def has_footer(path: Path) -> bool:
         return False
 
 
+def _summary_crc_ok(fh, size: int) -> bool:
+    """The footer's summary CRC (which mcap's reader does not check) matches, or is not set."""
+    fh.seek(size - len(MAGIC) - _FOOTER_SIZE)
+    _op, _length, summary_start, _offsets, crc = _FOOTER.unpack(fh.read(_FOOTER_SIZE))
+    if crc == 0:
+        return True
+    crc_at = size - len(MAGIC) - 4  # the CRC covers the summary and the footer up to itself
+    if not len(MAGIC) <= summary_start <= crc_at:
+        return False
+    fh.seek(summary_start)
+    return zlib.crc32(fh.read(crc_at - summary_start)) == crc
+
+
 def _scan_summary(path: Path, size: int) -> McapScan | None:
     """Summary-based scan of a complete file; None when the summary is unusable."""
     from mcap.reader import make_reader
 
     try:
         with open(path, "rb") as fh:
+            if not _summary_crc_ok(fh, size):
+                return None
+            fh.seek(0)
             reader = make_reader(fh)
             header = reader.get_header()
             summary = reader.get_summary()
@@ -250,31 +295,45 @@ def _scan_summary(path: Path, size: int) -> McapScan | None:
             if stats.message_count:
                 scan.start_ns, scan.end_ns = stats.message_start_time, stats.message_end_time
             scan.chunks = stats.chunk_count
-            scan.compression = {ci.compression or "none" for ci in summary.chunk_indexes.values()}
+            scan.compression = {ci.compression or "none" for ci in summary.chunk_indexes}
             scan.metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
             return scan
     except Exception:  # a damaged summary: read the file from the start instead
         return None
 
 
-def scan(path: Path | str) -> McapScan:
+def scan(path: Path | str, verify: bool = False) -> McapScan:
     """What a file holds and whether it is complete.
 
-    BagError if it is not MCAP at all; HeaderlessFile (a BagError) if it is empty or its
-    header is cut off."""
+    A complete file is described from its summary; verify=True reads every record too (CRCs
+    checked) and calls the file damaged where they disagree. BagError if it is not MCAP at
+    all; HeaderlessFile (a BagError) if it is empty or its header is cut off."""
     path = Path(path)
     try:
         size = path.stat().st_size
     except OSError as exc:
         raise BagError(f"{path}: cannot open: {exc.strerror}") from None
-    if has_footer(path):
-        result = _scan_summary(path, size)
-        if result is not None:
-            return result
-    result = McapScan(path=path, size=size)
-    for _ in _read(path, result):
+    footer = has_footer(path)
+    summary = _scan_summary(path, size) if footer else None
+    if summary is not None and not verify:
+        return summary
+    walked = McapScan(path=path, size=size)
+    for _ in _read(path, walked):
         pass
-    return result
+    problems = [walked.problem] if walked.problem else []
+    if footer and walked.complete and summary is None:
+        # every record reads, yet the summary does not: readers that seek by it (rosbags) fail
+        problems.append("its summary section does not read (records read from the start)")
+    elif walked.complete and summary is not None and summary.counts != walked.counts:
+        problems.append(f"its summary counts {summary.message_count} messages, its records "
+                        f"{walked.message_count}")
+    if walked.duplicate_chunks:
+        problems.append(f"{walked.duplicate_chunks} chunks stored twice (read once)")
+    if not problems:
+        return summary or walked
+    walked.complete, walked.problem = False, "; ".join(problems)
+    walked.truncated_at = walked.truncated_at or size
+    return walked
 
 
 def iter_records(path: Path | str) -> Iterator[tuple[ChannelInfo, int, int, bytes]]:

@@ -92,8 +92,10 @@ def _fmt_time(ns: int) -> str:
 class Bag:
     """An opened bag (directory or single .mcap). See module doc."""
 
-    def __init__(self, path: str | os.PathLike, registry: TypeRegistry | None = None) -> None:
+    def __init__(self, path: str | os.PathLike, registry: TypeRegistry | None = None,
+                 verify: bool = False) -> None:
         self.path = Path(path)
+        self.verify = verify  # read every record of complete files too (see mcapfile.scan)
         self.registry = registry or default_registry()
         self.metadata: BagInfo | None = None
         self.problems: list[str] = []
@@ -110,7 +112,7 @@ class Bag:
 
     # -- opening ----------------------------------------------------------------
     def _open_single(self, path: Path) -> None:
-        s = scan_file(path)
+        s = scan_file(path, verify=self.verify)
         self.files.append(self._report(path, s, listed=True))
 
     def _open_directory(self) -> None:
@@ -132,7 +134,7 @@ class Bag:
         skipped = []
         for p in present:
             try:
-                s = scan_file(p)
+                s = scan_file(p, verify=self.verify)
             except HeaderlessFile as exc:
                 skipped.append(exc)
                 self._skip(p, exc, listed=p.name in listed)
@@ -344,7 +346,8 @@ class Bag:
         except BagError:
             raise
         except Exception as exc:
-            raise BagError(f"{path}: read failed: {type(exc).__name__}: {exc}") from None
+            raise BagError(f"{path}: read failed: {type(exc).__name__}: {exc} "
+                           f"(`gargaml bag repair` keeps what is intact)") from None
         finally:
             reader.close()
 
@@ -432,9 +435,13 @@ def _decode(deserialize, data, msgtype: str, path, topic: str, ts: int):
         raise BagError(f"{path}: cannot decode a {msgtype} message on {topic} at {ts}: {exc}") from None
 
 
-def open_bag(path: str | os.PathLike, registry: TypeRegistry | None = None) -> Bag:
-    """Open a bag directory or a single .mcap file (BagError if it is not a readable bag)."""
-    return Bag(path, registry=registry)
+def open_bag(path: str | os.PathLike, registry: TypeRegistry | None = None,
+             verify: bool = False) -> Bag:
+    """Open a bag directory or a single .mcap file (BagError if it is not a readable bag).
+
+    verify=True reads every record of the complete files as well, so damage their summary
+    hides (a corrupt chunk) is found when opening, not when reading that chunk."""
+    return Bag(path, registry=registry, verify=verify)
 
 
 def read_messages(path: str | os.PathLike, topics: Iterable[str] | None = None,

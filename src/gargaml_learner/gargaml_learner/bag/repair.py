@@ -139,7 +139,7 @@ def repair(path: str | os.PathLike, keep_damaged: bool = True) -> RepairResult:
     directory = Path(path)
     if not directory.is_dir():
         raise BagError(f"{directory}: repair needs a bag directory")
-    bag = open_bag(directory)
+    bag = open_bag(directory, verify=True)  # damage behind an intact summary is repaired too
     result = RepairResult(directory=directory, changed=bag.damaged)
     info = _new_info(bag)
     result.dropped_missing = [rep.path.name for rep in bag.files if rep.status == "missing"]
