@@ -191,9 +191,75 @@ def _init_rclpy():
 
 
 # --- record ------------------------------------------------------------------------------
+class _Recorder:
+    """Subscribes to the wanted topics as they appear and writes what arrives to the bag."""
+
+    def __init__(self, node, writer, args) -> None:
+        from .definitions import default_registry
+
+        self.node, self.writer, self.args = node, writer, args
+        self.registry = default_registry()
+        self.exclude = re.compile(args.exclude) if args.exclude else None
+        self.wanted = set(args.topics)
+        self.subscriptions: dict = {}
+        self.skipped: set[str] = set()
+        self.counts: dict[str, int] = {}
+
+    def _wants(self, name: str) -> bool:
+        if name in self.subscriptions or name in self.skipped:
+            return False
+        if self.args.all:
+            return self.exclude is None or not self.exclude.search(name)
+        return name in self.wanted
+
+    def subscribe_new(self) -> None:
+        from .qos import compatible_qos, normalize_qos
+
+        for name, types in self.node.get_topic_names_and_types():
+            if not self._wants(name):
+                continue
+            msgtype = types[0]
+            try:
+                cls = import_message_class(msgtype)
+                self.registry.ensure(msgtype)
+            except BagError as exc:
+                print(f"warning: not recording {name}: {exc}", file=sys.stderr, flush=True)
+                self.skipped.add(name)
+                continue
+            offers = [normalize_qos(i.qos_profile) for i in self.node.get_publishers_info_by_topic(name)]
+            handle = self.writer.add_topic(name, msgtype, qos=offers or None)
+
+            def callback(data, handle=handle, name=name):
+                self.writer.write(handle, data, time.time_ns())
+                self.counts[name] = self.counts.get(name, 0) + 1
+
+            self.subscriptions[name] = self.node.create_subscription(
+                cls, name, callback, compatible_qos(offers, self.args.depth), raw=True)
+            print(f"Subscribed to {name} [{msgtype}] ({len(offers)} publishers)", flush=True)
+
+
+def _record_until_stopped(recorder: _Recorder, executor, args) -> None:
+    start = time.monotonic()
+    last_split = start
+    last_discovery = 0.0
+    with _Stop() as stop:
+        while not stop.requested:
+            now = time.monotonic()
+            if now - last_discovery >= 0.2:
+                recorder.subscribe_new()
+                last_discovery = now
+            executor.spin_once(timeout_sec=0.05)
+            if args.max_bag_duration and now - last_split >= args.max_bag_duration:
+                recorder.writer.split()
+                last_split = now
+            if args.max_duration and now - start >= args.max_duration:
+                break
+        # drain what is already queued, then stop
+        for _ in range(100):
+            executor.spin_once(timeout_sec=0)
+
+
 def cmd_record(args) -> int:
-    from .definitions import default_registry
-    from .qos import compatible_qos, normalize_qos
     from .writer import BagWriter
 
     if not args.topics and not args.all:
@@ -203,14 +269,12 @@ def cmd_record(args) -> int:
     bad = [t for t in args.topics if not t.startswith("/")]
     if bad:
         return _error(f"topic names must be absolute: {', '.join(bad)}")
-    exclude = re.compile(args.exclude) if args.exclude else None
     output = Path(args.output or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
     try:
         writer = BagWriter(output, overwrite=args.overwrite,
                            custom_data={"recorded_by": "gargaml bag record"})
     except BagError as exc:
         return _error(str(exc))
-    registry = default_registry()
 
     rclpy = _init_rclpy()
     from rclpy.executors import SingleThreadedExecutor
@@ -219,73 +283,97 @@ def cmd_record(args) -> int:
     node = Node("gargaml_bag_recorder")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    subscriptions = {}
-    skipped: set[str] = set()
-    counts: dict[str, int] = {}
-    wanted = set(args.topics)
+    recorder = _Recorder(node, writer, args)
     print(f"Recording to {output} ({'all topics' if args.all else ', '.join(args.topics)}); "
           f"Ctrl-C stops", flush=True)
-
-    def subscribe_new() -> None:
-        for name, types in node.get_topic_names_and_types():
-            if name in subscriptions or name in skipped:
-                continue
-            if args.all:
-                if exclude is not None and exclude.search(name):
-                    continue
-            elif name not in wanted:
-                continue
-            msgtype = types[0]
-            try:
-                cls = import_message_class(msgtype)
-                registry.ensure(msgtype)
-            except BagError as exc:
-                print(f"warning: not recording {name}: {exc}", file=sys.stderr, flush=True)
-                skipped.add(name)
-                continue
-            infos = node.get_publishers_info_by_topic(name)
-            offers = [normalize_qos(i.qos_profile) for i in infos]
-            qos = compatible_qos(offers, args.depth)
-            handle = writer.add_topic(name, msgtype, qos=offers or None)
-
-            def callback(data, handle=handle, name=name):
-                writer.write(handle, data, time.time_ns())
-                counts[name] = counts.get(name, 0) + 1
-
-            subscriptions[name] = node.create_subscription(cls, name, callback, qos, raw=True)
-            print(f"Subscribed to {name} [{msgtype}] ({len(offers)} publishers)", flush=True)
-
-    start = time.monotonic()
-    last_split = start
-    last_discovery = 0.0
     try:
-        with _Stop() as stop:
-            while not stop.requested:
-                now = time.monotonic()
-                if now - last_discovery >= 0.2:
-                    subscribe_new()
-                    last_discovery = now
-                executor.spin_once(timeout_sec=0.05)
-                if args.max_bag_duration and now - last_split >= args.max_bag_duration:
-                    writer.split()
-                    last_split = now
-                if args.max_duration and now - start >= args.max_duration:
-                    break
-            # drain what is already queued, then stop
-            for _ in range(100):
-                executor.spin_once(timeout_sec=0)
+        _record_until_stopped(recorder, executor, args)
     finally:
         writer.close()
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    total = sum(counts.values())
-    print(f"Recorded {total} messages on {len(counts)} topics to {output}"
+    counts = recorder.counts
+    print(f"Recorded {sum(counts.values())} messages on {len(counts)} topics to {output}"
           + "".join(f"\n  {k}: {v}" for k, v in sorted(counts.items())), flush=True)
     return 0
 
 
 # --- play --------------------------------------------------------------------------------
+class _Clock:
+    """Publishes rosgraph_msgs/Clock on /clock with the bag time, `hz` times per wall second."""
+
+    def __init__(self, node, hz: float) -> None:
+        from rosgraph_msgs.msg import Clock
+        from rclpy.qos import QoSProfile
+
+        self.pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+        self.msg = Clock()
+        self.period = 1.0 / hz
+        self.next = 0.0  # wall time of the next tick
+
+    def publish_due(self, now: float, bag_ns: int) -> None:
+        if now >= self.next:
+            self.msg.clock.sec, self.msg.clock.nanosec = divmod(bag_ns, 1_000_000_000)
+            self.pub.publish(self.msg)
+            self.next += self.period
+
+
+def _wait_until(target: float, stop: "_Stop", clock: _Clock | None, bag_time) -> bool:
+    """Sleep until wall time `target`, ticking the clock; False when a stop was requested."""
+    while True:
+        now = time.monotonic()
+        if stop.requested:
+            return False
+        if now >= target:
+            return True
+        if clock is not None:
+            clock.publish_due(now, bag_time(now))
+        wake = target if clock is None else min(target, clock.next)
+        time.sleep(max(0.0, min(wake - now, 0.05)))
+
+
+def _play_once(bag, topics, pubs, clock: _Clock | None, args, stop: "_Stop") -> tuple[int, float]:
+    """One pass over the bag with its timing; (messages played, seconds)."""
+    first = bag.start_ns + int(args.start_offset * 1e9)
+    wall0 = time.monotonic()
+    if clock is not None:
+        clock.next = wall0
+    played = 0
+    for topic, _type, ts, data in bag.messages(topics=topics, raw=True):
+        if ts < first:
+            continue
+        if not _wait_until(wall0 + (ts - first) / 1e9 / args.rate, stop, clock,
+                           lambda now: first + int((now - wall0) * args.rate * 1e9)):
+            break
+        if clock is not None:
+            clock.publish_due(time.monotonic(), ts)
+        pubs[topic].publish(data)
+        played += 1
+    return played, time.monotonic() - wall0
+
+
+def _play(bag, topics, pubs, clock: _Clock | None, args) -> tuple[int, float, bool]:
+    """Play (looping if asked) until done or stopped; (played, seconds, interrupted)."""
+    played, t_play = 0, 0.0
+    with _Stop() as stop:
+        if args.wait_for_subscribers:
+            deadline = time.monotonic() + args.wait_for_subscribers
+            while time.monotonic() < deadline and not stop.requested and \
+                    not all(p.get_subscription_count() > 0 for p in pubs.values()):
+                time.sleep(0.02)
+        while not stop.requested:
+            if args.delay:
+                time.sleep(args.delay)
+            n, seconds = _play_once(bag, topics, pubs, clock, args, stop)
+            played, t_play = played + n, t_play + seconds
+            if not args.loop:
+                break
+        if not stop.requested:
+            time.sleep(0.2)  # let the middleware deliver the last messages
+        return played, t_play, stop.requested
+
+
 def cmd_play(args) -> int:
     from .qos import to_rclpy_qos
     from .reader import open_bag
@@ -314,59 +402,10 @@ def cmd_play(args) -> int:
 
     node = Node("gargaml_bag_player")
     pubs = {t: node.create_publisher(classes[t], t, to_rclpy_qos(bag.topics[t].qos)) for t in topics}
-    clock_pub = None
-    if args.clock:
-        from rosgraph_msgs.msg import Clock
-        from rclpy.qos import QoSProfile
-
-        clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
-        clock_msg = Clock()
-    played = 0
-    interrupted = False
+    clock = _Clock(node, args.clock) if args.clock else None
     t_start = time.monotonic()
-    t_play = 0.0
     try:
-        with _Stop() as stop:
-            if args.wait_for_subscribers:
-                deadline = time.monotonic() + args.wait_for_subscribers
-                while time.monotonic() < deadline and not stop.requested and \
-                        not all(p.get_subscription_count() > 0 for p in pubs.values()):
-                    time.sleep(0.02)
-            first = bag.start_ns + int(args.start_offset * 1e9)
-            while not stop.requested:
-                if args.delay:
-                    time.sleep(args.delay)
-                wall0 = time.monotonic()
-                next_clock = wall0
-                loop_start = wall0
-                bag_now = first
-                for topic, _type, ts, data in bag.messages(topics=topics, raw=True):
-                    if ts < first:
-                        continue
-                    target = wall0 + (ts - first) / 1e9 / args.rate
-                    while True:
-                        now = time.monotonic()
-                        if stop.requested or now >= target:
-                            break
-                        if clock_pub is not None and now >= next_clock:
-                            _publish_clock(clock_pub, clock_msg, first + int((now - wall0) * args.rate * 1e9))
-                            next_clock += 1.0 / args.clock
-                        wake = target if clock_pub is None else min(target, next_clock)
-                        time.sleep(max(0.0, min(wake - now, 0.05)))
-                    if stop.requested:
-                        break
-                    bag_now = ts
-                    if clock_pub is not None and time.monotonic() >= next_clock:
-                        _publish_clock(clock_pub, clock_msg, bag_now)
-                        next_clock += 1.0 / args.clock
-                    pubs[topic].publish(data)
-                    played += 1
-                t_play += time.monotonic() - loop_start
-                if not args.loop:
-                    break
-            interrupted = stop.requested
-            if not interrupted:
-                time.sleep(0.2)  # let the middleware deliver the last messages
+        played, t_play, interrupted = _play(bag, topics, pubs, clock, args)
     except BagError as exc:
         return _error(str(exc))
     finally:
@@ -376,9 +415,3 @@ def cmd_play(args) -> int:
           f"({time.monotonic() - t_start:.2f} s in all)"
           + (" (interrupted)" if interrupted else ""), flush=True)
     return 130 if interrupted else 0
-
-
-def _publish_clock(pub, msg, ns: int) -> None:
-    msg.clock.sec = ns // 1_000_000_000
-    msg.clock.nanosec = ns % 1_000_000_000
-    pub.publish(msg)

@@ -52,6 +52,19 @@ def split_file_name(filename: str) -> tuple[str, int] | None:
     return (m.group("name"), int(m.group("index"))) if m else None
 
 
+def _split_files(directory: Path) -> tuple[dict[int, Path], str]:
+    """The bag's ``<name>_<N>.mcap`` files by N, and the bag name (the directory's if none)."""
+    files, names = {}, set()
+    for p in directory.iterdir():
+        parsed = split_file_name(p.name)
+        if parsed:
+            files[parsed[1]] = p
+            names.add(parsed[0])
+    if len(names) > 1:
+        raise BagError(f"{directory}: files of several bags ({', '.join(sorted(names))})")
+    return files, (names.pop() if names else directory.resolve().name)
+
+
 @dataclass
 class Topic:
     """A registered topic (returned by `BagWriter.add_topic`, accepted by `write`)."""
@@ -146,16 +159,8 @@ class BagWriter:
             return cls(directory, **kwargs)
         if not directory.is_dir():
             raise BagError(f"{directory}: not a directory")
-        files = {}
-        names = set()
-        for p in directory.iterdir():
-            parsed = split_file_name(p.name)
-            if parsed:
-                files[parsed[1]] = p
-                names.add(parsed[0])
-        if len(names) > 1:
-            raise BagError(f"{directory}: files of several bags ({', '.join(sorted(names))})")
-        name = kwargs.pop("name", None) or (names.pop() if names else directory.resolve().name)
+        files, name = _split_files(directory)
+        name = kwargs.pop("name", None) or name
         missing = [i for i in range(keep_files) if i not in files]
         if missing:
             raise BagError(f"{directory}: cannot keep {keep_files} files, "
@@ -170,23 +175,7 @@ class BagWriter:
         writer = cls(directory, name=name, _resume=True, **kwargs)
         old_qos = {t.name: t.qos for t in (old_meta.topics if old_meta else [])}
         for i in range(keep_files):
-            path = files[i]
-            if not has_footer(path):
-                raise BagError(f"{path}: incomplete (no footer); it cannot be kept. Resume from an "
-                               f"earlier checkpoint or run `gargaml bag repair`")
-            s = scan_file(path)
-            if not s.complete:
-                raise BagError(f"{path}: incomplete ({s.problem}); it cannot be kept")
-            writer.info.files.append(FileInfo(
-                path=path.name, starting_time_ns=s.start_ns,
-                duration_ns=max(0, s.end_ns - s.start_ns), message_count=s.message_count))
-            for cid, ch in sorted(s.channels.items()):
-                qos = old_qos.get(ch.topic) or parse_qos_yaml(ch.metadata.get("offered_qos_profiles"))
-                t = writer._topics.get(ch.topic)
-                if t is None:
-                    t = writer._add_topic_meta(ch.topic, ch.schema_name, qos, ch.schema_encoding,
-                                               ch.schema_data, ch.metadata.get("topic_type_hash"))
-                t.count += s.counts.get(cid, 0)
+            writer._keep_file(files[i], old_qos)
         # metadata first: killed in between, the later files are merely unlisted (tolerated),
         # never listed and missing
         writer._index = keep_files
@@ -200,6 +189,25 @@ class BagWriter:
         for t in writer._topics.values():
             t._seq = t.count  # sequence numbers continue as in an uninterrupted run
         return writer
+
+    def _keep_file(self, path: Path, old_qos: dict[str, list]) -> None:
+        """List a complete file of the interrupted run and register its topics."""
+        if not has_footer(path):
+            raise BagError(f"{path}: incomplete (no footer); it cannot be kept. Resume from an "
+                           f"earlier checkpoint or run `gargaml bag repair`")
+        s = scan_file(path)
+        if not s.complete:
+            raise BagError(f"{path}: incomplete ({s.problem}); it cannot be kept")
+        self.info.files.append(FileInfo(
+            path=path.name, starting_time_ns=s.start_ns,
+            duration_ns=max(0, s.end_ns - s.start_ns), message_count=s.message_count))
+        for cid, ch in sorted(s.channels.items()):
+            qos = old_qos.get(ch.topic) or parse_qos_yaml(ch.metadata.get("offered_qos_profiles"))
+            t = self._topics.get(ch.topic)
+            if t is None:
+                t = self._add_topic_meta(ch.topic, ch.schema_name, qos, ch.schema_encoding,
+                                         ch.schema_data, ch.metadata.get("topic_type_hash"))
+            t.count += s.counts.get(cid, 0)
 
     # -- topics ---------------------------------------------------------------
     def _add_topic_meta(self, name: str, msgtype: str, qos: list, encoding: str | None,
