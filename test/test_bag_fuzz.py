@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 from hypothesis import HealthCheck, event, given, note, settings, strategies as st
 
 from gargaml_learner.bag import BagError, BagWriter, open_bag
@@ -154,27 +155,27 @@ def check_episodes(episodes, originals: list[Episode]) -> None:
 
 
 def read_everything(bag: Path, per_file: dict, originals: list[Episode]) -> str:
-    """Run every reader; returns what each gave: 'ok' or 'BagError' (which must be one line
-    naming the bag or its file)."""
-    opened = []
-
-    def read_messages():
-        opened.append(open_bag(bag))
-        check_messages(list(opened[0].messages(raw=True)), per_file)
-
+    """Run every reader; says what each gave: ok, or a BagError (one line naming the bag or
+    its file)."""
     outcomes = []
-    for read in (read_messages,
-                 lambda: opened and [m for m in opened[0].messages()],  # decoded
-                 lambda: opened and opened[0].report(),
-                 lambda: check_episodes(read_transitions(bag), originals)):
+
+    def attempt(name, read) -> None:
         try:
             read()
-            outcomes.append("ok")
+            outcomes.append(f"{name} ok")
         except BagError as exc:
             text = str(exc)
             assert "\n" not in text and str(bag) in text, f"unclear error: {text!r}"
-            outcomes.append("BagError")
-    return "/".join(outcomes[:1] + outcomes[1:3] * bool(opened) + outcomes[3:])
+            outcomes.append(f"{name} BagError")
+
+    opened = []
+    attempt("open", lambda: opened.append(open_bag(bag)))
+    if opened:
+        attempt("raw", lambda: check_messages(list(opened[0].messages(raw=True)), per_file))
+        attempt("decoded", lambda: list(opened[0].messages()))
+        opened[0].report()  # describes what opening found: never raises
+    attempt("episodes", lambda: check_episodes(read_transitions(bag), originals))
+    return ", ".join(outcomes)
 
 
 def _damaged_copy(reference, tmp_path_factory, data) -> tuple[Path, str]:
@@ -234,3 +235,51 @@ def test_repair_of_a_damaged_bag_leaves_a_readable_bag(reference, tmp_path_facto
     check_messages(list(repaired.messages(raw=True)), per_file)
     check_episodes(read_transitions(bag), originals)
     shutil.rmtree(bag.parent)
+
+
+# --- the damage the fuzzing found, as fixed cases ------------------------------------------
+def _walked_copy(reference, tmp_path, damage) -> tuple[Path, list]:
+    """ref_0.mcap damaged by `damage(data, chunk_spans)`, alone in a bag directory."""
+    ref, per_file, _ = reference
+    data = (ref / "ref_0.mcap").read_bytes()
+    chunks = [s for s in record_spans(data) if s[0] == OP_CHUNK]
+    bag = tmp_path / "ref"
+    bag.mkdir()
+    (bag / "ref_0.mcap").write_bytes(damage(data, chunks))
+    return bag, per_file["ref_0.mcap"]
+
+
+@pytest.mark.parametrize("zeroed", ["record", "body", "aligned run"])
+def test_a_zeroed_chunk_ends_the_intact_prefix(reference, tmp_path, zeroed):
+    """Zeroed bytes read as empty records (opcode 0) or an empty chunk to the StreamReader; the
+    walk must stop there rather than go on after a hole. The footer is cut so it walks."""
+    def damage(data, chunks):
+        _op, start, end = chunks[1]
+        if zeroed == "aligned run":  # whole 9-byte record headers of zeros, then the next chunk
+            zeros = bytes((end - start) // 9 * 9)
+        else:
+            start += 9 if zeroed == "body" else 0
+            zeros = bytes(end - start)
+        return (data[:start] + zeros + data[end:])[:-40]
+
+    bag, original = _walked_copy(reference, tmp_path, damage)
+    got = list(open_bag(bag).messages(raw=True))
+    with open(reference[0] / "ref_0.mcap", "rb") as fh:
+        indexes = sorted(make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)
+    assert len(indexes) > 2
+    in_first = sum(1 for _t, ts, _d in original if ts <= indexes[0].message_end_time)
+    assert [(m.topic, m.timestamp, m.message) for m in got] == original[:in_first]
+
+
+def test_a_damaged_summary_is_not_trusted(reference, tmp_path):
+    """A flipped byte in a chunk index (summary section) is caught by the footer's summary CRC:
+    the file is read from its records, all of them intact."""
+    def damage(data, chunks):
+        op, start, end = next(s for s in record_spans(data) if s[0] == 0x08)  # a chunk index
+        at = start + 9 + 8  # its chunk_start_offset
+        return data[:at] + bytes([data[at] ^ 0x10]) + data[at + 1:]
+
+    bag, original = _walked_copy(reference, tmp_path, damage)
+    opened = open_bag(bag)
+    assert "summary section does not read" in opened.report()
+    assert [(m.topic, m.timestamp, m.message) for m in opened.messages(raw=True)] == original
