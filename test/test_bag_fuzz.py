@@ -283,3 +283,33 @@ def test_a_damaged_summary_is_not_trusted(reference, tmp_path):
     opened = open_bag(bag)
     assert "summary section does not read" in opened.report()
     assert [(m.topic, m.timestamp, m.message) for m in opened.messages(raw=True)] == original
+
+
+def test_a_damaged_schema_in_the_summary_is_not_used(reference, tmp_path):
+    """The summary repeats each schema; damaged there (its CRC fails), the file is walked and
+    the walk keeps the data section's definitions rather than the summary's copies."""
+    def damage(data, chunks):
+        _op, start, end = next(s for s in record_spans(data) if s[0] == 0x03)  # summary schema
+        at = data.index(b"desired_goal", start, end) + 11  # 'desired_goam'
+        return data[:at] + bytes([data[at] ^ 0x01]) + data[at + 1:]
+
+    bag, original = _walked_copy(reference, tmp_path, damage)
+    assert [(m.topic, m.timestamp, m.message) for m in open_bag(bag).messages(raw=True)] == original
+    check_episodes(read_transitions(bag), reference[2])
+    assert len(read_transitions(bag)) == EPISODES
+
+
+def test_a_transition_type_defined_without_a_field_is_a_bag_error(tmp_path):
+    from mcap.writer import Writer
+
+    path = tmp_path / "odd.mcap"
+    with open(path, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="ros2", library="test")
+        sid = w.register_schema(TRANSITION_TYPE, "ros2msg", b"string run_id\n")
+        cid = w.register_channel(TRANSITION_TOPIC, "cdr", sid)
+        w.add_message(cid, 7, b"\x00\x01\x00\x00\x02\x00\x00\x00r\x00", 7)
+        w.finish()
+    with pytest.raises(BagError, match="odd.mcap: the gargaml_msgs/msg/Transition message at 7 has no "
+                                       "field 'task': the bag defines the type differently"):
+        read_transitions(path)

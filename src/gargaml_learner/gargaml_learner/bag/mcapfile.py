@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
-from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
-from .errors import BagError
+from .errors import BagError, one_line
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_FOOTER = 0x02
@@ -116,7 +116,7 @@ def _raise_for_header(path: Path, view: mmap.mmap, size: int, exc: Exception) ->
     if cut:
         raise HeaderlessFile(f"{path}: the file ends inside its MCAP header ({size} bytes; a split "
                              f"whose writer was killed before it wrote its header)")
-    raise BagError(f"{path}: not an MCAP file (corrupt header record: {type(exc).__name__}: {exc})")
+    raise BagError(f"{path}: not an MCAP file (corrupt header record: {type(exc).__name__}: {one_line(exc)})")
 
 
 def _damage(view: mmap.mmap, end: int, size: int, exc: Exception) -> str:
@@ -129,7 +129,7 @@ def _damage(view: mmap.mmap, end: int, size: int, exc: Exception) -> str:
     op, length = _RECORD_HEAD.unpack_from(view, end)
     if length > remaining - _RECORD_HEAD.size:
         return f"record (opcode {op:#04x}, {length} bytes) at byte {end} is cut off: file has {size} bytes"
-    return f"corrupt record (opcode {op:#04x}) at byte {end}: {type(exc).__name__}: {exc}"
+    return f"corrupt record (opcode {op:#04x}) at byte {end}: {type(exc).__name__}: {one_line(exc)}"
 
 
 def _check_framing(view: mmap.mmap, start: int, stop: int, record) -> None:
@@ -156,10 +156,17 @@ class _Records:
         self.scan = scan
         self.schemas: dict[int, Schema] = {}
         self.chunk_digests: set[bytes] = set()
+        self.in_summary = False  # after DataEnd: copies of what came before, not trusted
 
     def take(self, record) -> list[tuple[ChannelInfo, int, int, bytes]]:
         scan = self.scan
-        if isinstance(record, Header):
+        if isinstance(record, DataEnd):
+            # the file is walked because its summary is unusable: its schemas and channels
+            # are repeats of the data section's and may be the damaged part
+            self.in_summary = True
+        elif self.in_summary:
+            return []
+        elif isinstance(record, Header):
             scan.profile, scan.library = record.profile, record.library
         elif isinstance(record, Metadata):
             scan.metadata[record.name] = dict(record.metadata)

@@ -8,7 +8,7 @@ from typing import Any
 
 import yaml
 
-from .errors import BagError
+from .errors import BagError, one_line
 from .qos import parse_qos_yaml
 
 METADATA_FILE = "metadata.yaml"
@@ -138,7 +138,7 @@ def read_metadata(directory: Path) -> BagInfo:
     except FileNotFoundError:
         raise
     except (OSError, yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise BagError(f"{path}: not valid YAML: {exc}") from None
+        raise BagError(f"{path}: not valid YAML: {one_line(exc)}") from None
     try:
         info = data["rosbag2_bagfile_information"]
         files = []
@@ -175,4 +175,4 @@ def read_metadata(directory: Path) -> BagInfo:
             version=int(info.get("version", 0)),
         )
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise BagError(f"{path}: not a rosbag2 metadata file ({type(exc).__name__}: {exc})") from None
+        raise BagError(f"{path}: not a rosbag2 metadata file ({type(exc).__name__}: {one_line(exc)})") from None

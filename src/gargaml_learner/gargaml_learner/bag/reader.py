@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator, NamedTuple
 
 from .definitions import TypeRegistry, default_registry
-from .errors import BagError
+from .errors import BagError, one_line
 from .mcapfile import ChannelInfo, HeaderlessFile, McapScan, iter_records, scan as scan_file
 from .metadata import METADATA_FILE, BagInfo, read_metadata
 from .qos import parse_qos_yaml
@@ -328,7 +328,7 @@ class Bag:
         except Exception as exc:
             # rosbags refuses the bag (e.g. a type hash it computes differently): read the
             # files with the record walker and our own typestore instead
-            self.problems.append(f"{path.name}: rosbags AnyReader refused it ({exc}); "
+            self.problems.append(f"{path.name}: rosbags AnyReader refused it ({one_line(exc)}); "
                                  f"read with the MCAP record reader")
             for rep in reps:
                 yield from self._recovered_messages(rep, wanted, raw)
@@ -346,7 +346,7 @@ class Bag:
         except BagError:
             raise
         except Exception as exc:
-            raise BagError(f"{path}: read failed: {type(exc).__name__}: {exc} "
+            raise BagError(f"{path}: read failed: {type(exc).__name__}: {one_line(exc)} "
                            f"(`gargaml bag repair` keeps what is intact)") from None
         finally:
             reader.close()
@@ -374,11 +374,11 @@ class Bag:
                 raise
             except Exception as exc:
                 raise BagError(f"{rep.path}: definition of {ch.schema_name!r} (topic {ch.topic}) "
-                               f"does not parse: {exc}") from None
+                               f"does not parse: {one_line(exc)}") from None
         try:
             store.register(types)
         except Exception as exc:
-            raise BagError(f"{rep.path}: inconsistent type definitions: {exc}") from None
+            raise BagError(f"{rep.path}: inconsistent type definitions: {one_line(exc)}") from None
         return store
 
     def _recovered_messages(self, rep: FileReport, wanted: set[str] | None, raw: bool) -> Iterator[BagMessage]:
@@ -432,7 +432,8 @@ def _decode(deserialize, data, msgtype: str, path, topic: str, ts: int):
     try:
         return deserialize(data, msgtype)
     except Exception as exc:
-        raise BagError(f"{path}: cannot decode a {msgtype} message on {topic} at {ts}: {exc}") from None
+        raise BagError(f"{path}: cannot decode a {msgtype} message on {topic} at {ts}: "
+                       f"{one_line(exc)}") from None
 
 
 def open_bag(path: str | os.PathLike, registry: TypeRegistry | None = None,

@@ -188,8 +188,12 @@ def _read_bag(path: Path, topic: str, groups: _Groups, include_eval: bool,
                            f"expected {TRANSITION_TYPE}")
         for _topic, _type, ts, msg in bag.messages(topics=[topic]):
             groups.count += 1
-            if (include_eval or not msg.is_eval) and (task_filter is None or msg.task in task_filter):
-                groups.add(msg, ts)
+            try:
+                if (include_eval or not msg.is_eval) and (task_filter is None or msg.task in task_filter):
+                    groups.add(msg, ts)
+            except AttributeError as exc:  # the bag's own definition of the type lacks a field
+                raise BagError(f"{path}: the {TRANSITION_TYPE} message at {ts} has no field "
+                               f"{exc.name!r}: the bag defines the type differently") from None
     return bag.report() if bag.damaged else None
 
 
