@@ -4,7 +4,7 @@ raise BagError, never another exception, never hang, and reading changes nothing
 Each example copies a small valid bag (two splits of a few chunks, Transition messages) and
 damages it the way files get damaged: cut at any offset, bytes flipped inside a record
 (length fields included), a chunk duplicated or zeroed, metadata.yaml corrupted or removed,
-a split deleted. GARGAML_FUZZ_EXAMPLES scales the number of examples for a longer hunt.
+a split deleted. GARGAML_FUZZ_EXAMPLES=N runs a hunt: N examples, new random ones each time.
 """
 from __future__ import annotations
 
@@ -26,9 +26,10 @@ from gargaml_learner.bag.topics import TRANSITION_TOPIC, TRANSITION_TYPE
 from gargaml_learner.bag.transitions import Episode, episode_to_transitions, read_transitions
 
 EXAMPLES = int(os.environ.get("GARGAML_FUZZ_EXAMPLES", "100"))
+HUNT = "GARGAML_FUZZ_EXAMPLES" in os.environ  # a hunt draws new cases; the suite the same ones
 SPLITS, EPISODES, T = 2, 2, 5
 OP_CHUNK = 0x06
-FUZZ = settings(max_examples=EXAMPLES, deadline=5000, derandomize=True, database=None,
+FUZZ = settings(max_examples=EXAMPLES, deadline=5000, derandomize=not HUNT, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
@@ -218,7 +219,8 @@ def test_damaged_bags_read_their_intact_part_or_raise_bag_error(reference, tmp_p
 @settings(FUZZ, max_examples=max(10, EXAMPLES // 4))
 @given(data=st.data())
 def test_repair_of_a_damaged_bag_leaves_a_readable_bag(reference, tmp_path_factory, data):
-    """What repair accepts it makes whole: afterwards the bag reads without damage."""
+    """What repair accepts it makes whole: afterwards the bag reads without damage, and only
+    original messages (an intact prefix of each file) and episodes."""
     _ref, per_file, originals = reference
     bag, what = _damaged_copy(reference, tmp_path_factory, data)
     note(what)
@@ -231,7 +233,9 @@ def test_repair_of_a_damaged_bag_leaves_a_readable_bag(reference, tmp_path_facto
         repaired = open_bag(bag)
     except BagError:
         raise AssertionError(f"{what}: repair succeeded but the bag does not open") from None
-    assert not repaired.damaged, f"{what}: still damaged after repair: {repaired.problems}"
+    # a header flipped to another profile is the file's own claim, not damage repair undoes
+    left = [p for p in repaired.problems if "MCAP profile" not in p]
+    assert not left, f"{what}: still damaged after repair: {left}"
     check_messages(list(repaired.messages(raw=True)), per_file)
     check_episodes(read_transitions(bag), originals)
     shutil.rmtree(bag.parent)
@@ -313,3 +317,16 @@ def test_a_transition_type_defined_without_a_field_is_a_bag_error(tmp_path):
     with pytest.raises(BagError, match="odd.mcap: the gargaml_msgs/msg/Transition message at 7 has no "
                                        "field 'task': the bag defines the type differently"):
         read_transitions(path)
+
+
+def test_a_chunk_whose_opcode_flipped_ends_the_intact_prefix(reference, tmp_path):
+    """0x06 ^ 0x08 reads as a SummaryOffset, which the StreamReader parses and skips; a record
+    of the summary section inside the data section ends the intact part instead."""
+    def damage(data, chunks):
+        _op, start, _end = chunks[1]
+        return (data[:start] + bytes([data[start] ^ 0x08]) + data[start + 1:])[:-40]
+
+    bag, original = _walked_copy(reference, tmp_path, damage)
+    got = [(m.topic, m.timestamp, m.message) for m in open_bag(bag).messages(raw=True)]
+    assert got and got == original[:len(got)] and len(got) < len(original)
+    assert "SummaryOffset record inside the data section" in open_bag(bag).report()

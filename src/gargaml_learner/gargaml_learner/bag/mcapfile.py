@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
-from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Metadata, Schema
+from mcap.records import (AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message,
+                          Metadata, MetadataIndex, Schema, Statistics, SummaryOffset)
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from .errors import BagError, one_line
@@ -149,6 +150,10 @@ def _check_framing(view: mmap.mmap, start: int, stop: int, record) -> None:
             raise ValueError(f"chunk record of {last} bytes holds {fields} bytes of fields")
 
 
+#: records that only the summary section holds (MCAP spec); in the data section they are damage
+_SUMMARY_ONLY = (AttachmentIndex, ChunkIndex, MetadataIndex, Statistics, SummaryOffset)
+
+
 class _Records:
     """Turns the StreamReader's records into scan entries and messages, a chunk at a time."""
 
@@ -157,6 +162,7 @@ class _Records:
         self.schemas: dict[int, Schema] = {}
         self.chunk_digests: set[bytes] = set()
         self.in_summary = False  # after DataEnd: copies of what came before, not trusted
+        self.header_seen = False
 
     def take(self, record) -> list[tuple[ChannelInfo, int, int, bytes]]:
         scan = self.scan
@@ -166,8 +172,12 @@ class _Records:
             self.in_summary = True
         elif self.in_summary:
             return []
+        elif isinstance(record, _SUMMARY_ONLY) or (isinstance(record, Header) and self.header_seen):
+            # e.g. a chunk whose opcode byte flipped to 0x0e: read on, it would leave a hole
+            raise ValueError(f"a {type(record).__name__} record inside the data section")
         elif isinstance(record, Header):
             scan.profile, scan.library = record.profile, record.library
+            self.header_seen = True
         elif isinstance(record, Metadata):
             scan.metadata[record.name] = dict(record.metadata)
         elif isinstance(record, Chunk):
