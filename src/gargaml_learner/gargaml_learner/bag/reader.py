@@ -421,7 +421,7 @@ class Bag:
             lines.append("Recovery report:   DAMAGED bag, what could be read was recovered")
             for p in self.problems:
                 lines.append(f"  - {p}")
-            lines.append("  (`gargaml bag repair DIR` rewrites metadata.yaml and truncated files)")
+            lines.append("  (`gargaml bag repair DIR` rewrites metadata.yaml and damaged files, deletes empty ones)")
         else:
             lines.append("Recovery report:   bag is complete")
         return "\n".join(lines)
