@@ -319,14 +319,16 @@ def test_a_transition_type_defined_without_a_field_is_a_bag_error(tmp_path):
         read_transitions(path)
 
 
-def test_a_chunk_whose_opcode_flipped_ends_the_intact_prefix(reference, tmp_path):
-    """0x06 ^ 0x08 reads as a SummaryOffset, which the StreamReader parses and skips; a record
-    of the summary section inside the data section ends the intact part instead."""
+@pytest.mark.parametrize("xor, problem", [(0x08, "SummaryOffset record inside the data section"),
+                                           (0x10, "unknown opcode 0x16"), (0x80, "unknown opcode 0x86")])
+def test_a_chunk_whose_opcode_flipped_ends_the_intact_prefix(reference, tmp_path, xor, problem):
+    """A flipped chunk opcode reads as a SummaryOffset (parsed, then ignored) or as an unknown
+    record (skipped) to the StreamReader; either ends the intact part instead."""
     def damage(data, chunks):
         _op, start, _end = chunks[1]
-        return (data[:start] + bytes([data[start] ^ 0x08]) + data[start + 1:])[:-40]
+        return (data[:start] + bytes([data[start] ^ xor]) + data[start + 1:])[:-40]
 
     bag, original = _walked_copy(reference, tmp_path, damage)
     got = [(m.topic, m.timestamp, m.message) for m in open_bag(bag).messages(raw=True)]
     assert got and got == original[:len(got)] and len(got) < len(original)
-    assert "SummaryOffset record inside the data section" in open_bag(bag).report()
+    assert problem in open_bag(bag).report()

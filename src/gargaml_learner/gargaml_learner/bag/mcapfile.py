@@ -24,6 +24,7 @@ from typing import Iterator
 
 from mcap.records import (AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message,
                           Metadata, MetadataIndex, Schema, Statistics, SummaryOffset)
+from mcap.opcode import Opcode
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from .errors import BagError, one_line
@@ -33,6 +34,7 @@ OP_FOOTER = 0x02
 _FOOTER = struct.Struct("<BQQQI")  # opcode, length, summary_start, summary_offset_start, summary_crc
 _FOOTER_SIZE = _FOOTER.size
 _RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
+_KNOWN_OPCODES = frozenset(int(op) for op in Opcode)
 
 
 class HeaderlessFile(BagError):
@@ -134,15 +136,16 @@ def _damage(view: mmap.mmap, end: int, size: int, exc: Exception) -> str:
 
 
 def _check_framing(view: mmap.mmap, start: int, stop: int, record) -> None:
-    """ValueError for what the StreamReader reads without complaint but no writer writes: the
-    invalid opcode 0x00 (zeroed bytes read as empty records) and a chunk record longer than
-    its fields (a zeroed chunk body reads as an empty chunk). Without this check a reader
-    would skip the damage and go on after a hole."""
+    """ValueError for what the StreamReader skips or reads without complaint in a damaged file:
+    a record of unknown opcode (zeroed bytes read as opcode 0x00; a flipped opcode byte) and a
+    chunk record longer than its fields (a zeroed chunk body reads as an empty chunk). Without
+    this check a reader would skip the damage and go on after a hole. (Unknown records are
+    legal MCAP, for later versions; only a file without a usable summary is walked here.)"""
     pos = start
     while pos < stop:
         op, length = _RECORD_HEAD.unpack_from(view, pos)
-        if op == 0:
-            raise ValueError(f"invalid opcode 0x00 at byte {pos}")
+        if op not in _KNOWN_OPCODES:
+            raise ValueError(f"unknown opcode {op:#04x} at byte {pos}")
         last, pos = length, pos + _RECORD_HEAD.size + length
     if isinstance(record, Chunk):
         fields = 8 + 8 + 8 + 4 + 4 + len(record.compression.encode()) + 8 + len(record.data)
