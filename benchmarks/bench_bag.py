@@ -65,7 +65,7 @@ TRAINING_TRANSITIONS_PER_S = 230
 def codec_rates(fields: list[dict], raw: list[bytes], repeat: int) -> dict[str, float]:
     """msgs/s of the Transition codec alone: rosbags' serialiser and deserialiser."""
     from gargaml_learner.bag.definitions import default_registry
-    from gargaml_learner.bag.topics import TRANSITION_TYPE
+    from fetch_sim_node.interface import TRANSITION_TYPE
     from gargaml_learner.bag.transitions import encode_transition_cdr
 
     deserialize = default_registry().typestore.deserialize_cdr

@@ -13,7 +13,7 @@ import pytest
 
 from gargaml_learner.bag import BagWriter, open_bag
 from gargaml_learner.bag.mcapfile import MAGIC
-from gargaml_learner.bag.topics import TRANSITION_TOPIC, TRANSITION_TYPE
+from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
 from gargaml_learner.bag.transitions import Episode, episode_to_transitions, read_transitions
 
 T = 6  # steps per episode

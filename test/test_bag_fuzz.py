@@ -22,7 +22,7 @@ from hypothesis import HealthCheck, event, given, note, settings, strategies as 
 from gargaml_learner.bag import BagError, BagWriter, open_bag
 from gargaml_learner.bag.mcapfile import MAGIC
 from gargaml_learner.bag.repair import repair
-from gargaml_learner.bag.topics import TRANSITION_TOPIC, TRANSITION_TYPE
+from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
 from gargaml_learner.bag.transitions import Episode, episode_to_transitions, read_transitions
 
 EXAMPLES = int(os.environ.get("GARGAML_FUZZ_EXAMPLES", "100"))

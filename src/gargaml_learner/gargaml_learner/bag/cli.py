@@ -9,11 +9,13 @@ import argparse
 import importlib
 import json
 import re
-import signal
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
+
+from fetch_sim_node.interface import CLOCK_TOPIC, RELIABLE_10
+from fetch_sim_node.stop_signals import StopSignals
 
 from .errors import BagError
 
@@ -70,7 +72,7 @@ def register(subparsers) -> None:
     p.add_argument("--start-offset", type=_non_negative_float, default=0.0, metavar="SECONDS",
                    help="start SECONDS after the beginning of the bag")
     p.add_argument("--clock", type=_positive_float, nargs="?", const=DEFAULT_CLOCK_HZ, default=0.0,
-                   metavar="HZ", help=f"publish rosgraph_msgs/Clock on /clock at HZ "
+                   metavar="HZ", help=f"publish rosgraph_msgs/Clock on {CLOCK_TOPIC} at HZ "
                    f"(default {DEFAULT_CLOCK_HZ:g} when given without a value, as ros2 bag play)")
     p.add_argument("--delay", type=_non_negative_float, default=0.0, metavar="SECONDS",
                    help="sleep SECONDS before playing (each loop)")
@@ -162,26 +164,6 @@ def import_message_class(msgtype: str):
                        f"({exc}); source the workspace that provides {pkg}") from None
 
 
-class _Stop:
-    """SIGINT/SIGTERM set a flag (rclpy's own handlers are disabled)."""
-
-    def __init__(self) -> None:
-        self.requested = False
-        self._old = {}
-
-    def __enter__(self) -> "_Stop":
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            self._old[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def _handle(self, signum, frame) -> None:
-        self.requested = True
-
-    def __exit__(self, *exc) -> None:
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
-
-
 def _init_rclpy():
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -242,7 +224,7 @@ def _record_until_stopped(recorder: _Recorder, executor, args) -> None:
     start = time.monotonic()
     last_split = start
     last_discovery = 0.0
-    with _Stop() as stop:
+    with StopSignals() as stop:
         while not stop.requested:
             now = time.monotonic()
             if now - last_discovery >= 0.2:
@@ -305,9 +287,8 @@ class _Clock:
 
     def __init__(self, node, hz: float) -> None:
         from rosgraph_msgs.msg import Clock
-        from rclpy.qos import QoSProfile
 
-        self.pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+        self.pub = node.create_publisher(Clock, CLOCK_TOPIC, RELIABLE_10.to_rclpy())
         self.msg = Clock()
         self.period = 1.0 / hz
         self.next = 0.0  # wall time of the next tick
@@ -319,7 +300,7 @@ class _Clock:
             self.next += self.period
 
 
-def _wait_until(target: float, stop: "_Stop", clock: _Clock | None, bag_time) -> bool:
+def _wait_until(target: float, stop: StopSignals, clock: _Clock | None, bag_time) -> bool:
     """Sleep until wall time `target`, ticking the clock; False when a stop was requested."""
     while True:
         now = time.monotonic()
@@ -333,7 +314,7 @@ def _wait_until(target: float, stop: "_Stop", clock: _Clock | None, bag_time) ->
         time.sleep(max(0.0, min(wake - now, 0.05)))
 
 
-def _play_once(bag, topics, pubs, clock: _Clock | None, args, stop: "_Stop") -> tuple[int, float]:
+def _play_once(bag, topics, pubs, clock: _Clock | None, args, stop: StopSignals) -> tuple[int, float]:
     """One pass over the bag with its timing; (messages played, seconds)."""
     first = bag.start_ns + int(args.start_offset * 1e9)
     wall0 = time.monotonic()
@@ -356,7 +337,7 @@ def _play_once(bag, topics, pubs, clock: _Clock | None, args, stop: "_Stop") -> 
 def _play(bag, topics, pubs, clock: _Clock | None, args) -> tuple[int, float, bool]:
     """Play (looping if asked) until done or stopped; (played, seconds, interrupted)."""
     played, t_play = 0, 0.0
-    with _Stop() as stop:
+    with StopSignals() as stop:
         if args.wait_for_subscribers:
             deadline = time.monotonic() + args.wait_for_subscribers
             while time.monotonic() < deadline and not stop.requested and \
