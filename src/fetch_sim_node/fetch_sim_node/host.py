@@ -70,15 +70,15 @@ class SimHost:
 
     @property
     def task(self) -> str:
-        return self.envs[0].task
+        return self.vec.task
 
     @property
     def goal_split(self) -> str:
-        return self.envs[0].goal_split
+        return self.vec.goal_split
 
     @property
     def observation_size(self) -> int:
-        return int(self.envs[0].observation_size)
+        return int(self.vec.observation_size)
 
     @property
     def max_episode_steps(self) -> int:

@@ -228,14 +228,14 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
         path = PRESET_DIR / f"{name_or_path}.yaml"
     if not path.is_file():
         raise ConfigError(f"no preset {name_or_path!r}; available: {', '.join(available_presets())}")
-    values = _read_yaml_mapping(path, "preset")
+    values = read_yaml_mapping(path, "preset")
     if values is None:
         values = {}
     values.pop("base", None)
     return values
 
 
-def _read_yaml_mapping(path: Path, what: str) -> dict[str, Any] | None:
+def read_yaml_mapping(path: Path, what: str) -> dict[str, Any] | None:
     """A YAML file's mapping (None when the file is empty); damaged files raise ConfigError."""
     try:
         values = yaml.safe_load(path.read_text(encoding="utf-8"))
@@ -352,6 +352,6 @@ def load_run_config(run_dir: str | os.PathLike) -> Config:
     path = Path(run_dir) / "config.yaml"
     if not path.is_file():
         raise ConfigError(f"{path}: no such file (not a run directory)")
-    if not _read_yaml_mapping(path, "run config"):
+    if not read_yaml_mapping(path, "run config"):
         raise ConfigError(f"run config {path} is empty (damaged run directory)")
     return load_config(str(path))

@@ -210,17 +210,16 @@ def _saved_config(run_dir: Path, args: argparse.Namespace):
 
 
 def _read_run_file(run_dir: Path) -> dict:
+    from ..core.config import ConfigError, read_yaml_mapping
     path = run_dir / RUN_FILE
     if not path.is_file():
         return {}
     try:
-        info = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise TrainError(f"--resume {run_dir}: {RUN_FILE} is damaged (not a text file)") from None
-    except yaml.YAMLError as e:
-        raise TrainError(f"--resume {run_dir}: {RUN_FILE} is not valid YAML ({' '.join(str(e).split())[:200]})") from None
-    if not isinstance(info, dict):
-        raise TrainError(f"--resume {run_dir}: {RUN_FILE} is damaged (not a mapping)")
+        info = read_yaml_mapping(path, RUN_FILE)
+    except ConfigError as e:
+        raise TrainError(f"--resume {run_dir}: {e}") from None
+    if info is None:
+        raise TrainError(f"--resume {run_dir}: {RUN_FILE} is empty (damaged run directory)")
     kinds = {"run_id": str, "bag_dir": str, "namespaces": list, "num_sims": int, "attached": bool,
              "from_bag": list, "ros": bool}
     for key, kind in kinds.items():
