@@ -253,11 +253,12 @@ def test_goals_sweep_over_ros_isolates_each_run(tmp_path, children):
 
 
 # ---------------------------------------------------------------------------- videos
-def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path):
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path, suffix):
     from fetch_sim_node.offscreen_gl import explain_no_gl, probe_offscreen_gl
     backend, reasons = probe_offscreen_gl()
     ckpt = reach_sweep["work"] / "runs" / "sac_her-Reach-s1" / "checkpoints" / "last.pt"
-    out = tmp_path / "reach.gif"
+    out = tmp_path / f"reach{suffix}"
     proc = children.start([*CLI, "video", str(ckpt), "--out", str(out), "--episodes", "1", "--width", "160",
                            "--height", "120"])
     text, _ = proc.communicate(timeout=180)
@@ -267,7 +268,7 @@ def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path):
     assert proc.returncode == 0, text
     import imageio.v3 as iio
     import numpy as np
-    frames = iio.imread(out, index=None)
+    frames = np.stack(list(iio.imiter(out)))  # MP4: imageio-ffmpeg's encoder (pinned), GIF: pillow
     assert frames.ndim == 4 and frames.shape[1:3] == (120, 160) and len(frames) > 10
     assert len(np.unique(frames[0].reshape(-1, frames.shape[-1]), axis=0)) > 20     # a real picture
     assert not np.array_equal(frames[0], frames[len(frames) // 2])                   # the arm moves

@@ -8,8 +8,8 @@ The episodes are the trainer's evaluation protocol: the deterministic policy
 in-process FetchEnv, success = goal reached at the last step. Frames come from
 `fetch_sim_node.sim.render.TableRenderer` (the camera that frames the table,
 the goal drawn as the model's red marker), one per control step (25 Hz, the
-env's dt of 0.04 s). GIFs are written by imageio's pillow plugin; `.mp4` needs
-imageio-ffmpeg, which is not pinned.
+env's dt of 0.04 s). GIFs are written by imageio's pillow plugin; `.mp4` by the
+ffmpeg that imageio-ffmpeg (pinned) bundles.
 
 Rendering needs an offscreen OpenGL: MUJOCO_GL=osmesa (libosmesa6) or egl.
 Without one, `VideoOff` says so and why.
@@ -84,8 +84,8 @@ def render_episodes(checkpoint: str | Path, out: str | Path, task: str | None = 
     import imageio.v3 as iio
     if out.suffix.lower() == ".gif":
         iio.imwrite(out, np.stack(frames), duration=1000.0 / fps, loop=0)
-    else:
-        iio.imwrite(out, np.stack(frames), fps=fps)
+    else:  # H.264 (yuv420p) needs even sizes; ffmpeg's default 16-pixel blocks would rescale 120 -> 128
+        iio.imwrite(out, np.stack(frames), fps=fps, macro_block_size=2)
     n_rendered = episodes * (env.max_episode_steps + 1)
     return {"path": str(out), "task": task, "checkpoint": str(checkpoint), "episodes": episodes,
             "frames": len(frames), "success": successes, "seconds": round(time.perf_counter() - t0, 2),
