@@ -235,6 +235,24 @@ def test_specs_resolve_the_presets_per_task_epochs():
     assert exp2["finetune-Push-from-gargaml-s1"].planned_epochs == 7
     # multitask pre-training evaluates every training task: one curve per task
     assert [c.panel for c in exp2["pretrain-gargaml-s1"].curves] == ["FetchReach", "FetchPush", "FetchPickAndPlace"]
+    assert exp2["pretrain-mtl-s1"].planned_epochs == 300 and exp2["pretrain-gargaml-s1"].planned_epochs == 50
+
+
+def test_pretrain_epochs_per_algorithm():
+    """`--pretrain-epochs mtl=30 gargaml=5`: equal env steps need different epoch counts."""
+    import argparse
+
+    from gargaml_learner.experiment.cli import _epochs_spec, _pretrain_epochs
+    per = _pretrain_epochs([_epochs_spec("mtl=30"), _epochs_spec("gargaml=5")])
+    assert per == {"mtl": 30, "gargaml": 5}
+    assert _pretrain_epochs([_epochs_spec("12")]) == 12
+    for bad in ("sac_her=3", "mtl=x", "0"):
+        with pytest.raises(argparse.ArgumentTypeError):
+            _epochs_spec(bad)
+    runs = {r.name: r.resolve() for r in tasks_runs(["FetchReach", "FetchPush"], "FetchSlide", [], ["gargaml", "mtl"],
+                                                    [1], preset="budget", pretrain_epochs=per, finetune_epochs=4)}
+    assert runs["pretrain-mtl-s1"].planned_epochs == 30 and runs["pretrain-gargaml-s1"].planned_epochs == 5
+    assert runs["finetune-Slide-from-mtl-s1"].planned_epochs == 4
 
 
 # ---------------------------------------------------------------------------- TensorBoard

@@ -45,7 +45,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="training tasks also fine-tuned on from each init (default: all of --train-tasks; "
                         "give none to fine-tune on the held-out task only)")
     t.add_argument("--inits", nargs="+", default=list(INITS), choices=INITS)
-    t.add_argument("--pretrain-epochs", type=int, help="epochs of the gargaml / mtl runs (default: --epochs or preset)")
+    t.add_argument("--pretrain-epochs", nargs="+", type=_epochs_spec, metavar="[ALGO=]N",
+                   help="epochs of the gargaml / mtl runs: N for both, or per algorithm, e.g. mtl=30 gargaml=5 "
+                        "(equal env steps: a gargaml epoch collects every task; default: --epochs or preset)")
     t.add_argument("--finetune-epochs", type=int, help="epochs of the fine-tuning runs")
     t.add_argument("--pretrain-set", action="append", default=[], metavar="KEY=VALUE")
     t.add_argument("--finetune-set", action="append", default=[], metavar="KEY=VALUE")
@@ -126,7 +128,7 @@ def cmd_tasks(args) -> int:
     if err:
         return _error(err)
     runs = tasks_runs(args.train_tasks, args.test_task, finetune, args.inits, args.seeds, preset=args.preset,
-                      epochs=args.epochs, pretrain_epochs=args.pretrain_epochs,
+                      epochs=args.epochs, pretrain_epochs=_pretrain_epochs(args.pretrain_epochs),
                       finetune_epochs=args.finetune_epochs, sets=args.overrides, pretrain_sets=args.pretrain_set,
                       finetune_sets=args.finetune_set, train_split=args.train_split, eval_split=args.eval_split)
     return _run_sweep(args, "tasks", runs)
@@ -367,3 +369,29 @@ def cmd_tensorboard(args) -> int:
         n = write_run(d, rewrite=args.rewrite)
         log(f"{d}: {n} epoch(s) written")
     return rc
+
+
+def _epochs_spec(text: str) -> tuple[str | None, int]:
+    """'30' -> (None, 30); 'mtl=30' -> ('mtl', 30)."""
+    algo, _, n = text.rpartition("=")
+    if algo and algo not in ("gargaml", "mtl"):
+        raise argparse.ArgumentTypeError(f"{text!r}: the algorithm must be gargaml or mtl")
+    try:
+        epochs = int(n)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected N or ALGO=N with an integer N") from None
+    if epochs < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: epochs must be >= 1")
+    return (algo or None, epochs)
+
+
+def _pretrain_epochs(specs) -> int | dict[str, int] | None:
+    """None, one count for both algorithms, or {algo: epochs}."""
+    if not specs:
+        return None
+    if len(specs) == 1 and specs[0][0] is None:
+        return specs[0][1]
+    if any(algo is None for algo, _ in specs):
+        raise SystemExit("error: --pretrain-epochs: give either one N or ALGO=N for each algorithm")
+    return {algo: n for algo, n in specs}
+

@@ -139,7 +139,8 @@ def tasks_runs(train_tasks, test_task, finetune_tasks, inits, seeds, preset="bud
                pretrain_epochs=None, finetune_epochs=None, sets=(), pretrain_sets=(), finetune_sets=(),
                train_split="train", eval_split="test") -> list[RunSpec]:
     """Experiment 2: pre-train gargaml / mtl on train_tasks, fine-tune sac_her on each of
-    finetune_tasks (the held-out test_task first) from each init (or scratch)."""
+    finetune_tasks (the held-out test_task first) from each init (or scratch).
+    ``pretrain_epochs``: one count for both, or {algo: epochs}."""
     runs: list[RunSpec] = []
     for seed in seeds:
         for init in inits:
@@ -148,7 +149,7 @@ def tasks_runs(train_tasks, test_task, finetune_tasks, inits, seeds, preset="bud
             runs.append(RunSpec(
                 name=f"pretrain-{init}-s{seed}", algo=init, seed=seed, tasks=list(train_tasks),
                 train_split=train_split, eval_split=eval_split, preset=preset,
-                epochs=pretrain_epochs if pretrain_epochs is not None else epochs,
+                epochs=_for_algo(pretrain_epochs, init, default=epochs),
                 sets=[*sets, *pretrain_sets], role="pretrain", curves=[Curve("fig3_pretrain", "", init)]))
     for task in dict.fromkeys([test_task, *finetune_tasks]):
         for seed in seeds:
@@ -162,6 +163,13 @@ def tasks_runs(train_tasks, test_task, finetune_tasks, inits, seeds, preset="bud
                     init_from=None if init == "scratch" else f"pretrain-{init}-s{seed}",
                     curves=[Curve("fig3", task, init)]))
     return runs
+
+
+def _for_algo(value, algo: str, default=None):
+    """A per-algorithm setting: one value for all, or {algo: value} (missing: default)."""
+    if isinstance(value, dict):
+        return value.get(algo, default)
+    return default if value is None else value
 
 
 def method_label(method: str) -> str:
