@@ -32,6 +32,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fetch_sim_node.stop_signals import StopSignals
+
 from .spec import RunSpec
 from .sweep import Sweep, completed_epochs, git_commit, load_yaml, utc_now
 
@@ -126,7 +128,8 @@ class Runner:
         self.domains = DomainPool()
         self.running: dict[str, Job] = {}
         self.failed: dict[str, str] = {}
-        self.stop_requested = False
+        self._signals: StopSignals | None = None  # SIGINT / SIGTERM while run() runs
+        self._stopping = False
         self.waiting_reported: set[str] = set()
         self.started_runs = 0
         self.finished_now: list[str] = []
@@ -271,42 +274,15 @@ class Runner:
             f"{len(todo)} to run; {self.jobs} at a time; work dir {sweep.work_dir}, results {sweep.results_dir}")
         for n in finished:
             log(f"skip {n} (finished)")
-        previous = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
         t0 = time.monotonic()
-        try:
-            while (todo or self.running) and not self.stop_requested:
-                for name, job in list(self.running.items()):
-                    rc = job.proc.poll()
-                    if rc is not None:
-                        self.reap(name, job, rc)
-                        todo = [n for n in todo if n != name] if name not in self.failed else todo
-                todo = [n for n in todo if n not in self.failed]
-                blocked = [n for n in todo if sweep.runs[n].init_from in self.failed]
-                for n in blocked:
-                    reason = f"its init {sweep.runs[n].init_from} failed"
-                    self.failed[n] = reason
-                    sweep.record(n, status="blocked", error=reason)
-                    log(f"skip {n}: {reason}")
-                todo = [n for n in todo if n not in blocked]
-                for name in todo:
-                    if len(self.running) >= self.jobs or self.stop_requested:
-                        break
-                    if name in self.running or not self.ready(name, todo):
-                        continue
-                    self.start(name)
-                if todo or self.running:
-                    time.sleep(self.opt.poll_s)
-        finally:
-            if self.running:
-                log(f"stopping {len(self.running)} run(s) at a safe point ...")
-                from ..ros.sim_client import stop_process_groups
-                jobs = list(self.running.items())
-                self.stop_requested = True
-                codes = stop_process_groups([j.proc for _, j in jobs], self.opt.stop_timeout)
-                for (name, job), rc in zip(jobs, codes):
-                    self.reap(name, job, rc)
-            for s, h in previous.items():
-                signal.signal(s, h)
+        with StopSignals(second_raises=True) as self._signals:  # a second signal stops at once
+            try:
+                while (todo or self.running) and not self.stop_requested:
+                    todo = self._step(todo)
+            finally:
+                self._stop_running()
+        self._stopping = self.stop_requested  # the handlers are gone after the with: keep the request
+        self._signals = None
         elapsed = time.monotonic() - t0
         if self.stop_requested:
             log(f"interrupted after {elapsed:.1f} s; rerun the same command to continue (finished runs are kept)")
@@ -315,10 +291,46 @@ class Runner:
             + (f"; FAILED: {', '.join(f'{k} ({v})' for k, v in self.failed.items())}" if self.failed else ""))
         return 1 if self.failed else 0
 
-    def _on_signal(self, signum, frame) -> None:
-        if self.stop_requested:
-            raise KeyboardInterrupt
-        self.stop_requested = True
+    def _step(self, todo: list[str]) -> list[str]:
+        """Reap finished runs, skip those whose init failed, start what may start; the runs still to do."""
+        sweep = self.sweep
+        for name, job in list(self.running.items()):
+            rc = job.proc.poll()
+            if rc is not None:
+                self.reap(name, job, rc)
+                todo = [n for n in todo if n != name] if name not in self.failed else todo
+        todo = [n for n in todo if n not in self.failed]
+        blocked = [n for n in todo if sweep.runs[n].init_from in self.failed]
+        for n in blocked:
+            reason = f"its init {sweep.runs[n].init_from} failed"
+            self.failed[n] = reason
+            sweep.record(n, status="blocked", error=reason)
+            log(f"skip {n}: {reason}")
+        todo = [n for n in todo if n not in blocked]
+        for name in todo:
+            if len(self.running) >= self.jobs or self.stop_requested:
+                break
+            if name in self.running or not self.ready(name, todo):
+                continue
+            self.start(name)
+        if todo or self.running:
+            time.sleep(self.opt.poll_s)
+        return todo
+
+    def _stop_running(self) -> None:
+        if not self.running:
+            return
+        log(f"stopping {len(self.running)} run(s) at a safe point ...")
+        from ..ros.sim_client import stop_process_groups
+        jobs = list(self.running.items())
+        self._stopping = True
+        codes = stop_process_groups([j.proc for _, j in jobs], self.opt.stop_timeout)
+        for (name, job), rc in zip(jobs, codes):
+            self.reap(name, job, rc)
+
+    @property
+    def stop_requested(self) -> bool:
+        return self._stopping or (self._signals is not None and self._signals.requested)
 
 
 def sim_namespace(sweep_name: str, run_name: str) -> str:
