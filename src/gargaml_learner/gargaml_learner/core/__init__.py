@@ -14,8 +14,8 @@ from .buffer import EpisodeReplayBuffer, TransitionBatch
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .config import (ALGORITHMS, Config, ConfigError, available_presets, load_config, load_run_config,
                      parse_overrides)
-from .env import ObsDict, VecGoalEnv
-from .episodes import CollectedEpisodes, EpisodeCollector, Policy
+from .env import ObsDict, TaskGroupedEnv, VecGoalEnv
+from .episodes import CollectedEpisodes, EpisodeCollector, Policy, TaskRequest
 from .gargaml import (Gargaml, adapt_critics, first_order_meta_gradient, inner_adapt_critic, meta_objective,
                       second_order_meta_gradient)
 from .networks import SquashedGaussianActor, TwinQ

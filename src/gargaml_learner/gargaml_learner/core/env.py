@@ -12,14 +12,22 @@ Implemented by ``fetch_sim_node.sim.FetchVecEnv`` (MuJoCo in-process),
 :class:`~gargaml_learner.core.toy_env.PointMassVecEnv` (tests). The protocol is
 structural, so core imports none of them and stays free of ROS and MuJoCo;
 ``test/test_core_env.py`` checks that each one satisfies it.
+
+:class:`TaskGroupedEnv` is an optional capability on top: the instances split into
+disjoint groups that are stepped together (one lockstep round) while each group runs
+its own task. ``RosSimClient`` has it (a group is one or more simulator nodes); the
+trainer's ``collect_tasks`` uses it to collect several tasks at once and falls back to
+one task after the other where an env lacks it (``FetchVecEnv``) or has too few groups.
 """
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Mapping, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
 ObsDict = dict[str, np.ndarray]  # 'observation', 'achieved_goal', 'desired_goal': [N, ...]
+StepResult = tuple[ObsDict, np.ndarray, np.ndarray]  # (obs dict, rewards [N], successes [N])
+GroupTask = tuple[str, str | None, int | None]  # (task, goal split, seed) of one group
 
 
 @runtime_checkable
@@ -56,3 +64,40 @@ class VecGoalEnv(Protocol):
 
     def close(self) -> None:
         ...
+
+
+@runtime_checkable
+class TaskGroupedEnv(Protocol):
+    """Optional: a :class:`VecGoalEnv` whose instances split into groups with a task each.
+
+    ``set_group_tasks`` forms ``k = len(tasks)`` groups of contiguous instances (units
+    split as :func:`split_evenly` does: simulator nodes for ``RosSimClient``), and group j
+    runs ``tasks[j]``. Until the next ``set_task``, which makes it one env again, groups
+    are reset and stepped by index: ``step_groups`` steps the given groups in one lockstep
+    round (every group's command is sent before any reply is awaited), so k tasks take the
+    time of one. Observation sizes may differ between groups (each group's own task's).
+    """
+
+    num_groups: int  # the most groups it can form (RosSimClient: its simulator nodes)
+
+    def set_group_tasks(self, tasks: Sequence[GroupTask]) -> list[int]:
+        """Group j <- tasks[j] = (task, goal_split, seed): its instance i is seeded ``seed + i``
+        (as instance i of a ``set_task(task, goal_split, seed)``) and reset. Returns the group sizes."""
+        ...
+
+    def reset_groups(self, groups: Sequence[int]) -> dict[int, ObsDict]:
+        """New episodes on the instances of ``groups`` (in one round); group -> obs dict [n_g, ...]."""
+        ...
+
+    def step_groups(self, actions: Mapping[int, np.ndarray]) -> dict[int, StepResult]:
+        """One step of each given group (group -> actions [n_g, action_size]) in one round;
+        the groups not given do not step. Group -> (obs dict, rewards [n_g], successes [n_g])."""
+        ...
+
+
+def split_evenly(n_units: int, k: int) -> list[range]:
+    """k contiguous, non-empty runs of ``range(n_units)`` whose lengths differ by at most one
+    (how a grouped env spreads its simulators over k tasks: 4 over 2 -> [0, 1], [2, 3])."""
+    if not 1 <= k <= n_units:
+        raise ValueError(f"cannot split {n_units} units into {k} non-empty groups")
+    return [range(j * n_units // k, (j + 1) * n_units // k) for j in range(k)]

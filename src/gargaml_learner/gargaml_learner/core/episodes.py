@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Callable, Iterator, NamedTuple, Protocol, Sequence
 
 import numpy as np
 
@@ -43,6 +43,14 @@ class CollectedEpisodes:
         return CollectedEpisodes(p0.task, p0.phase, p0.goal_split, **cat)
 
 
+class TaskRequest(NamedTuple):
+    """Episodes of one task that ``EpisodeCollector.collect_tasks`` is to collect with ``policy``."""
+
+    task: str
+    n_episodes: int
+    policy: Policy
+
+
 class EpisodeCollector(Protocol):
     """The trainer as an algorithm sees it: an environment and a way to run episodes on it."""
 
@@ -52,4 +60,10 @@ class EpisodeCollector(Protocol):
                 phase: str = "train") -> CollectedEpisodes:
         """At least ``n_episodes`` (a multiple of ``env.num_envs``) episodes of ``task`` with ``policy``;
         phase 'train' | 'meta' (GARGAML's post-adaptation rollouts) | 'eval'."""
+        ...
+
+    def collect_tasks(self, requests: Sequence[TaskRequest], *, goal_split: str,
+                      phase: str = "train") -> Iterator[CollectedEpisodes]:
+        """The episodes of each request, in order; the tasks side by side on a
+        :class:`~.env.TaskGroupedEnv` with enough groups, else one ``collect`` after the other."""
         ...

@@ -2,11 +2,13 @@
 initial parameters on top of SAC + GCP + HER.
 
 Per cycle, for the sampled train tasks T_i:
-  1. collect episodes with the meta actor pi_phi into each task buffer R_i;
+  1. collect episodes with the meta actor pi_phi into each task buffer R_i (all tasks side
+     by side on an env with enough task groups, e.g. one simulator per task: see
+     ``Trainer.collect_tasks``; else one task after the other);
   2. ``inner_adapt``: task-specific copies theta_i (critics: ``inner_updates`` plain
      SGD steps on the TD loss, a pure differentiable function of theta) and phi_i
      (actor: Adam steps against the adapted critics) on HER batches of R_i;
-  3. collect post-adaptation episodes with pi_phi_i into R_meta_i;
+  3. collect post-adaptation episodes with pi_phi_i into R_meta_i (side by side, as 1.);
   4. ``meta_update_critic``: one Adam step (meta_lr) on the critics' initial
      parameters theta with the gradient of the post-adaptation TD loss
      ``mean_i L(theta_i(theta), R_meta_i)`` (meta batch 128), either differentiated
@@ -37,7 +39,7 @@ from torch.func import grad, vmap
 
 from .algorithms import OffPolicyAlgorithm, mean_stats
 from .buffer import EpisodeReplayBuffer
-from .episodes import EpisodeCollector
+from .episodes import EpisodeCollector, TaskRequest
 from .networks import SquashedGaussianActor, TwinQ
 from .sac import actor_loss, critic_td_loss, polyak_update, td_target
 
@@ -258,14 +260,18 @@ class Gargaml(OffPolicyAlgorithm):
         stats, meta_stats, successes, post_successes = [], [], [], []
         for _ in range(c.cycles):
             tasks = self.sample_tasks()
-            for task in tasks:  # Algorithm 1: rollouts of pi_phi into R_i
-                eps = trainer.collect(task, c.train_goal_split, c.episodes_per_cycle, self.policy(), phase="train")
+            # Algorithm 1: rollouts of pi_phi into R_i, all tasks at once where the env runs
+            # several tasks side by side (collect_tasks); stored as each task's arrive
+            requests = [TaskRequest(task, c.episodes_per_cycle, self.policy()) for task in tasks]
+            for task, eps in zip(tasks, trainer.collect_tasks(requests, goal_split=c.train_goal_split)):
                 self.store(self.buffer_for(task), eps)
                 successes.append(eps.success)
 
             def post_adaptation_rollouts(actors: list[SquashedGaussianActor], tasks=tasks) -> None:
-                for task, actor_i in zip(tasks, actors):  # rollouts of pi_phi_i into R_meta_i
-                    eps = trainer.collect(task, c.train_goal_split, meta_episodes, self.policy(actor_i), phase="meta")
+                # rollouts of each pi_phi_i into R_meta_i, side by side like the ones above
+                requests = [TaskRequest(task, meta_episodes, self.policy(a)) for task, a in zip(tasks, actors)]
+                for task, eps in zip(tasks, trainer.collect_tasks(requests, goal_split=c.train_goal_split,
+                                                                  phase="meta")):
                     self.store(self.meta_buffer_for(task), eps)
                     post_successes.append(eps.success)
             # The first meta-iteration of a cycle rolls its adapted actors out into R_meta_i

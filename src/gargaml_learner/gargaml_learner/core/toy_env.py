@@ -6,10 +6,17 @@ is the point's position; actions [N, 4] move it by ``gain * 0.05 * a[:3]``
 origin; goal split 'test' is the quadrant x > 0, y > 0 (like zone D), 'train'
 the rest. Tasks: 'PointReach' (gain 1, obs [pos, vel], 6 dims) and 'PointSlow'
 (gain 0.5, obs [pos, vel, 0, 0, 0], 9 dims: exercises obs padding).
+
+:class:`PointMassGroupedEnv` stands for several simulator nodes: ``units``
+PointMassVecEnvs, a :class:`~.env.TaskGroupedEnv` whose groups (runs of units)
+may run different tasks, counting its step rounds as a lockstep client would
+count command rounds.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from .env import split_evenly
 
 TOY_TASKS = {"PointReach": (1.0, 6), "PointSlow": (0.5, 9)}
 HALF_WIDTH = 0.15
@@ -95,3 +102,89 @@ class PointMassVecEnv:
         r = self.compute_reward(obs["achieved_goal"], obs["desired_goal"])
         success = np.linalg.norm(self.pos - self.goal, axis=-1) <= THRESHOLD
         return obs, r, success
+
+
+class PointMassGroupedEnv:
+    """``units`` PointMassVecEnvs of ``envs_per_unit`` instances each, as one VecGoalEnv that is
+    also a TaskGroupedEnv (a unit plays a simulator node). ``step_rounds`` counts the calls
+    that step (``step`` and ``step_groups``): one per lockstep round, however many groups."""
+
+    goal_size = 3
+    action_size = 4
+
+    def __init__(self, units: int = 2, envs_per_unit: int = 1, task: str = "PointReach",
+                 reward_type: str = "binary", seed: int | None = None, max_episode_steps: int = 20) -> None:
+        self.envs_per_unit = envs_per_unit
+        self.units = [PointMassVecEnv(envs_per_unit, task, reward_type=reward_type, max_episode_steps=max_episode_steps,
+                                      seed=None if seed is None else seed + k * envs_per_unit) for k in range(units)]
+        self.num_envs = units * envs_per_unit
+        self.num_groups = units
+        self.max_episode_steps = max_episode_steps
+        self.groups: list[list[PointMassVecEnv]] | None = None  # None: one env, every unit on one task
+        self.step_rounds = 0
+
+    @property
+    def observation_size(self) -> int:
+        return self.units[0].observation_size
+
+    @property
+    def task(self) -> str:
+        return self.units[0].task
+
+    def _seed(self, seed: int | None, k: int) -> int | None:
+        return None if seed is None else seed + k * self.envs_per_unit
+
+    @staticmethod
+    def _cat(parts: list[dict]) -> dict:
+        return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+
+    def _flat(self) -> list[PointMassVecEnv]:
+        if self.groups is not None:
+            raise ValueError("the units run the tasks of set_group_tasks: call set_task before stepping all of them")
+        return self.units
+
+    # ------------------------------------------------------------ VecGoalEnv
+    def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
+        self.groups = None
+        return self._cat([u.set_task(task, goal_split, self._seed(seed, k)) for k, u in enumerate(self.units)])
+
+    def reset(self, seed: int | None = None) -> dict:
+        return self._cat([u.reset(self._seed(seed, k)) for k, u in enumerate(self._flat())])
+
+    def step(self, actions: np.ndarray):
+        self.step_rounds += 1
+        return self._step_units(self._flat(), np.asarray(actions))
+
+    def set_goal(self, xyz) -> dict:
+        return self._cat([u.set_goal(xyz) for u in self._flat()])
+
+    def close(self) -> None:
+        pass
+
+    def _step_units(self, units: list[PointMassVecEnv], actions: np.ndarray):
+        n = self.envs_per_unit
+        if actions.shape[0] != n * len(units):
+            raise ValueError(f"actions must be [{n * len(units)}, 4], got {actions.shape}")
+        steps = [u.step(actions[k * n:(k + 1) * n]) for k, u in enumerate(units)]
+        return (self._cat([s[0] for s in steps]), np.concatenate([s[1] for s in steps]),
+                np.concatenate([s[2] for s in steps]))
+
+    # ------------------------------------------------------------ TaskGroupedEnv
+    def set_group_tasks(self, tasks) -> list[int]:
+        self.groups = [[self.units[k] for k in run] for run in split_evenly(len(self.units), len(tasks))]
+        for group, (task, goal_split, seed) in zip(self.groups, tasks):
+            for i, unit in enumerate(group):  # seeded from the group's first instance, as set_task would
+                unit.set_task(task, goal_split, self._seed(seed, i))
+        return [len(g) * self.envs_per_unit for g in self.groups]
+
+    def _grouped(self) -> list[list[PointMassVecEnv]]:
+        if self.groups is None:
+            raise ValueError("no groups: call set_group_tasks first")
+        return self.groups
+
+    def reset_groups(self, groups) -> dict[int, dict]:
+        return {j: self._cat([u.reset() for u in self._grouped()[j]]) for j in groups}
+
+    def step_groups(self, actions) -> dict[int, tuple]:
+        self.step_rounds += 1
+        return {j: self._step_units(self._grouped()[j], np.asarray(a)) for j, a in actions.items()}

@@ -17,7 +17,11 @@ Run directory layout::
 Determinism: torch / numpy are seeded from ``cfg.seed`` and the environment is
 re-seeded (``env.set_task(..., seed=s)``) at every collection with
 ``s = SeedSequence([cfg.seed, k])`` (k counts collections; evaluation always
-uses the same seed, hence the same goals each epoch). A checkpoint stores
+uses the same seed, hence the same goals each epoch). Tasks collected side by side
+(``collect_tasks`` on a :class:`~.env.TaskGroupedEnv`) take the same seeds, one per
+task in request order, for their groups: deterministic for a given grouping, though
+not the episodes of the sequential path (a group of n_g < N instances runs more
+batches from fewer seeded streams). A checkpoint stores
 networks, optimisers, normaliser, buffers (optional), RNG states and counters,
 so ``Trainer.resume(run_dir)`` continues exactly.
 """
@@ -29,7 +33,7 @@ import math
 import os
 import time
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 import torch
@@ -38,8 +42,8 @@ from .algorithms import OffPolicyAlgorithm
 from .buffer import RewardFn
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .config import Config, load_run_config
-from .env import VecGoalEnv
-from .episodes import CollectedEpisodes, Policy
+from .env import ObsDict, TaskGroupedEnv, VecGoalEnv
+from .episodes import CollectedEpisodes, Policy, TaskRequest
 from .registry import make_algorithm
 
 METRIC_COLUMNS = ("epoch", "task", "env_steps", "episodes", "grad_updates", "wall_time_s", "train_success",
@@ -76,6 +80,38 @@ def make_env(cfg: Config, num_envs: int | None = None) -> VecGoalEnv:
                        reward_type=cfg.reward_type, seed=cfg.seed)
 
 
+class _EpisodeArrays:
+    """n episodes of T steps while they are collected (observations zero-padded to obs_dim)."""
+
+    def __init__(self, first: ObsDict, *, T: int, obs_dim: int, goal_size: int, action_size: int) -> None:
+        n = np.asarray(first["observation"]).shape[0]
+        self.n, self.obs_dim = n, obs_dim
+        self.obs = np.zeros((n, T + 1, obs_dim), np.float32)
+        self.ag = np.zeros((n, T + 1, goal_size), np.float32)
+        self.actions = np.zeros((n, T, action_size), np.float32)
+        self.rewards = np.zeros((n, T), np.float32)
+        self.successes = np.zeros((n, T), bool)
+        self.goal = np.asarray(first["desired_goal"], np.float32).copy()
+        self.obs[:, 0], self.ag[:, 0] = pad_obs(np.asarray(first["observation"]), obs_dim), first["achieved_goal"]
+
+    def record(self, t: int, action: np.ndarray, od: ObsDict, reward: np.ndarray, success: np.ndarray) -> None:
+        """Step t's action and what the env answered."""
+        self.obs[:, t + 1] = pad_obs(np.asarray(od["observation"]), self.obs_dim)
+        self.ag[:, t + 1] = od["achieved_goal"]
+        self.actions[:, t], self.rewards[:, t], self.successes[:, t] = action, reward, success
+
+    def transition(self, t: int) -> dict:
+        """Step t's arrays as ``on_transition`` shows them (views, [n, ...])."""
+        return {"obs": self.obs[:, t], "action": self.actions[:, t], "reward": self.rewards[:, t],
+                "next_obs": self.obs[:, t + 1], "achieved_goal": self.ag[:, t],
+                "next_achieved_goal": self.ag[:, t + 1], "desired_goal": self.goal, "success": self.successes[:, t]}
+
+    def episodes(self, task: str, phase: str, goal_split: str) -> CollectedEpisodes:
+        T = self.actions.shape[1]
+        return CollectedEpisodes(task, phase, goal_split, self.obs, self.ag, self.goal, self.actions, self.rewards,
+                                 episode_success(self.successes), np.full(self.n, T, np.int64))
+
+
 class Trainer:
     """Runs an algorithm (``cfg.algorithm``) against ``env``.
 
@@ -87,10 +123,14 @@ class Trainer:
             (default: ``fetch_sim_node.sim.goal_reward`` with ``cfg.reward_type``).
         on_transition: called after every batched env step with a dict of numpy arrays
             (obs, action, reward, next_obs, achieved_goal, next_achieved_goal, desired_goal,
-            success: [N, ...]) and task, phase ('train'|'meta'|'eval'), goal_split, t, env_steps.
+            success: [N, ...]) and task, phase ('train'|'meta'|'eval'), goal_split, t, env_steps;
+            from :meth:`collect_tasks` on groups, one call per group and step ([n_g, ...]) with
+            ``episode_offset``: the episodes of the groups before it in the same round.
         on_episode_end: called with the :class:`CollectedEpisodes` of each batch of N finished episodes.
         on_epoch_end: called with each epoch's metrics row (dict).
         progress: show a tqdm bar over epochs (default ``cfg.progress``).
+        parallel_tasks: let :meth:`collect_tasks` collect several tasks side by side on a
+            :class:`~.env.TaskGroupedEnv` (False: one after the other, e.g. to compare timings).
     """
 
     def __init__(self, cfg: Config, env: VecGoalEnv | None = None, run_dir: str | os.PathLike | None = None,
@@ -98,13 +138,15 @@ class Trainer:
                  on_transition: Callable[[dict], None] | None = None,
                  on_episode_end: Callable[[CollectedEpisodes], None] | None = None,
                  on_epoch_end: Callable[[dict], None] | None = None,
-                 progress: bool | None = None, _resuming: bool = False, _obs_dim: int | None = None) -> None:
+                 progress: bool | None = None, parallel_tasks: bool = True, _resuming: bool = False,
+                 _obs_dim: int | None = None) -> None:
         self.cfg = cfg.validate()
         torch.set_num_threads(cfg.torch_threads)
         self.env = make_env(cfg) if env is None else env
         self.reward_fn = reward_fn or default_reward_fn(cfg.reward_type)
         self.on_transition, self.on_episode_end, self.on_epoch_end = on_transition, on_episode_end, on_epoch_end
         self.progress = cfg.progress if progress is None else progress
+        self.parallel_tasks = parallel_tasks
         self.run_dir = Path(run_dir) if run_dir is not None else None
         if cfg.max_episode_steps > int(self.env.max_episode_steps):
             raise ValueError(f"max_episode_steps {cfg.max_episode_steps} > env's {self.env.max_episode_steps}")
@@ -162,37 +204,94 @@ class Trainer:
         env.set_task(task, goal_split=goal_split, seed=self._env_seed(phase) if seed is None else seed)
         if phase != "eval":
             self.collections += 1
+        context = {"task": task, "phase": phase, "goal_split": goal_split}
         parts = []
         for _ in range(math.ceil(n_episodes / N)):
-            obs = np.zeros((N, T + 1, self.obs_dim), np.float32)
-            ag = np.zeros((N, T + 1, int(env.goal_size)), np.float32)
-            actions = np.zeros((N, T, int(env.action_size)), np.float32)
-            rewards = np.zeros((N, T), np.float32)
-            successes = np.zeros((N, T), bool)
-            od = env.reset()
-            goal = np.asarray(od["desired_goal"], np.float32).copy()
-            obs[:, 0], ag[:, 0] = pad_obs(np.asarray(od["observation"]), self.obs_dim), od["achieved_goal"]
+            batch = self._new_batch(env.reset())
             for t in range(T):
-                a = policy(obs[:, t], goal)
-                od, r, s = env.step(a)
-                obs[:, t + 1], ag[:, t + 1] = pad_obs(np.asarray(od["observation"]), self.obs_dim), od["achieved_goal"]
-                actions[:, t], rewards[:, t], successes[:, t] = a, r, s
-                if phase != "eval":
-                    self.env_steps += N
-                if self.on_transition is not None:
-                    self.on_transition({"task": task, "phase": phase, "goal_split": goal_split, "t": t,
-                                        "env_steps": self.env_steps, "obs": obs[:, t], "action": actions[:, t],
-                                        "reward": rewards[:, t], "next_obs": obs[:, t + 1],
-                                        "achieved_goal": ag[:, t], "next_achieved_goal": ag[:, t + 1],
-                                        "desired_goal": goal, "success": successes[:, t]})
-            ep = CollectedEpisodes(task, phase, goal_split, obs, ag, goal, actions, rewards, episode_success(successes),
-                          np.full(N, T, np.int64))
-            if phase != "eval":
-                self.episodes += N
-            if self.on_episode_end is not None:
-                self.on_episode_end(ep)
-            parts.append(ep)
+                a = policy(batch.obs[:, t], batch.goal)
+                batch.record(t, a, *env.step(a))
+                self._stepped(batch, t, context)
+            parts.append(self._finished(batch, context))
         return CollectedEpisodes.concatenate(parts)
+
+    def collects_in_parallel(self, n_tasks: int) -> bool:
+        """Whether ``collect_tasks`` runs ``n_tasks`` tasks side by side: the env is a
+        :class:`~.env.TaskGroupedEnv` with at least that many groups (and the trainer allows it)."""
+        return (self.parallel_tasks and n_tasks >= 2 and isinstance(self.env, TaskGroupedEnv)
+                and n_tasks <= int(self.env.num_groups))
+
+    def collect_tasks(self, requests: Sequence[TaskRequest], *, goal_split: str,
+                      phase: str = "train") -> Iterator[CollectedEpisodes]:
+        """The episodes of each request, in request order, each task seeded as ``collect`` would
+        seed it (one collection after the other: the same seeds, in the same order).
+
+        Where :meth:`collects_in_parallel`, request j runs on group j of the env, all groups in
+        the same step rounds, with ceil(n_episodes / n_j) * n_j episodes (n_j instances in group
+        j); else ``collect`` one request after the other. Lazy in that case: a caller that stores
+        each task's episodes before asking for the next collects exactly as it did with
+        ``collect`` calls (the next task's policy sees the normaliser updated by the last one).
+        """
+        requests = list(requests)
+        if not self.collects_in_parallel(len(requests)):
+            for r in requests:
+                yield self.collect(r.task, goal_split, r.n_episodes, r.policy, phase=phase)
+            return
+        yield from self._collect_grouped(requests, goal_split, phase)
+
+    def _collect_grouped(self, requests: list[TaskRequest], goal_split: str, phase: str) -> list[CollectedEpisodes]:
+        seeds = []
+        for _ in requests:  # the seeds the sequential path would give, in its order
+            seeds.append(self._env_seed(phase))
+            if phase != "eval":
+                self.collections += 1
+        sizes = self.env.set_group_tasks([(r.task, goal_split, seed) for r, seed in zip(requests, seeds)])
+        rounds = [math.ceil(r.n_episodes / n) for r, n in zip(requests, sizes)]
+        parts: list[list[CollectedEpisodes]] = [[] for _ in requests]
+        for k in range(max(rounds)):
+            active = [j for j in range(len(requests)) if k < rounds[j]]
+            for j, episodes in self._grouped_round(requests, active, goal_split, phase).items():
+                parts[j].append(episodes)
+        return [CollectedEpisodes.concatenate(p) for p in parts]
+
+    def _grouped_round(self, requests: list[TaskRequest], active: list[int], goal_split: str,
+                       phase: str) -> dict[int, CollectedEpisodes]:
+        """One batch of episodes on each active group: T step rounds, each stepping all of them."""
+        env, T = self.env, self.cfg.max_episode_steps
+        first = env.reset_groups(active)
+        batches = {j: self._new_batch(first[j]) for j in active}
+        contexts = {j: {"task": requests[j].task, "phase": phase, "goal_split": goal_split} for j in active}
+        for t in range(T):
+            actions = {j: requests[j].policy(b.obs[:, t], b.goal) for j, b in batches.items()}
+            results = env.step_groups(actions)
+            # the episodes of the earlier groups in this round: a recorder numbering episodes
+            # from its own count then gives each group's episodes numbers of their own
+            offset = 0
+            for j, b in batches.items():
+                b.record(t, actions[j], *results[j])
+                self._stepped(b, t, {**contexts[j], "episode_offset": offset})
+                offset += b.n
+        return {j: self._finished(b, contexts[j]) for j, b in batches.items()}
+
+    def _new_batch(self, first: ObsDict) -> "_EpisodeArrays":
+        return _EpisodeArrays(first, T=self.cfg.max_episode_steps, obs_dim=self.obs_dim,
+                              goal_size=int(self.env.goal_size), action_size=int(self.env.action_size))
+
+    def _stepped(self, batch: "_EpisodeArrays", t: int, context: dict) -> None:
+        """Count a batched step of ``batch`` at time t and show it to ``on_transition``."""
+        if context["phase"] != "eval":
+            self.env_steps += batch.n
+        if self.on_transition is not None:
+            self.on_transition({**context, "t": t, "env_steps": self.env_steps, **batch.transition(t)})
+
+    def _finished(self, batch: "_EpisodeArrays", context: dict) -> CollectedEpisodes:
+        """The finished episodes of ``batch``, counted and shown to ``on_episode_end``."""
+        episodes = batch.episodes(context["task"], context["phase"], context["goal_split"])
+        if context["phase"] != "eval":
+            self.episodes += batch.n
+        if self.on_episode_end is not None:
+            self.on_episode_end(episodes)
+        return episodes
 
     def evaluate(self, task: str | None = None, goal_split: str | None = None, episodes: int | None = None,
                  actor: torch.nn.Module | None = None, seed: int | None = None) -> float:
