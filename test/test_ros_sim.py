@@ -510,6 +510,56 @@ def test_ros_sim_client_equals_in_process_vec_env():
             assert stop_sim_process(p) == 0
 
 
+def test_ros_sim_client_groups_run_different_tasks_side_by_side():
+    """set_group_tasks / step_groups (core TaskGroupedEnv) over 3 nodes: Reach on one node and Push
+    on the other two, each group == an in-process FetchVecEnv of its task seeded alike; the nodes
+    then refuse to be stepped as one env until set_task aligns them, and a client connecting to
+    nodes left on different tasks is accepted (a re-attached run aligns them with set_task)."""
+    from gargaml_learner.ros.sim_client import SimulatorError
+    namespaces = [_ns("grp") for _ in range(3)]
+    procs = [start_sim_process(ns, task="FetchReach", num_envs=1, seed=k) for k, ns in enumerate(namespaces)]
+    try:
+        with RosSimClient(namespaces, connect_timeout=30) as env:
+            assert env.num_groups == 3
+            seen = []
+            env.on_message = lambda topic, msg: seen.append(topic)
+            assert env.set_group_tasks([("FetchReach", "train", 5), ("FetchPush", "train", 9)]) == [1, 2]
+            refs = [FetchVecEnv(1, "FetchReach", seed=0), FetchVecEnv(2, "FetchReach", seed=0)]
+            refs[0].set_task("FetchReach", "train", seed=5)
+            refs[1].set_task("FetchPush", "train", seed=9)
+            first = env.reset_groups([0, 1])
+            for j, ref in enumerate(refs):
+                np.testing.assert_array_equal(first[j]["desired_goal"], ref.reset()["desired_goal"])
+            rng = np.random.default_rng(1)
+            for t in range(5):
+                actions = {0: rng.uniform(-1, 1, (1, 4)), 1: rng.uniform(-1, 1, (2, 4))}
+                seen.clear()
+                out = env.step_groups(actions)
+                assert len([s for s in seen if s.endswith("command_batch")]) == 3  # one round: every node
+                for j, ref in enumerate(refs):
+                    o, r, s = ref.step(actions[j])
+                    assert out[j][0]["observation"].shape == (len(actions[j]), (10, 25)[j])
+                    for k in o:
+                        np.testing.assert_array_equal(out[j][0][k], o[k])
+                    np.testing.assert_array_equal(out[j][1], r)
+            assert set(env.step_groups({1: np.zeros((2, 4))})) == {1}  # a group alone: the other idles
+            from fetch_sim_node.sim import InvalidActionError
+            with pytest.raises(InvalidActionError):
+                env.step_groups({0: np.zeros((2, 4))})
+            with pytest.raises(SimulatorError, match="disagree"):
+                env.step(np.zeros((3, 4)))
+            with RosSimClient(namespaces, connect_timeout=30) as other:  # nodes left on two tasks
+                with pytest.raises(SimulatorError, match="disagree"):
+                    other.reset()
+            env.set_task("FetchPush", seed=1)
+            assert env.step(np.zeros((3, 4)))[0]["observation"].shape == (3, 25)
+            with pytest.raises(SimulatorError, match="set_group_tasks"):
+                env.step_groups({0: np.zeros((1, 4))})
+    finally:
+        for p in procs:
+            assert stop_sim_process(p) == 0
+
+
 def test_ros_sim_client_times_out_naming_the_namespace():
     with pytest.raises(SimulatorTimeout, match="/nobody_here"):
         RosSimClient("/nobody_here", connect_timeout=1.0)

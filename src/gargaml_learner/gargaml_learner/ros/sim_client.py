@@ -11,7 +11,8 @@ Lockstep protocol (docs/ROS_INTERFACE.md): one `GripperCommandArray` per node
 on `<ns>/command_batch` (seq, op STEP/RESET/QUERY, all of the node's actions),
 answered by exactly one `ObservationArray` on `<ns>/observation_batch` echoing
 the seq. All nodes are sent their command before any reply is awaited, so
-several nodes step in parallel. The waiting spins a private executor on a
+several nodes step in parallel, on one task (`step`) or each group of nodes on its
+own (`set_group_tasks`, `step_groups`). The waiting spins a private executor on a
 private rclpy context (no `spin_until_future_complete`), so the client never
 touches the process's default context or signal handlers.
 """
@@ -94,6 +95,11 @@ class RosSimClient:
         "thread" (a background thread spins; the caller waits on an Event).
     interrupt: optional callable run while waiting for any reply (connecting
         included); it may raise (e.g. KeyboardInterrupt on a stop request).
+
+    The nodes may run different tasks (obs sizes too): after `set_group_tasks`
+    (the core's TaskGroupedEnv: a group of nodes per task, stepped side by side
+    with `step_groups`), or when connecting to nodes left so. `reset`/`step` of
+    all nodes as one env then raise SimulatorError until `set_task` aligns them.
     """
 
     goal_size = iface.GOAL_SIZE
@@ -132,6 +138,8 @@ class RosSimClient:
         self._lock = threading.Lock()
         self._event = threading.Event()
         self._pending = 0
+        self._mixed: str | None = None              # why the nodes cannot be stepped as one env
+        self._groups: list[list[_Link]] | None = None  # the task groups of set_group_tasks
 
         self._context = Context()
         rclpy.init(context=self._context, signal_handler_options=SignalHandlerOptions.NO)
@@ -278,15 +286,27 @@ class RosSimClient:
             link.offset = offset
             link.num_envs = int(link.meta.num_envs)
             offset += link.num_envs
-        first = self.links[0].meta
-        for link in self.links[1:]:
+        self._num_envs = offset
+        # Nodes on different tasks are fine while they are stepped by group (set_group_tasks),
+        # and at connection (a run re-attached after grouped collection: set_task aligns them);
+        # stepping them all as one env is refused until set_task has aligned them.
+        self._mixed = self._disagreement(self.links)
+
+    @staticmethod
+    def _disagreement(links) -> str | None:
+        """Why `links` cannot be stepped as one env (different task, reward or obs size), or None."""
+        first = links[0].meta
+        for link in links[1:]:
             m = link.meta
             if (m.task, m.observation_size, m.reward_type) != (first.task, first.observation_size, first.reward_type):
-                raise SimulatorError(
-                    f"simulator nodes disagree: {self.links[0].ns} runs {first.task}/{first.reward_type} "
-                    f"(obs {first.observation_size}), {link.ns} runs {m.task}/{m.reward_type} "
-                    f"(obs {m.observation_size}); call set_task() to align them")
-        self._num_envs = offset
+                return (f"simulator nodes disagree: {links[0].ns} runs {first.task}/{first.reward_type} "
+                        f"(obs {first.observation_size}), {link.ns} runs {m.task}/{m.reward_type} "
+                        f"(obs {m.observation_size}); call set_task() to align them")
+        return None
+
+    def _require_one_task(self) -> None:
+        if self._mixed:
+            raise SimulatorError(self._mixed)
 
     @staticmethod
     def _gather(replies) -> tuple[dict, np.ndarray, np.ndarray]:
@@ -337,6 +357,7 @@ class RosSimClient:
 
     def reset(self, seed: int | None = None) -> dict:
         """Reset every instance (global instance i seeded seed + i); obs dict of [N, ...]."""
+        self._require_one_task()
         op = self._GripperCommandArray.RESET
 
         def make(link):
@@ -346,6 +367,7 @@ class RosSimClient:
 
     def step(self, actions):
         """Step every instance once: actions [N, 4] -> (obs dict [N, ...], rewards [N], successes [N])."""
+        self._require_one_task()
         validate_action(actions, batch=self._num_envs)     # the simulator's own check, before sending
         # sent unclipped: the node clips, and counts it in status.commands_clipped
         a = np.asarray(actions, dtype=np.float64)
@@ -369,9 +391,16 @@ class RosSimClient:
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
         """Switch every node to `task` (all instances reset); returns the obs dict.
         Unknown task / split: UnknownTaskError / UnknownGoalSplitError listing the valid values."""
+        self._groups = None
+        self._call_set_task([(link, task, goal_split, None if seed is None else int(seed) + link.offset)
+                             for link in self.links])
+        return self.query_obs()
+
+    def _call_set_task(self, requests) -> None:
+        """Call the set_task service of each (link, task, goal_split, seed), all before awaiting any."""
         from gargaml_msgs.srv import SetTask
         futures = []
-        for link in self.links:
+        for link, task, goal_split, seed in requests:
             if not link.set_task_client.service_is_ready():
                 self._wait(link.set_task_client.service_is_ready, self.timeout,
                            f"simulator not responding: service {link.topic(iface.SIM_SET_TASK)} not available "
@@ -379,7 +408,7 @@ class RosSimClient:
             req = SetTask.Request()
             req.task = task
             req.goal_split = goal_split or ""
-            req.seed = -1 if seed is None else int(seed) + link.offset
+            req.seed = -1 if seed is None else int(seed)
             futures.append((link, link.set_task_client.call_async(req)))
         self._event.clear()
         if self._spin_mode == "thread":
@@ -398,12 +427,79 @@ class RosSimClient:
                 if "split" in low:
                     raise UnknownGoalSplitError(text)
                 raise SimError(text)
-        return self.query_obs()
 
     def query_obs(self) -> dict:
         q = self.query()
         self._refresh_layout()
+        self._require_one_task()  # after set_task every node must run the task
         return {k: q[k] for k in ("observation", "achieved_goal", "desired_goal")}
+
+    # ------------------------------------------------------------ TaskGroupedEnv (core/env.py)
+    @property
+    def num_groups(self) -> int:
+        """The most task groups: one per node (a node runs one task at a time)."""
+        return len(self.links)
+
+    def set_group_tasks(self, tasks) -> list[int]:
+        """Split the nodes into len(tasks) runs (``core.env.split_evenly``: 4 nodes over 2 tasks
+        -> 2 each) and switch group j's nodes to tasks[j] = (task, goal_split, seed) through
+        their set_task services (all at once), group j's instance i seeded seed + i. Until the
+        next set_task the nodes are stepped by group only. Returns the groups' sizes."""
+        from ..core.env import split_evenly  # lazily: the core imports torch, which only a learner has
+        groups = [[self.links[k] for k in run] for run in split_evenly(len(self.links), len(tasks))]
+        requests = []
+        for group, (task, goal_split, seed) in zip(groups, tasks):
+            first = group[0].offset
+            requests += [(link, task, goal_split, None if seed is None else int(seed) + link.offset - first)
+                         for link in group]
+        self._groups = None
+        self._call_set_task(requests)
+        query = self._GripperCommandArray.QUERY
+        self._send(self.links, lambda link: link.command(query))  # each node's task and sizes now
+        self._refresh_layout()
+        for group in groups:
+            reason = self._disagreement(group)
+            if reason:
+                raise SimulatorError(reason)
+        self._groups = groups
+        return [sum(link.num_envs for link in group) for group in groups]
+
+    def _group(self, j: int) -> list[_Link]:
+        if self._groups is None:
+            raise SimulatorError("no task groups: call set_group_tasks() first (set_task() dissolves them)")
+        return self._groups[j]
+
+    def _send_by_group(self, commands: dict) -> dict:
+        """commands: group -> make_msg(link) for its links; one round for all of them; group -> replies."""
+        links = [(j, link) for j, make in commands.items() for link in self._group(j)]
+        makers = {id(link): commands[j] for j, link in links}
+        replies = self._send([link for _, link in links], lambda link: makers[id(link)](link))
+        out: dict = {j: [] for j in commands}
+        for (j, _), reply in zip(links, replies):
+            out[j].append(reply)
+        return out
+
+    def reset_groups(self, groups) -> dict[int, dict]:
+        """New episodes on the nodes of `groups`, in one round (seeds continue the set_group_tasks ones)."""
+        op = self._GripperCommandArray.RESET
+        replies = self._send_by_group({j: (lambda link: link.command(op)) for j in groups})
+        return {j: self._gather(r)[0] for j, r in replies.items()}
+
+    def step_groups(self, actions) -> dict[int, tuple]:
+        """One step of each given group (group -> actions [n_g, 4]): every node's command is
+        published before any reply is awaited, so the groups' tasks step side by side."""
+        op = self._GripperCommandArray.STEP
+        commands = {}
+        for j, a in actions.items():
+            group = self._group(j)
+            a = np.asarray(a, dtype=np.float64)
+            validate_action(a, batch=sum(link.num_envs for link in group))
+            first = group[0].offset
+
+            def make(link, a=a, first=first):
+                return link.command(op, -1, a[link.offset - first:link.offset - first + link.num_envs])
+            commands[j] = make
+        return {j: self._gather(r) for j, r in self._send_by_group(commands).items()}
 
     def set_goal(self, xyz) -> dict:
         """Set the goal of every instance by publishing on `<ns>/goal`; returns the obs dict
