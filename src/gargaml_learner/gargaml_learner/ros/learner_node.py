@@ -123,7 +123,9 @@ class LearnerNode:
         t = int(batch["t"])
         phase = batch["phase"]
         n = batch["obs"].shape[0]
-        episode_base = self._episode_base(phase)
+        # tasks collected side by side report each group's steps on its own, with the episodes
+        # of the groups before it in the round as an offset (on_episode_end then counts them all)
+        episode_base = self._episode_base(phase) + int(batch.get("episode_offset", 0))
         done = t == self._episode_length - 1
         stamp = time.time_ns()
         task, is_eval = batch["task"], phase == "eval"

@@ -179,6 +179,9 @@ def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReport
         rec.node.start(trainer)
     progress.start(trainer)
     cfg = plan.cfg
+    line = parallel_tasks_line(cfg, trainer, plan.namespaces if plan.use_ros else ())
+    if line:
+        print(line)
     print(f"[train] {cfg.algorithm} on {','.join(cfg.tasks)} -> {plan.run_dir}"
           + (f", bag {plan.bag_dir}" if plan.bag_dir else "") + f" ({cfg.epochs} epochs, {cfg.num_envs} envs)")
     try:
@@ -200,6 +203,25 @@ def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReport
     progress.close()
     print_summary(plan, trainer, rec)
     return 0
+
+
+def parallel_tasks_line(cfg, trainer, namespaces) -> str | None:
+    """The line saying which simulators collect which of a GARGAML cycle's tasks side by side
+    (``Trainer.collect_tasks``: when there are at least as many simulators as tasks per cycle);
+    None when the tasks are collected one after the other. MTL trains one task per epoch."""
+    if cfg.algorithm != "gargaml" or not namespaces:
+        return None
+    tasks = list(cfg.train_tasks)
+    k = len(tasks) if cfg.meta_tasks is None else min(cfg.meta_tasks, len(tasks))
+    if not trainer.collects_in_parallel(k):
+        return None
+    from ..core.env import split_evenly
+    groups = [", ".join(namespaces[i] for i in run) for run in split_evenly(len(namespaces), k)]
+    if k == len(tasks):  # every task every cycle, in train_tasks order: each has its simulators
+        where = "; ".join(f"{task} on {group}" for task, group in zip(tasks, groups))
+    else:
+        where = f"the {k} tasks sampled each cycle on " + "; ".join(f"[{group}]" for group in groups)
+    return f"[train] tasks collected in parallel: {where}"
 
 
 def resume_hint(plan: TrainPlan, epochs_done: int) -> str:
