@@ -261,7 +261,7 @@ class Gargaml(OffPolicyAlgorithm):
         for _ in range(c.cycles):
             tasks = self.sample_tasks()
             # Algorithm 1: rollouts of pi_phi into R_i, all tasks at once where the env runs
-            # several tasks side by side (collect_tasks); stored as each task's arrive
+            # several tasks side by side (collect_tasks); each task's episodes stored as they arrive
             requests = [TaskRequest(task, c.episodes_per_cycle, self.policy()) for task in tasks]
             for task, eps in zip(tasks, trainer.collect_tasks(requests, goal_split=c.train_goal_split)):
                 self.store(self.buffer_for(task), eps)
