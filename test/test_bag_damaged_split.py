@@ -94,7 +94,7 @@ def test_readers_skip_or_recover_the_last_split(damaged, caplog):
 
 
 def test_offline_training_reads_the_complete_epochs(damaged, capsys):
-    from gargaml_learner.ros.train_cli import read_offline_episodes
+    from gargaml_learner.ros.train_plan import read_offline_episodes
 
     episodes = read_offline_episodes([str(damaged.bag)], SimpleNamespace(tasks=["FetchPush"]))
     assert [ep.episode for ep in episodes.items][:4] == [0, 1, 2, 3]
