@@ -21,6 +21,8 @@ import numpy as np
 
 import fetch_sim_node.interface as iface
 
+FIRST_OBSERVATION_TIMEOUT_S = 60.0  # a simulator starting on a loaded machine takes seconds, not a minute
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     from fetch_sim_node.sim import GOAL_SPLITS, TASKS
@@ -33,7 +35,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--namespace", default=iface.SIM_NAMESPACE, help="simulator namespace")
     p.add_argument("--attach", action="store_true", help="use a simulator already running in realtime mode")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: until Ctrl-C)")
+    p.add_argument("--duration", type=float, default=0.0,
+                   help="stop this many seconds after the first observation (0: run until Ctrl-C)")
     p.add_argument("--episode-steps", type=int, default=0,
                    help="reset with a new random goal every N steps (0: never; follow goals set by hand)")
     p.add_argument("--publish-images", action="store_true", help="the started simulator publishes camera frames")
@@ -94,9 +97,18 @@ def run(args: argparse.Namespace) -> int:
         driver = _make_driver(node, ns, policy, args)
         print(f"[run] policy of {args.checkpoint} on {task} via {ns} (realtime 25 Hz); "
               f"set goals with `gargaml goal X Y Z --namespace {ns}`; Ctrl-C stops")
-        t_end = time.monotonic() + args.duration if args.duration > 0 else math.inf
+        # --duration counts from the first observation: a simulator still starting (seconds on
+        # a loaded machine) would otherwise eat the time the policy was meant to run
+        t_end, first_deadline = math.inf, time.monotonic() + FIRST_OBSERVATION_TIMEOUT_S
         while rclpy.ok() and not stop.requested and time.monotonic() < t_end:
             rclpy.spin_once(node, timeout_sec=0.1)
+            if not driver.last_obs_time and time.monotonic() > first_deadline:
+                print(f"error: no observation from {iface.sim_topic(ns, iface.SIM_OBSERVATION)} within "
+                      f"{FIRST_OBSERVATION_TIMEOUT_S:g} s: is a simulator running there in realtime mode?",
+                      file=sys.stderr)
+                return 1
+            if args.duration > 0 and t_end == math.inf and driver.last_obs_time:
+                t_end = driver.last_obs_time + args.duration
             driver.report_if_due()
             if driver.last_obs_time and time.monotonic() - driver.last_obs_time > 5.0:
                 print(f"[run] no observation from {iface.sim_topic(ns, iface.SIM_OBSERVATION)} for 5 s: "
