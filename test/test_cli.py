@@ -9,16 +9,8 @@ import pytest
 
 @pytest.fixture
 def small_bag(tmp_path):
-    from gargaml_learner.bag import BagWriter
-    from gargaml_learner.bag.definitions import default_registry
-    reg = default_registry()
-    reg.ensure("std_msgs/msg/String")
-    String = reg.typestore.types["std_msgs/msg/String"]
-    with BagWriter(tmp_path / "small") as w:
-        topic = w.add_topic("/chatter", "std_msgs/msg/String")
-        for i in range(3):
-            w.write(topic, String(data=f"hello {i}"), 1_000_000 + i)
-    return tmp_path / "small"
+    from test_train_support import write_string_bag
+    return write_string_bag(tmp_path / "small", "/chatter", n=3)
 
 
 @pytest.mark.parametrize("args", [["bag", "info"], ["bag", "info", "--json"]])

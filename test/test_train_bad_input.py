@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from test_train_support import (TINY, assert_clean_error, file_hashes, metrics_rows, run_gargaml,  # noqa: F401
-                                sim_pids, trained, unique_ns)
+                                sim_pids, trained, unique_ns, write_string_bag)
 
 pytestmark = pytest.mark.ros
 
@@ -50,16 +50,7 @@ def test_truncated_bag_trains_from_what_is_recoverable(trained, tmp_path):
 
 
 def test_bag_with_foreign_types_is_refused(tmp_path):
-    from gargaml_learner.bag import BagWriter
-    from gargaml_learner.bag.definitions import default_registry
-
-    reg = default_registry()
-    reg.ensure("std_msgs/msg/String")
-    String = reg.typestore.types["std_msgs/msg/String"]
-    with BagWriter(tmp_path / "foreign") as w:
-        topic = w.add_topic("/gargaml/transition", "std_msgs/msg/String")
-        for i in range(5):
-            w.write(topic, String(data=f"not a transition {i}"), 1_000_000 + i)
+    write_string_bag(tmp_path / "foreign", "/gargaml/transition", text="not a transition")
     res = run_gargaml("train", "--from-bag", "foreign", "--epochs", "1", "--run-dir", "runs/f", *TINY, cwd=tmp_path)
     assert_clean_error(res, "std_msgs/msg/String", "gargaml_msgs/msg/Transition", rc=2)
     assert not (tmp_path / "runs").exists()

@@ -153,6 +153,21 @@ def run_gargaml(*args: str, cwd: Path, timeout: float = TRAIN_TIMEOUT, namespace
 
 
 # ------------------------------------------------------------------------------------ files
+def write_string_bag(path: Path, topic: str, n: int = 5, text: str = "hello") -> Path:
+    """A small bag of `n` std_msgs/String messages on `topic`."""
+    from gargaml_learner.bag import BagWriter
+    from gargaml_learner.bag.definitions import default_registry
+
+    reg = default_registry()
+    reg.ensure("std_msgs/msg/String")
+    String = reg.typestore.types["std_msgs/msg/String"]
+    with BagWriter(path) as w:
+        handle = w.add_topic(topic, "std_msgs/msg/String")
+        for i in range(n):
+            w.write(handle, String(data=f"{text} {i}"), 1_000_000 + i)
+    return path
+
+
 def metrics_rows(run_dir: Path) -> list[dict]:
     path = Path(run_dir) / "metrics.csv"
     if not path.is_file():
