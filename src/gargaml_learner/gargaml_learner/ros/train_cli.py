@@ -130,7 +130,7 @@ def _train(plan) -> int:
         stop = stop_on_signals(stack)
         env, plan = open_env(stack, plan, stop)
         recorder = open_recorder(stack, plan, env)
-        progress = ProgressReporter(plan.cfg, enabled=plan.progress)
+        progress = ProgressReporter(plan.cfg, enabled=plan.cfg.progress)
         stack.callback(progress.close)
         try:
             trainer = build_trainer(stack, plan, env, recorder, progress, stop)

@@ -51,7 +51,6 @@ class TrainPlan:
     attach: bool                    # the simulators run already (--attach, or a resumed attached run)
     use_ros: bool                   # False: in-process simulator, or offline without --eval-sim
     sim_timeout: float
-    progress: bool                  # tqdm bar
     tensorboard: bool               # per-epoch TensorBoard scalars in run_dir
     resume_epoch: int | None = None  # the checkpoint's epoch when resuming (None: a new run)
     from_bag: tuple[str, ...] = ()  # offline run: the bags it trains from
@@ -107,7 +106,7 @@ def _new_plan(args: argparse.Namespace) -> TrainPlan:
     use_ros = not args.in_process and (not offline or args.eval_sim)
     namespaces = sim_namespaces(args.attach, args.sim_namespace, args.num_sims)
     return TrainPlan(cfg, run_dir, run_id, bag_dir, tuple(namespaces), bool(args.attach), use_ros,
-                     args.sim_timeout, cfg.progress, not args.no_tensorboard, None, tuple(args.from_bag or ()),
+                     args.sim_timeout, not args.no_tensorboard, None, tuple(args.from_bag or ()),
                      args.offline_updates)
 
 
@@ -186,7 +185,7 @@ def _resumed_plan(args: argparse.Namespace) -> TrainPlan:
         attach = bool(args.attach)
     use_ros = not args.in_process and (not from_bag or args.eval_sim)
     return TrainPlan(cfg, run_dir, str(info.get("run_id", run_dir.name)), bag_dir, tuple(namespaces), attach,
-                     use_ros, args.sim_timeout, cfg.progress, not args.no_tensorboard, resume_epoch, from_bag,
+                     use_ros, args.sim_timeout, not args.no_tensorboard, resume_epoch, from_bag,
                      args.offline_updates)
 
 
