@@ -15,19 +15,14 @@ from gargaml_learner.bag import BagWriter, open_bag
 from gargaml_learner.bag.mcapfile import MAGIC
 from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
 from gargaml_learner.bag.transitions import Episode, episode_to_transitions, read_transitions
+from test_bag import random_episode
 
 T = 6  # steps per episode
 EPISODES_PER_SPLIT = 2
 
 
 def _episode(rng, episode: int) -> Episode:
-    return Episode(
-        run_id="run", task="FetchPush", env_index=0, episode=episode, is_eval=False,
-        obs=rng.standard_normal((T + 1, 25)).astype(np.float32),
-        achieved_goal=rng.standard_normal((T + 1, 3)).astype(np.float32),
-        desired_goal=rng.standard_normal(3).astype(np.float32),
-        actions=rng.uniform(-1, 1, (T, 4)).astype(np.float32),
-        rewards=np.zeros(T, np.float32), successes=np.zeros(T, bool))
+    return random_episode(rng, task="FetchPush", episode=episode, T=T, obs_dim=25)
 
 
 def write_epochs(directory: Path, splits: int) -> int:

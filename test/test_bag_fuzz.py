@@ -24,6 +24,7 @@ from gargaml_learner.bag.mcapfile import MAGIC
 from gargaml_learner.bag.repair import repair
 from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
 from gargaml_learner.bag.transitions import Episode, episode_to_transitions, read_transitions
+from test_bag import random_episode
 
 EXAMPLES = int(os.environ.get("GARGAML_FUZZ_EXAMPLES", "100"))
 HUNT = "GARGAML_FUZZ_EXAMPLES" in os.environ  # a hunt draws new cases; the suite the same ones
@@ -36,13 +37,7 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=5000, derandomize=not HUNT, data
 def _episodes():
     rng = np.random.default_rng(1)
     for e in range(SPLITS * EPISODES):
-        yield Episode(
-            run_id="fz", task="FetchReach", env_index=0, episode=e, is_eval=False,
-            obs=rng.standard_normal((T + 1, 4)).astype(np.float32),
-            achieved_goal=rng.standard_normal((T + 1, 3)).astype(np.float32),
-            desired_goal=rng.standard_normal(3).astype(np.float32),
-            actions=rng.uniform(-1, 1, (T, 4)).astype(np.float32),
-            rewards=np.zeros(T, np.float32), successes=np.zeros(T, bool))
+        yield random_episode(rng, task="FetchReach", episode=e, T=T, obs_dim=4, run_id="fz")
 
 
 @pytest.fixture(scope="module")
