@@ -72,11 +72,11 @@ def fixed_batch() -> dict[str, torch.Tensor]:
 
 
 # ---------------------------------------------------------------------------------- 1. updates/s
-def ours_update_fn(precision: str, with_sampling: bool = False):
+def ours_update_fn(precision: str, with_sampling: bool = False, update: str = "autograd"):
     torch.manual_seed(0)
     norm = GoalObsNormalizer(OBS, G)
     sac = SAC(obs_dim=OBS, goal_dim=G, action_dim=A, normalizer=norm, hidden_sizes=(256, 256), tau=0.05,
-              precision=precision)
+              precision=precision, update=update)
     if not with_sampling:
         batch = fixed_batch()
         return lambda: sac.update(batch)
@@ -142,14 +142,15 @@ def gargaml_costs(reps: int) -> dict[str, float]:
 
 
 # ---------------------------------------------------------------------------------- 3. training
-def ours_training(steps: int, precision: str, num_envs: int = 1) -> tuple[float, float, int]:
+def ours_training(steps: int, precision: str, num_envs: int = 1, update: str = "autograd"
+                  ) -> tuple[float, float, int]:
     from fetch_sim_node.sim import FetchVecEnv
     from gargaml_learner.core import Trainer
     per_cycle = T * num_envs
     cfg = load_config("fast", ["task=FetchReach", f"num_envs={num_envs}", "cycles=1",
                                f"episodes_per_epoch={num_envs}", f"gradient_updates={per_cycle}",
                                "eval_episodes=0", f"epochs={max(1, steps // per_cycle)}", "progress=false",
-                               f"precision={precision}", "batch_size=256", "hidden_sizes=[256, 256]"])
+                               f"precision={precision}", f"sac_update={update}", "batch_size=256", "hidden_sizes=[256, 256]"])
     trainer = Trainer(cfg, FetchVecEnv(num_envs, task="FetchReach", seed=0))
     clock = Clock()
     trainer.train()
@@ -203,6 +204,9 @@ def main(argv: list[str] | None = None) -> int:
 
     if "1" in args.sections:
         fns = {"ours float32": ours_update_fn("float32"), "ours bfloat16": ours_update_fn("bfloat16"),
+               "ours float32 manual": ours_update_fn("float32", update="manual"),
+               "ours bfloat16 manual": ours_update_fn("bfloat16", update="manual"),
+               "ours bfloat16 manual + HER sampling": ours_update_fn("bfloat16", True, update="manual"),
                "ours float32 + HER sampling": ours_update_fn("float32", True)}
         if have_sb3:
             fns["SB3 SAC.train"] = sb3_update_fn()
@@ -231,6 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     if "3" in args.sections:
         runs = {"ours float32 N=1": lambda: ours_training(args.steps, "float32"),
                 "ours bfloat16 N=1": lambda: ours_training(args.steps, "bfloat16"),
+                "ours bfloat16 manual N=1": lambda: ours_training(args.steps, "bfloat16", update="manual"),
                 "ours float32 N=4": lambda: ours_training(args.steps, "float32", 4)}
         if have_sb3:
             runs["SB3 SAC+HER FetchReach-v4"] = lambda: sb3_training(args.steps)

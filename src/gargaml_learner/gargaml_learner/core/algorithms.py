@@ -47,7 +47,7 @@ class OffPolicyAlgorithm:
                    critic_lr=c.critic_lr, alpha_lr=c.alpha_lr, gamma=c.gamma, tau=c.tau, init_alpha=c.init_alpha,
                    learn_alpha=c.learn_alpha, target_entropy=c.target_entropy, clip_return=clip_return,
                    log_std_min=c.log_std_min, log_std_max=c.log_std_max, device=c.device, precision=c.precision,
-                   optimisers=optimisers)
+                   update=c.sac_update, optimisers=optimisers)
 
     # --- buffers ---
     def make_buffer(self) -> EpisodeReplayBuffer:

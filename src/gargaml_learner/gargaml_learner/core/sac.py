@@ -20,6 +20,7 @@ from torch.func import functional_call
 
 from .networks import SquashedGaussianActor, TwinQ
 from .normalizer import GoalObsNormalizer
+from .sac_manual import manual_update
 
 Params = Mapping[str, Tensor]
 
@@ -83,7 +84,8 @@ class SAC:
                  alpha_lr: float = 1e-3, gamma: float = 0.98, tau: float = 0.001, init_alpha: float = 1.0,
                  learn_alpha: bool = True, target_entropy: float | None = None,
                  clip_return: float | None = None, log_std_min: float = -5.0, log_std_max: float = 2.0,
-                 device: str = "cpu", precision: str = "float32", optimisers: bool = True) -> None:
+                 device: str = "cpu", precision: str = "float32", update: str = "autograd",
+                 optimisers: bool = True) -> None:
         in_dim = obs_dim + goal_dim
         self.obs_dim, self.goal_dim, self.action_dim = obs_dim, goal_dim, action_dim
         self.normalizer = normalizer
@@ -96,6 +98,10 @@ class SAC:
         # bfloat16: hidden-layer matmuls under autocast (AMX/AVX512-BF16 CPUs); output layers,
         # losses, parameters and optimiser states stay float32
         self.autocast = precision == "bfloat16"
+        # update "manual": the same update with hand-derived gradients (sac_manual.py), faster
+        if update not in ("autograd", "manual"):
+            raise ValueError(f"update must be 'autograd' or 'manual', got {update!r}")
+        self.manual_dtype = (torch.bfloat16 if self.autocast else torch.float32) if update == "manual" else None
         self.actor = SquashedGaussianActor(in_dim, action_dim, hidden_sizes, log_std_min, log_std_max).to(device)
         self.critic = TwinQ(in_dim, action_dim, hidden_sizes).to(device)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
@@ -132,6 +138,8 @@ class SAC:
         if self.actor_opt is None or self.critic_opt is None:
             raise RuntimeError("this SAC was built with optimisers=False: its owner (GARGAML) steps the "
                                "networks with its own optimisers, not SAC.update")
+        if self.manual_dtype is not None:
+            return manual_update(self, batch, self.manual_dtype)
         x = self.inputs(batch["obs"], batch["goal"])
         x_next = self.inputs(batch["next_obs"], batch["goal"])
         alpha = self.alpha

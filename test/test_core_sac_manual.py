@@ -1,0 +1,103 @@
+"""``sac_update: manual``: the hand-derived SAC backward (core/sac_manual.py) against autograd."""
+from __future__ import annotations
+
+import pytest
+import torch
+
+from gargaml_learner.core import ConfigError, load_config
+from gargaml_learner.core.normalizer import GoalObsNormalizer
+from gargaml_learner.core.sac import SAC
+
+torch.set_num_threads(1)
+B, OBS, G, A = 128, 7, 3, 4
+
+
+def make_sac(update, precision="float32", hidden=(64, 64), learn_alpha=True, clip_return=-50.0):
+    torch.manual_seed(0)  # the same initial networks for every update path
+    return SAC(obs_dim=OBS, goal_dim=G, action_dim=A, normalizer=GoalObsNormalizer(OBS, G), hidden_sizes=hidden,
+               init_alpha=0.3, learn_alpha=learn_alpha, clip_return=clip_return, tau=0.05, update=update,
+               precision=precision)
+
+
+def batches(n, seed=1, n_step_discount=True):
+    g = torch.Generator().manual_seed(seed)
+    out = []
+    for _ in range(n):
+        b = {"obs": torch.randn(B, OBS, generator=g), "next_obs": torch.randn(B, OBS, generator=g),
+             "goal": torch.randn(B, G, generator=g), "action": torch.rand(B, A, generator=g) * 2 - 1,
+             "reward": -(torch.rand(B, generator=g) < 0.7).float()}
+        if n_step_discount:  # n-step returns: a per-sample discount gamma^n'
+            b["discount"] = 0.98 ** torch.randint(1, 4, (B,), generator=g).float()
+        out.append(b)
+    return out
+
+
+def parameters(sac):
+    return [*sac.actor.parameters(), *sac.critic.parameters(), *sac.critic_target.parameters(), sac.log_alpha]
+
+
+@pytest.mark.parametrize("hidden, learn_alpha, clip_return, n_step", [
+    ((64, 64), True, -50.0, True), ((64, 64), False, None, False), ((32,), True, 50.0, False),
+    ((16, 16, 16), True, -50.0, True)])
+def test_manual_update_equals_autograd_in_float32(hidden, learn_alpha, clip_return, n_step):
+    """Same draws, same maths: after 5 updates every parameter (actor, critics, targets,
+    temperature) and every returned statistic equals autograd's to float32 rounding. Any
+    wrong term of the derived backward (a sign, a missing tanh' or entropy factor) breaks it."""
+    if clip_return is not None and clip_return > 0:  # 0/1 rewards for the positive clip
+        data = [{**b, "reward": b["reward"] + 1.0} for b in batches(5, n_step_discount=n_step)]
+    else:
+        data = batches(5, n_step_discount=n_step)
+    ref = make_sac("autograd", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return)
+    man = make_sac("manual", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return)
+    for b in data:
+        torch.manual_seed(7)
+        s_ref = ref.update(b)
+        torch.manual_seed(7)
+        s_man = man.update(b)
+        for k in s_ref:
+            torch.testing.assert_close(s_man[k], s_ref[k], rtol=1e-5, atol=1e-6, msg=k)
+    for p_ref, p_man in zip(parameters(ref), parameters(man)):
+        torch.testing.assert_close(p_man, p_ref, rtol=1e-5, atol=1e-6)
+    assert not any(torch.equal(a, b) for a, b in zip(ref.actor.parameters(), make_sac("autograd").actor.parameters()))
+
+
+def cosine(a, b):
+    return float(torch.nn.functional.cosine_similarity(a.flatten(), b.flatten(), dim=0))
+
+
+def test_manual_bfloat16_gradients_agree_with_float32():
+    """bf16 matmuls, float32 losses: every parameter's gradient points the way float32's does."""
+    ref, man = make_sac("autograd", hidden=(256, 256)), make_sac("manual", "bfloat16", hidden=(256, 256))
+    b = batches(1)[0]
+    torch.manual_seed(7)
+    s_ref = ref.update(b)
+    torch.manual_seed(7)
+    s_man = man.update(b)
+    torch.testing.assert_close(s_man["td_target"], s_ref["td_target"], rtol=0.02, atol=0.02)
+    torch.testing.assert_close(s_man["critic_loss"], s_ref["critic_loss"], rtol=0.03, atol=0.01)
+    torch.testing.assert_close(s_man["actor_loss"], s_ref["actor_loss"], rtol=0.03, atol=0.01)
+    for (name, p_ref), p_man in zip([*ref.actor.named_parameters(), *ref.critic.named_parameters()],
+                                    [*man.actor.parameters(), *man.critic.parameters()]):
+        assert p_man.grad.dtype == torch.float32
+        assert cosine(p_man.grad, p_ref.grad) > 0.99, name
+    assert cosine(man.log_alpha.grad, ref.log_alpha.grad) > 0.99
+
+
+def test_manual_bfloat16_training_follows_float32():
+    """200 updates on a fixed batch: the bf16 manual critic fits as well as float32 autograd's."""
+    ref, man = make_sac("autograd"), make_sac("manual", "bfloat16")
+    b = batches(1)[0]
+    torch.manual_seed(3)
+    l_ref = torch.stack([ref.update(b)["critic_loss"] for _ in range(200)])
+    torch.manual_seed(3)
+    l_man = torch.stack([man.update(b)["critic_loss"] for _ in range(200)])
+    assert float(l_man[-20:].mean()) < 0.5 * float(l_man[:20].mean())
+    assert abs(float(l_man[-20:].mean()) - float(l_ref[-20:].mean())) <= 0.25 * float(l_ref[-20:].mean()) + 1e-3
+
+
+def test_sac_update_is_a_checked_config_value():
+    assert load_config("budget", ["sac_update=manual"]).sac_update == "manual"
+    with pytest.raises(ConfigError, match="sac_update"):
+        load_config("budget", ["sac_update=fast"])
+    with pytest.raises(ValueError, match="update"):
+        make_sac("compiled")
