@@ -206,7 +206,9 @@ def main(argv: list[str] | None = None) -> int:
         fns = {"ours float32": ours_update_fn("float32"), "ours bfloat16": ours_update_fn("bfloat16"),
                "ours float32 manual": ours_update_fn("float32", update="manual"),
                "ours bfloat16 manual": ours_update_fn("bfloat16", update="manual"),
-               "ours bfloat16 manual + HER sampling": ours_update_fn("bfloat16", True, update="manual"),
+               "ours float32 compiled": ours_update_fn("float32", update="compiled"),
+               "ours bfloat16 compiled": ours_update_fn("bfloat16", update="compiled"),
+               "ours bfloat16 compiled + HER sampling": ours_update_fn("bfloat16", True, update="compiled"),
                "ours float32 + HER sampling": ours_update_fn("float32", True)}
         if have_sb3:
             fns["SB3 SAC.train"] = sb3_update_fn()
@@ -235,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     if "3" in args.sections:
         runs = {"ours float32 N=1": lambda: ours_training(args.steps, "float32"),
                 "ours bfloat16 N=1": lambda: ours_training(args.steps, "bfloat16"),
-                "ours bfloat16 manual N=1": lambda: ours_training(args.steps, "bfloat16", update="manual"),
+                "ours bfloat16 compiled N=1": lambda: ours_training(args.steps, "bfloat16", update="compiled"),
                 "ours float32 N=4": lambda: ours_training(args.steps, "float32", 4)}
         if have_sb3:
             runs["SB3 SAC+HER FetchReach-v4"] = lambda: sb3_training(args.steps)

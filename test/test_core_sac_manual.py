@@ -100,4 +100,24 @@ def test_sac_update_is_a_checked_config_value():
     with pytest.raises(ConfigError, match="sac_update"):
         load_config("budget", ["sac_update=fast"])
     with pytest.raises(ValueError, match="update"):
-        make_sac("compiled")
+        make_sac("jit")
+
+
+@pytest.mark.slow
+def test_compiled_update_equals_autograd_in_float32():
+    """torch.compile of the same two gradient functions (inductor reorders float sums: looser
+    tolerance than eager); the compiled bf16 path runs and keeps its gradients float32."""
+    ref, comp = make_sac("autograd"), make_sac("compiled")
+    for b in batches(3):
+        torch.manual_seed(7)
+        s_ref = ref.update(b)
+        torch.manual_seed(7)
+        s_comp = comp.update(b)
+        for k in s_ref:
+            torch.testing.assert_close(s_comp[k], s_ref[k], rtol=1e-4, atol=1e-5, msg=k)
+    for p_ref, p_comp in zip(parameters(ref), parameters(comp)):
+        torch.testing.assert_close(p_comp, p_ref, rtol=1e-4, atol=1e-5)
+    b16 = make_sac("compiled", "bfloat16")
+    stats = b16.update(batches(1)[0])
+    assert all(torch.isfinite(v) for v in stats.values())
+    assert all(p.grad.dtype == torch.float32 for p in b16.critic.parameters())

@@ -99,7 +99,7 @@ class Config:
     torch_threads: int = 1
     device: str = "cpu"
     precision: str = "float32"            # float32 | bfloat16 (mixed: bf16 hidden-layer matmuls in SAC updates)
-    sac_update: str = "autograd"          # autograd | manual (same update, hand-derived backward: core/sac_manual.py)
+    sac_update: str = "autograd"          # autograd | manual | compiled (hand-derived backward, core/sac_manual.py)
     progress: bool = True                 # tqdm bar
 
     # ----------------------------------------------------------------------------------
@@ -112,8 +112,8 @@ class Config:
             raise ConfigError(f"{self.algorithm} needs a non-empty train_tasks list")
         if self.precision not in ("float32", "bfloat16"):
             raise ConfigError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
-        if self.sac_update not in ("autograd", "manual"):
-            raise ConfigError(f"sac_update must be 'autograd' or 'manual', got {self.sac_update!r}")
+        if self.sac_update not in ("autograd", "manual", "compiled"):
+            raise ConfigError(f"sac_update must be 'autograd', 'manual' or 'compiled', got {self.sac_update!r}")
         try:
             check_reward_type(self.reward_type)
         except ValueError as e:

@@ -23,6 +23,7 @@ from .normalizer import GoalObsNormalizer
 from .sac_manual import manual_update
 
 Params = Mapping[str, Tensor]
+SAC_UPDATES = ("autograd", "manual", "compiled")  # how SAC.update computes its gradients
 
 
 @torch.no_grad()
@@ -98,10 +99,12 @@ class SAC:
         # bfloat16: hidden-layer matmuls under autocast (AMX/AVX512-BF16 CPUs); output layers,
         # losses, parameters and optimiser states stay float32
         self.autocast = precision == "bfloat16"
-        # update "manual": the same update with hand-derived gradients (sac_manual.py), faster
-        if update not in ("autograd", "manual"):
-            raise ValueError(f"update must be 'autograd' or 'manual', got {update!r}")
-        self.manual_dtype = (torch.bfloat16 if self.autocast else torch.float32) if update == "manual" else None
+        # update "manual": the same update with hand-derived gradients (sac_manual.py);
+        # "compiled": those through torch.compile
+        if update not in SAC_UPDATES:
+            raise ValueError(f"update must be one of {', '.join(SAC_UPDATES)}, got {update!r}")
+        self.update_impl = update
+        self.manual_dtype = torch.bfloat16 if self.autocast else torch.float32
         self.actor = SquashedGaussianActor(in_dim, action_dim, hidden_sizes, log_std_min, log_std_max).to(device)
         self.critic = TwinQ(in_dim, action_dim, hidden_sizes).to(device)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
@@ -138,8 +141,8 @@ class SAC:
         if self.actor_opt is None or self.critic_opt is None:
             raise RuntimeError("this SAC was built with optimisers=False: its owner (GARGAML) steps the "
                                "networks with its own optimisers, not SAC.update")
-        if self.manual_dtype is not None:
-            return manual_update(self, batch, self.manual_dtype)
+        if self.update_impl != "autograd":
+            return manual_update(self, batch, self.manual_dtype, compiled=self.update_impl == "compiled")
         x = self.inputs(batch["obs"], batch["goal"])
         x_next = self.inputs(batch["next_obs"], batch["goal"])
         alpha = self.alpha

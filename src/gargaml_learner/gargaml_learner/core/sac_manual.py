@@ -1,19 +1,26 @@
-"""The SAC update with a hand-derived backward pass (``sac_update: manual``).
+"""The SAC update with a hand-derived backward pass (``sac_update: manual`` / ``compiled``).
 
 Same mathematics as :meth:`SAC.update` (``sac_update: autograd``): one critic Adam step
 on the soft TD loss, one actor + temperature Adam step, Polyak targets. What differs is
 how the gradients are computed. The networks are fixed ReLU MLPs, so their backward is
-a handful of matmuls written out here, with no autograd graph, no autocast and one cast
-of each weight per use. In float32 it gives the autograd path's parameters to rounding
-(``test/test_core_sac_manual.py``); in bfloat16 the hidden-layer matmuls, ReLUs and their
-masks run in bf16 on AMX, with float32 output layers, losses, gradients and Adam states,
-as under autocast. Why: at batch 256 the autocast path spends most of an update on
-casts (106 per update), element-wise kernels and autograd bookkeeping around ~0.8 ms of
-bf16 matmuls (docs/LEARNER.md, "Update throughput").
+a handful of matmuls written out here as two pure functions of tensors,
+:func:`critic_gradients` and :func:`actor_gradients`: no autograd graph, no autocast.
+In float32 they give the autograd path's parameters to rounding
+(``test/test_core_sac_manual.py``); in bfloat16 the critics' matmuls (output layer
+included), the actor's hidden layers, the ReLUs and their masks run in bf16 on AMX (float32
+accumulation), with the actor's head, the losses, the gradients and the Adam states in
+float32. ``compiled`` runs the same two functions through ``torch.compile``
+(inductor fuses the element-wise work and the casts between the matmuls); the Adam steps
+and Polyak averaging stay eager, on the ``torch.optim.Adam`` states (:func:`adam_step`), so
+checkpoints are the same.
+Why: at batch 256 the autocast path spends most of an update on casts, element-wise
+kernels and per-op dispatch around ~1 ms of bf16 matmuls (docs/LEARNER.md, "Update
+throughput").
 
 Shapes: B batch, A action dim, x [B, in_dim] normalised [obs, goal]; twin critic weights
-``weight_l`` [2, fan_in, fan_out], ``bias_l`` [2, 1, fan_out]; actor ``nn.Linear`` layers
-(weight [out, in]).
+``weight_l`` [2, fan_in, fan_out], ``bias_l`` [2, 1, fan_out]; actor layers as
+``nn.Linear`` (weight [out, in], bias [out]); the Gaussian noise eps [B, A] is drawn
+outside (``torch.randn``, the draws ``SquashedGaussianActor.sample`` makes).
 """
 from __future__ import annotations
 
@@ -24,109 +31,164 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from .networks import LOG_2, SquashedGaussianActor, TwinQ
+from .networks import LOG_2
 
 if TYPE_CHECKING:
     from .sac import SAC
 
 _HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 relu_backward = torch.ops.aten.threshold_backward  # grad * (out > 0), one kernel
+Layers = list[tuple[Tensor, Tensor]]               # [(weight, bias), ...], float32
 
 
-class CriticWeights:
-    """The twin critic's layers in the compute dtype (hidden layers) / float32 (output layer)."""
+def critic_forward(layers: Layers, x: Tensor, a: Tensor, dtype: torch.dtype) -> tuple[Tensor, list[Tensor]]:
+    """q [2, B] (float32) and the layer inputs [h_0 = [x, a] expanded, relu(z_1), ..., relu(z_L)]
+    (``dtype``). The output layer runs in ``dtype`` too: in float32 it cost a tenth of a compiled
+    bf16 update (the cast of relu(z_L) and an fp32 matmul), for Q-values that bf16 resolves to
+    2^-9 of their size (~0.02 at |Q| = 10, well under the TD errors)."""
+    h = torch.cat([x, a], -1).to(dtype).unsqueeze(0).expand(layers[0][0].shape[0], -1, -1)
+    hs = [h]
+    for w, b in layers[:-1]:
+        h = torch.baddbmm(b.to(dtype), h, w.to(dtype)).relu_()
+        hs.append(h)
+    w, b = layers[-1]
+    return torch.baddbmm(b.to(dtype), h, w.to(dtype)).squeeze(-1).float(), hs
 
-    def __init__(self, critic: TwinQ, dtype: torch.dtype) -> None:
-        n = critic.n_layers
-        self.w = [getattr(critic, f"weight_{i}").detach() for i in range(n)]
-        self.b = [getattr(critic, f"bias_{i}").detach() for i in range(n)]
-        self.w_c = [w.to(dtype) for w in self.w[:-1]]
-        self.b_c = [b.to(dtype) for b in self.b[:-1]]
-        self.w_last_t = self.w[-1].transpose(1, 2).to(dtype)   # [2, 1, fan_in]
-        self.dtype = dtype
 
-    def forward(self, x: Tensor, a: Tensor) -> tuple[Tensor, list[Tensor]]:
-        """q [2, B] and the layer inputs [h_0 = [x, a] expanded, relu(z_1), ..., relu(z_L)] (compute
-        dtype), then relu(z_L) again in float32 (the output layer's input)."""
-        h = torch.cat([x, a], -1).to(self.dtype).unsqueeze(0).expand(len(self.w[0]), -1, -1)
-        hs = [h]
-        for w, b in zip(self.w_c, self.b_c):
-            h = torch.baddbmm(b, h, w).relu_()
-            hs.append(h)
-        h_last = h.float()
-        hs.append(h_last)  # the output layer's input in float32, kept for its weight gradient
-        q = torch.baddbmm(self.b[-1], h_last, self.w[-1])
-        return q.squeeze(-1), hs
-
-    def backward(self, dq: Tensor, hs: list[Tensor], weight_grads: bool = True
-                 ) -> tuple[list[Tensor] | None, list[Tensor] | None, Tensor]:
-        """From dL/dq [2, B]: (dL/dweights, dL/dbiases) in float32 (None without weight_grads),
-        and dL/dh_0 [2, B, in] (float32)."""
-        g = dq.unsqueeze(-1)                                     # [2, B, 1] float32
-        dw, db = [], []
+def critic_backward(layers: Layers, dq: Tensor, hs: list[Tensor], dtype: torch.dtype, weight_grads: bool = True
+                    ) -> tuple[list[Tensor], list[Tensor], Tensor]:
+    """From dL/dq [2, B] (float32): float32 (dL/dweights, dL/dbiases) ([] without weight_grads)
+    and dL/dh_0 [2, B, in] in ``dtype``."""
+    g = dq.unsqueeze(-1)                                          # [2, B, 1]
+    dw, db = [], []
+    if weight_grads:
+        dw.append(torch.bmm(hs[-1].transpose(1, 2), g.to(dtype)).float())
+        db.append(g.sum(1, keepdim=True))
+    # the output layer's fan-out is 1: its input gradient is a broadcast product, not a K = 1 matmul
+    dh = g.to(dtype) * layers[-1][0].transpose(1, 2).to(dtype)
+    for i in range(len(layers) - 2, -1, -1):
+        dz = relu_backward(dh, hs[i + 1], 0)
         if weight_grads:
-            dw.append(torch.bmm(hs[-1].transpose(1, 2), g))
-            db.append(g.sum(1, keepdim=True))
-        # an outer product (fan-in 1): a broadcast multiply, not a matmul with K = 1
-        dh = g.to(self.dtype) * self.w_last_t
-        for i in range(len(self.w_c) - 1, -1, -1):
-            dz = relu_backward(dh, hs[i + 1], 0)
-            if weight_grads:
-                dw.append(torch.bmm(hs[i].transpose(1, 2), dz).float())
-                db.append(dz.sum(1, keepdim=True, dtype=torch.float32))
-            dh = torch.bmm(dz, self.w_c[i].transpose(1, 2))
-        if not weight_grads:
-            return None, None, dh.float()
-        return dw[::-1], db[::-1], dh.float()
+            dw.append(torch.bmm(hs[i].transpose(1, 2), dz).float())
+            db.append(dz.sum(1, keepdim=True, dtype=torch.float32))
+        dh = torch.bmm(dz, layers[i][0].transpose(1, 2).to(dtype))
+    return dw[::-1], db[::-1], dh
 
 
-class ActorWeights:
-    """The actor's body layers in the compute dtype, its head in float32."""
-
-    def __init__(self, actor: SquashedGaussianActor, dtype: torch.dtype) -> None:
-        self.layers = [m for m in actor.body if isinstance(m, torch.nn.Linear)]
-        self.w_c = [m.weight.detach().to(dtype) for m in self.layers]
-        self.b_c = [m.bias.detach().to(dtype) for m in self.layers]
-        self.head_w, self.head_b = actor.head.weight.detach(), actor.head.bias.detach()
-        self.lo, self.hi = actor.log_std_min, actor.log_std_max
-        self.dtype = dtype
-
-    def forward(self, x: Tensor) -> tuple[Tensor, Tensor, Tensor, list[Tensor]]:
-        """(mean [B, A], log_std [B, A], tanh of the raw log_std [B, A], layer inputs)."""
-        h = x.to(self.dtype)
-        hs = [h]
-        for w, b in zip(self.w_c, self.b_c):
-            h = F.linear(h, w, b).relu_()
-            hs.append(h)
-        mean, raw = F.linear(h.float(), self.head_w, self.head_b).chunk(2, -1)
-        tanh_raw = torch.tanh(raw)
-        log_std = self.lo + 0.5 * (self.hi - self.lo) * (tanh_raw + 1.0)
-        return mean, log_std, tanh_raw, hs
-
-    def backward(self, dout: Tensor, hs: list[Tensor]) -> tuple[list[Tensor], list[Tensor]]:
-        """From dL/d[mean, raw log_std] [B, 2A] (float32): float32 (dweights, dbiases) of
-        [body layers..., head]."""
-        dw = [dout.t() @ hs[-1].float()]
-        db = [dout.sum(0)]
-        dh = (dout @ self.head_w).to(self.dtype)
-        for i in range(len(self.w_c) - 1, -1, -1):
-            dz = relu_backward(dh, hs[i + 1], 0)
-            dw.append((dz.t() @ hs[i]).float())
-            db.append(dz.sum(0, dtype=torch.float32))
-            if i > 0:
-                dh = dz @ self.w_c[i]
-        return dw[::-1], db[::-1]
+def actor_forward(layers: Layers, x: Tensor, log_std_bounds: tuple[float, float], dtype: torch.dtype
+                  ) -> tuple[Tensor, Tensor, Tensor, list[Tensor]]:
+    """(mean [B, A], log_std [B, A], tanh of the raw log_std [B, A], layer inputs); the body in
+    ``dtype``, the head (the last layer) in float32."""
+    lo, hi = log_std_bounds
+    h = x.to(dtype)
+    hs = [h]
+    for w, b in layers[:-1]:
+        h = F.linear(h, w.to(dtype), b.to(dtype)).relu_()
+        hs.append(h)
+    hs.append(h.float())
+    mean, raw = F.linear(hs[-1], *layers[-1]).chunk(2, -1)
+    tanh_raw = torch.tanh(raw)
+    return mean, lo + 0.5 * (hi - lo) * (tanh_raw + 1.0), tanh_raw, hs
 
 
-def squashed_sample(mean: Tensor, log_std: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
-    """(action = tanh(u) [B, A], log_prob [B], eps [B, A], std [B, A]) with u = mean + std * eps;
-    the same draws and formula as ``SquashedGaussianActor.sample``."""
+def actor_backward(layers: Layers, dout: Tensor, hs: list[Tensor], dtype: torch.dtype
+                   ) -> tuple[list[Tensor], list[Tensor]]:
+    """From dL/d[mean, raw log_std] [B, 2A] (float32): float32 (dweights, dbiases) of every layer."""
+    dw, db = [dout.t() @ hs[-1]], [dout.sum(0)]
+    dh = (dout @ layers[-1][0]).to(dtype)
+    for i in range(len(layers) - 2, -1, -1):
+        dz = relu_backward(dh, hs[i + 1], 0)
+        dw.append((dz.t() @ hs[i]).float())
+        db.append(dz.sum(0, dtype=torch.float32))
+        if i > 0:
+            dh = dz @ layers[i][0].to(dtype)
+    return dw[::-1], db[::-1]
+
+
+def squashed_sample(mean: Tensor, log_std: Tensor, eps: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """(action = tanh(u) [B, A], log_prob [B], std [B, A]) with u = mean + std * eps; the formula
+    of ``SquashedGaussianActor.sample``."""
     std = log_std.exp()
-    eps = torch.randn_like(mean)
     u = mean + std * eps
     log_prob = (-0.5 * eps ** 2 - log_std - _HALF_LOG_2PI).sum(-1)
     log_prob = log_prob - (2.0 * (LOG_2 - u - F.softplus(-2.0 * u))).sum(-1)
-    return torch.tanh(u), log_prob, eps, std
+    return torch.tanh(u), log_prob, std
+
+
+def critic_gradients(actor: Layers, target: Layers, critic: Layers, x: Tensor, x_next: Tensor, action: Tensor,
+                     reward: Tensor, discount: Tensor | float, alpha: Tensor, eps_next: Tensor,
+                     log_std_bounds: tuple[float, float], clip_return: float | None, dtype: torch.dtype
+                     ) -> tuple[list[Tensor], list[Tensor], Tensor, Tensor]:
+    """Gradients of L = sum_j 0.5 mean_b (Q_j(s, a) - y)^2 towards the soft TD target
+    y = r + discount (min_j Qbar_j(s', a') - alpha log pi(a'|s')): (dweights, dbiases, L, y [B])."""
+    mean, log_std, _, _ = actor_forward(actor, x_next, log_std_bounds, dtype)
+    next_action, next_logp, _ = squashed_sample(mean, log_std, eps_next)
+    q_next = critic_forward(target, x_next, next_action, dtype)[0].min(0).values
+    y = reward + discount * (q_next - alpha * next_logp)
+    if clip_return is not None:
+        y = y.clamp(0.0, clip_return) if clip_return > 0 else y.clamp(clip_return, 0.0)
+    q, hs = critic_forward(critic, x, action, dtype)
+    err = q - y
+    dw, db, _ = critic_backward(critic, err / x.shape[0], hs, dtype)  # dL/dQ_j = (Q_j - y) / B
+    return dw, db, 0.5 * (err ** 2).mean(-1).sum(), y
+
+
+def actor_gradients(actor: Layers, critic: Layers, x: Tensor, alpha: Tensor, eps: Tensor, target_entropy: float,
+                    log_std_bounds: tuple[float, float], dtype: torch.dtype
+                    ) -> tuple[list[Tensor], list[Tensor], Tensor, Tensor, Tensor]:
+    """Gradients of L = mean_b [alpha log pi(a|s) - min_j Q_j(s, a)], a = tanh(mean + std eps),
+    critics fixed: (dweights, dbiases, d log_alpha of the temperature loss, L, log pi [B])."""
+    lo, hi = log_std_bounds
+    n = x.shape[0]
+    mean, log_std, tanh_raw, hs_actor = actor_forward(actor, x, log_std_bounds, dtype)
+    pi_action, logp, std = squashed_sample(mean, log_std, eps)
+    q, hs = critic_forward(critic, x, pi_action, dtype)
+    q_min, j_min = q.min(0)
+    dq = torch.zeros_like(q).scatter_(0, j_min.unsqueeze(0), -1.0 / n)
+    d_action = critic_backward(critic, dq, hs, dtype, weight_grads=False)[2][..., x.shape[1]:].float().sum(0)
+    # a = tanh(u): da/du = 1 - a^2; d log pi / du = 2 tanh(u) (the squash correction); the
+    # Gaussian term depends on log_std only (u - mean = std * eps is fixed by eps)
+    d_u = d_action * (1.0 - pi_action ** 2) + (alpha / n) * 2.0 * pi_action
+    d_log_std = d_u * std * eps - alpha / n
+    d_raw = d_log_std * 0.5 * (hi - lo) * (1.0 - tanh_raw ** 2)
+    dw, db = actor_backward(actor, torch.cat([d_u, d_raw], -1), hs_actor, dtype)
+    d_log_alpha = -(logp + target_entropy).mean()    # temperature loss -mean(log_alpha (log pi + H*))
+    return dw, db, d_log_alpha, (alpha * logp - q_min).mean(), logp
+
+
+_compiled: dict[str, object] = {}
+
+
+def _compiled_fns():
+    """critic_gradients and actor_gradients through torch.compile (once per process; inductor
+    also caches its kernels on disk, so later processes start faster)."""
+    if not _compiled:
+        _compiled["critic"] = torch.compile(critic_gradients, fullgraph=True, dynamic=False)
+        _compiled["actor"] = torch.compile(actor_gradients, fullgraph=True, dynamic=False)
+    return _compiled["critic"], _compiled["actor"]
+
+
+def adam_step(opt: torch.optim.Adam) -> None:
+    """``opt.step()`` for a fused, plain Adam (no amsgrad, weight decay or maximize) as one
+    ``torch._fused_adam_`` call per parameter group on the optimiser's own state, without
+    ``Optimizer.step``'s per-call Python work (~0.2 ms, a twentieth of a compiled update).
+    The first step (empty state) and any other Adam go through ``opt.step()``, which also
+    creates the state exactly as torch does."""
+    groups = opt.param_groups
+    plain = all(g["fused"] and not (g["amsgrad"] or g["maximize"] or g["weight_decay"] or g["capturable"])
+                for g in groups)
+    if not plain or any(p not in opt.state for g in groups for p in g["params"]):
+        opt.step()
+        return
+    for g in groups:
+        params = [p for p in g["params"] if p.grad is not None]
+        state = [opt.state[p] for p in params]
+        steps = [s["step"] for s in state]
+        torch._foreach_add_(steps, 1)
+        torch._fused_adam_(params, [p.grad for p in params], [s["exp_avg"] for s in state],
+                           [s["exp_avg_sq"] for s in state], [], steps, amsgrad=False, lr=g["lr"],
+                           beta1=g["betas"][0], beta2=g["betas"][1], weight_decay=0.0, eps=g["eps"],
+                           maximize=False, grad_scale=None, found_inf=None)
 
 
 def _set_grads(params: list[Tensor], grads: list[Tensor]) -> None:
@@ -134,57 +196,45 @@ def _set_grads(params: list[Tensor], grads: list[Tensor]) -> None:
         p.grad = g.view_as(p)
 
 
+def critic_layers(critic: torch.nn.Module) -> Layers:
+    return [(getattr(critic, f"weight_{i}").detach(), getattr(critic, f"bias_{i}").detach())
+            for i in range(critic.n_layers)]
+
+
+def actor_layers(actor: torch.nn.Module) -> list[torch.nn.Linear]:
+    return [m for m in actor.body if isinstance(m, torch.nn.Linear)] + [actor.head]
+
+
 @torch.no_grad()
-def manual_update(sac: "SAC", batch: dict[str, Tensor], dtype: torch.dtype) -> dict[str, Tensor]:
+def manual_update(sac: "SAC", batch: dict[str, Tensor], dtype: torch.dtype, compiled: bool = False
+                  ) -> dict[str, Tensor]:
     """One SAC update of ``sac`` (what :meth:`SAC.update` does) with hand-derived gradients."""
+    critic_fn, actor_fn = _compiled_fns() if compiled else (critic_gradients, actor_gradients)
     x = sac.inputs(batch["obs"], batch["goal"])
     x_next = sac.inputs(batch["next_obs"], batch["goal"])
-    action, reward = batch["action"], batch["reward"]
-    n = x.shape[0]
     alpha = sac.alpha
-    actor_w = ActorWeights(sac.actor, dtype)
+    bounds = (sac.actor.log_std_min, sac.actor.log_std_max)
+    linears = actor_layers(sac.actor)
+    actor = [(m.weight.detach(), m.bias.detach()) for m in linears]
+    shape = (x.shape[0], sac.action_dim)
+    eps_next = torch.randn(shape)  # the draws of the autograd path, in its order
 
-    # TD target: r + gamma (min_j Qbar_j(s', a') - alpha log pi(a'|s')), a' ~ pi(.|s')
-    mean, log_std, _, _ = actor_w.forward(x_next)
-    next_action, next_logp, _, _ = squashed_sample(mean, log_std)
-    q_next = CriticWeights(sac.critic_target, dtype).forward(x_next, next_action)[0].min(0).values
-    y = reward + batch.get("discount", sac.gamma) * (q_next - alpha * next_logp)
-    if sac.clip_return is not None:
-        y = y.clamp(0.0, sac.clip_return) if sac.clip_return > 0 else y.clamp(sac.clip_return, 0.0)
-
-    # critic: L = sum_j 0.5 mean_b (Q_j - y)^2, dL/dQ_j = (Q_j - y) / B
+    dw, db, q_loss, y = critic_fn(actor, critic_layers(sac.critic_target), critic_layers(sac.critic), x, x_next,
+                                  batch["action"], batch["reward"], batch.get("discount", sac.gamma), alpha,
+                                  eps_next, bounds, sac.clip_return, dtype)
     critic = sac.critic
-    critic_w = CriticWeights(critic, dtype)
-    q, hs = critic_w.forward(x, action)
-    err = q - y
-    q_loss = 0.5 * (err ** 2).mean(-1).sum()
-    dw, db, _ = critic_w.backward(err / n, hs)
     _set_grads([getattr(critic, f"weight_{i}") for i in range(critic.n_layers)], dw)
     _set_grads([getattr(critic, f"bias_{i}") for i in range(critic.n_layers)], db)
-    sac.critic_opt.step()
+    adam_step(sac.critic_opt)
 
-    # actor: L = mean_b [alpha log pi(a|s) - min_j Q_j(s, a)] against the updated critics
-    mean, log_std, tanh_raw, actor_hs = actor_w.forward(x)
-    pi_action, logp, eps, std = squashed_sample(mean, log_std)
-    critic_w = CriticWeights(critic, dtype)
-    q_pi, hs = critic_w.forward(x, pi_action)
-    q_min, j_min = q_pi.min(0)
-    pi_loss = (alpha * logp - q_min).mean()
-    dq = torch.zeros_like(q_pi).scatter_(0, j_min.unsqueeze(0), -1.0 / n)
-    d_action = critic_w.backward(dq, hs, weight_grads=False)[2][..., x.shape[1]:].sum(0)
-    # a = tanh(u): da/du = 1 - a^2; d log pi / du = 2 tanh(u) (the squash correction); the
-    # Gaussian term depends on log_std only (u - mean = std * eps is fixed by eps)
-    d_u = d_action * (1.0 - pi_action ** 2) + (alpha / n) * 2.0 * pi_action
-    d_log_std = d_u * std * eps - alpha / n
-    d_raw = d_log_std * 0.5 * (actor_w.hi - actor_w.lo) * (1.0 - tanh_raw ** 2)
-    dw, db = actor_w.backward(torch.cat([d_u, d_raw], -1), actor_hs)
-    layers = actor_w.layers + [sac.actor.head]
-    _set_grads([m.weight for m in layers], dw)
-    _set_grads([m.bias for m in layers], db)
+    eps = torch.randn(shape)
+    dw, db, d_log_alpha, pi_loss, logp = actor_fn(actor, critic_layers(critic), x, alpha, eps,
+                                                  sac.target_entropy, bounds, dtype)
+    _set_grads([m.weight for m in linears], dw)
+    _set_grads([m.bias for m in linears], db)
     if sac.learn_alpha:
-        # temperature loss -mean(log_alpha (log pi + target_entropy))
-        sac.log_alpha.grad = -(logp + sac.target_entropy).mean()
-    sac.actor_opt.step()
+        sac.log_alpha.grad = d_log_alpha
+    adam_step(sac.actor_opt)
 
     torch._foreach_lerp_(list(sac.critic_target.parameters()), list(critic.parameters()), sac.tau)
     return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": alpha,
