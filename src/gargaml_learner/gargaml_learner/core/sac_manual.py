@@ -163,9 +163,20 @@ def _compiled_fns():
     """critic_gradients and actor_gradients through torch.compile (once per process; inductor
     also caches its kernels on disk, so later processes start faster)."""
     if not _compiled:
-        _compiled["critic"] = torch.compile(critic_gradients, fullgraph=True, dynamic=False)
-        _compiled["actor"] = torch.compile(actor_gradients, fullgraph=True, dynamic=False)
+        for name, fn in (("critic", critic_gradients), ("actor", actor_gradients)):
+            _compiled[name] = _explain_compile_errors(torch.compile(fn, fullgraph=True, dynamic=False))
     return _compiled["critic"], _compiled["actor"]
+
+
+def _explain_compile_errors(fn):
+    def call(*args):
+        try:
+            return fn(*args)
+        except Exception as e:  # inductor: no C++ compiler, a failed build, an unsupported op
+            raise RuntimeError(f"sac_update=compiled: torch.compile failed ({type(e).__name__}: {e}); it needs "
+                               "a C++ compiler (g++ or clang++). sac_update=manual runs the same update "
+                               "without compiling") from e
+    return call
 
 
 def adam_step(opt: torch.optim.Adam) -> None:
