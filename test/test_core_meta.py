@@ -350,3 +350,21 @@ def test_each_parameter_has_one_optimiser(algorithm):
         assert not {"actor_opt", "critic_opt"} & set(algo.state_dict()["sac"])
         with pytest.raises(RuntimeError, match="optimisers=False"):
             algo.sac.update({})
+
+
+def test_task_and_meta_source_draws_half_of_the_meta_batch_from_each_buffer():
+    """meta_batch_source=task_and_meta: the first half of each task's meta batch from R_meta_i,
+    the second from R_i, every row of the task's own buffers."""
+    algo = make_gargaml("inner_updates=1", "batch_size=16", "meta_batch_size=10", "meta_batch_source=task_and_meta")
+    codes = {"PointReach": 0.5, "PointSlow": -0.5}
+    for task, code in codes.items():
+        fill_tagged(algo.buffer_for(task), 1.0, code)
+        fill_tagged(algo.meta_buffer_for(task), -1.0, code)
+    tasks = list(codes)
+    meta = algo.meta_td_data(tasks, [algo.sac.actor] * 2)
+    assert meta.x.shape[:2] == (2, 10) and meta.y.shape == (2, 10)
+    for i, task in enumerate(tasks):
+        assert torch.all(meta.x[i, :5, 0] == -1.0) and torch.all(meta.x[i, 5:, 0] == 1.0)
+        assert torch.all(meta.x[i, :, 1] == codes[task])
+    with pytest.raises(Exception, match="meta_batch_source"):
+        make_gargaml("meta_batch_source=R_i")

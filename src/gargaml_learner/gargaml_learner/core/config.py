@@ -87,6 +87,7 @@ class Config:
     inner_actor_lr: float = 1e-3          # inner Adam step size of the actor copies
     meta_lr: float = 5e-3                 # Adam step size of the meta-update of the critics' initial params
     meta_batch_size: int = 128
+    meta_batch_source: str = "meta"       # meta: R_meta_i (Algorithm 1) | task_and_meta: half R_i, half R_meta_i
     meta_tasks: int | None = None         # tasks sampled per cycle (None: all train tasks)
     meta_episodes: int | None = None      # post-adaptation episodes per task per cycle (None: num_envs)
     second_order: bool = False            # differentiate through the inner steps (else first-order MAML)
@@ -112,6 +113,8 @@ class Config:
             raise ConfigError(f"{self.algorithm} needs a non-empty train_tasks list")
         if self.precision not in ("float32", "bfloat16"):
             raise ConfigError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
+        if self.meta_batch_source not in ("meta", "task_and_meta"):
+            raise ConfigError(f"meta_batch_source must be 'meta' or 'task_and_meta', got {self.meta_batch_source!r}")
         if self.sac_update not in ("autograd", "manual", "compiled"):
             raise ConfigError(f"sac_update must be 'autograd', 'manual' or 'compiled', got {self.sac_update!r}")
         try:

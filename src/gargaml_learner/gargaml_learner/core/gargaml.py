@@ -235,20 +235,35 @@ class Gargaml(OffPolicyAlgorithm):
         parts = [self.td_data(b, n_batches, batch_size, a) for b, a in zip(buffers, actors)]
         return TDData(*(torch.stack([getattr(d, f) for d in parts]) for f in ("x", "action", "y")))
 
+    def meta_td_data(self, tasks: list[str], actors: list[SquashedGaussianActor]) -> TDData:
+        """The meta batch [n_tasks, meta_batch_size, ...], TD targets from each phi_i.
+
+        ``meta_batch_source: meta`` (Algorithm 1): all from R_meta_i (R_i for a task with no
+        post-adaptation data, as offline). ``task_and_meta``: half from R_meta_i, half from R_i,
+        so that the critics' only training signal sees all of the task's experience, not just
+        the post-adaptation half of it."""
+        c = self.cfg
+        meta_buffers = [self.meta_buffer_for(t) if len(self.meta_buffer_for(t)) else self.buffer_for(t)
+                        for t in tasks]
+        if c.meta_batch_source == "meta":
+            parts = [self.stacked_td_data(meta_buffers, 1, c.meta_batch_size, actors)]
+        else:
+            half = c.meta_batch_size // 2
+            parts = [self.stacked_td_data(meta_buffers, 1, c.meta_batch_size - half, actors),
+                     self.stacked_td_data([self.buffer_for(t) for t in tasks], 1, half, actors)]
+        return TDData(*(torch.cat([getattr(d, f)[:, 0] for d in parts], 1) for f in ("x", "action", "y")))
+
     def meta_iteration(self, tasks: list[str], post_adaptation_rollouts=None) -> tuple[list[dict], dict]:
         """Inner adaptation on R_i, optional rollouts of the adapted actors (they fill R_meta_i),
         meta-update of the critics on R_meta_i (R_i for tasks with no post-adaptation data, as
-        offline), actor transfer. Returns (inner stats, meta stats)."""
+        offline; ``meta_batch_source``), actor transfer. Returns (inner stats, meta stats)."""
         c = self.cfg
         inner = self.stacked_td_data([self.buffer_for(t) for t in tasks], c.inner_updates, c.batch_size,
                                      [self.sac.actor] * len(tasks))
         adapted, actors, stats = self.inner_adapt(inner, tasks)
         if post_adaptation_rollouts is not None:
             post_adaptation_rollouts(actors)
-        meta_buffers = [self.meta_buffer_for(t) if len(self.meta_buffer_for(t)) else self.buffer_for(t)
-                        for t in tasks]
-        meta = self.stacked_td_data(meta_buffers, 1, c.meta_batch_size, actors)
-        meta = TDData(meta.x[:, 0], meta.action[:, 0], meta.y[:, 0])
+        meta = self.meta_td_data(tasks, actors)
         meta_stats = self.meta_update_critic(inner, meta, adapted)
         self.transfer_actor(actors)
         self.grad_updates += 1
