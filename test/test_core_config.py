@@ -56,11 +56,12 @@ def test_budget_preset_resolves_per_algorithm_and_per_task_values():
     reach = load_config("budget", [], algorithm="sac_her", task="FetchReach")
     push = load_config("budget", [], algorithm="sac_her", task="FetchPush")
     assert (reach.epochs, reach.batch_size, reach.n_step, reach.reward_type) == (10, 256, 3, "negative")
-    assert (push.epochs, push.batch_size, push.n_step, push.reward_type) == (100, 512, 3, "negative")
+    assert (push.epochs, push.batch_size, push.n_step, push.reward_type) == (130, 512, 3, "negative")
+    assert (push.sac_update, reach.sac_update) == ("compiled", "autograd")
     assert push.train_goal_split == "train" and push.eval_goal_split == "test"
     # gargaml on one task: the task's schedule plus gargaml's values; meta-iterations derived
     g = load_config("budget", [], algorithm="gargaml", train_tasks=["FetchPush"])
-    assert (g.epochs, g.inner_updates, g.meta_lr) == (100, 2, 0.002)
+    assert (g.epochs, g.inner_updates, g.meta_lr) == (65, 2, 0.002)  # 260k env steps, as SAC+HER's 130
     assert g.meta_iterations is None and g.meta_iterations_per_cycle == push.gradient_updates // 2
     multi = load_config("budget", [], algorithm="mtl", train_tasks=["FetchReach", "FetchPush", "FetchPickAndPlace"])
     assert multi.epochs == 300 and multi.inner_updates == 10  # no gargaml values for mtl

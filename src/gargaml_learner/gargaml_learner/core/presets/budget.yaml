@@ -4,7 +4,8 @@
 #   gargaml train --algo mtl --tasks FetchReach FetchPush FetchPickAndPlace --preset budget
 # Levers over paper_sac_her, each measured in docs/LEARNER.md: -1/0 rewards (an optimistic
 # zero-initialised critic), 3-step returns, 30% uniform random actions while training,
-# tau 0.05, initial temperature 0.1, 4 envs per cycle, bf16 batches of 512.
+# tau 0.05, initial temperature 0.1, 4 envs per cycle, bf16 batches of 512 through the compiled
+# hand-derived update (sac_update: compiled, 1.7x the autograd update at this batch).
 # per_algorithm, then per_task (or `multitask` for several train tasks) override the top level;
 # --set and the command-line flags override everything.
 algorithm: sac_her
@@ -23,6 +24,7 @@ episodes_per_epoch: 40         # 4 per cycle = 200 env steps, then gradient_upda
 gradient_updates: 50
 batch_size: 512
 precision: bfloat16
+sac_update: compiled
 eval_episodes: 20
 buffer_size: 1000000
 epochs: 100
@@ -38,8 +40,12 @@ per_task:
     gradient_updates: 100
     batch_size: 256
     precision: float32
+    sac_update: autograd       # 10 epochs: not worth the ~20 s of compilation of a first run
   FetchPush:
-    epochs: 100                # 200k env steps
+    epochs: 130                # 260k env steps
+    per_algorithm:
+      gargaml:                 # post-adaptation episodes double an epoch's env steps: the same 260k
+        epochs: 65
   FetchPickAndPlace:
     epochs: 200
   FetchSlide:
