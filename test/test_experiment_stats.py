@@ -224,7 +224,8 @@ def test_specs_resolve_the_presets_per_task_epochs():
     runs = {r.name: r.resolve() for r in goals_runs(["FetchReach", "FetchPush"], ["sac_her", "gargaml"], [1],
                                                     preset="budget")}
     assert runs["sac_her-Reach-s1"].planned_epochs == 10          # budget per_task FetchReach
-    assert runs["gargaml-Push-s1"].planned_epochs == 100           # budget top-level / FetchPush
+    assert runs["sac_her-Push-s1"].planned_epochs == 130           # budget per_task FetchPush
+    assert runs["gargaml-Push-s1"].planned_epochs == 65            # ... and its gargaml section
     assert runs["gargaml-Push-s1"].train_args()[:4] == ["--algo", "gargaml", "--preset", "budget"]
     assert "--tasks" in runs["gargaml-Push-s1"].train_args() and "--task" not in runs["gargaml-Push-s1"].train_args()
     exp2 = {r.name: r.resolve() for r in tasks_runs(["FetchReach", "FetchPush", "FetchPickAndPlace"], "FetchSlide",

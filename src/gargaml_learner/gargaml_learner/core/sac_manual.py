@@ -25,16 +25,12 @@ outside (``torch.randn``, the draws ``SquashedGaussianActor.sample`` makes).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import torch
 import torch.nn.functional as F
 from torch import Tensor
 
 from .networks import LOG_2
-
-if TYPE_CHECKING:
-    from .sac import SAC
 
 _HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 relu_backward = torch.ops.aten.threshold_backward  # grad * (out > 0), one kernel
@@ -217,9 +213,10 @@ def actor_layers(actor: torch.nn.Module) -> list[torch.nn.Linear]:
 
 
 @torch.no_grad()
-def manual_update(sac: "SAC", batch: dict[str, Tensor], dtype: torch.dtype, compiled: bool = False
+def manual_update(sac, batch: dict[str, Tensor], dtype: torch.dtype, compiled: bool = False
                   ) -> dict[str, Tensor]:
-    """One SAC update of ``sac`` (what :meth:`SAC.update` does) with hand-derived gradients."""
+    """One SAC update of ``sac`` (a ``sac.SAC``, not imported here: sac.py imports this module)
+    with hand-derived gradients: what :meth:`SAC.update` does."""
     critic_fn, actor_fn = _compiled_fns() if compiled else (critic_gradients, actor_gradients)
     x = sac.inputs(batch["obs"], batch["goal"])
     x_next = sac.inputs(batch["next_obs"], batch["goal"])
