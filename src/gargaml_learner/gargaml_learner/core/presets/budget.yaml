@@ -50,7 +50,7 @@ per_task:
     epochs: 200
   FetchSlide:
     epochs: 250
-  multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace: 3 Push budgets (600k env steps)
+  multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace: 600k env steps (3 Push budgets of 200k, 2.3 of 260k)
     epochs: 300                # mtl: one task per epoch, 2k env steps an epoch
     per_algorithm:
       gargaml:                 # every task each cycle, plus post-adaptation episodes: 12k env steps an epoch
