@@ -368,3 +368,25 @@ def test_task_and_meta_source_draws_half_of_the_meta_batch_from_each_buffer():
         assert torch.all(meta.x[i, :, 1] == codes[task])
     with pytest.raises(Exception, match="meta_batch_source"):
         make_gargaml("meta_batch_source=R_i")
+
+
+def test_inner_grad_clip_bounds_each_inner_step():
+    """inner_grad_clip: every inner SGD step moves theta by at most lr * max_norm; below the
+    norm the step is the plain one."""
+    from gargaml_learner.core.gargaml import inner_adapt_critic
+    from gargaml_learner.core.networks import TwinQ
+    torch.manual_seed(0)
+    critic = TwinQ(8, 4, (16, 16))
+    params = {k: v.detach() for k, v in critic.named_parameters()}
+    g = torch.Generator().manual_seed(1)
+    data = TDData(torch.randn(1, 32, 8, generator=g), torch.rand(1, 32, 4, generator=g), 100 * torch.ones(1, 32))
+
+    def step_norm(max_norm):
+        new = inner_adapt_critic(critic, params, data, 0.1, max_norm)
+        return float(torch.sqrt(sum(((new[k] - params[k]) ** 2).sum() for k in params)))
+    plain = step_norm(None)
+    assert plain > 0.1 * 5.0                         # a TD error of ~100: a large plain step
+    assert step_norm(5.0) == pytest.approx(0.1 * 5.0, rel=1e-4)
+    assert step_norm(1e6) == pytest.approx(plain, rel=1e-6)
+    with pytest.raises(Exception, match="inner_grad_clip"):
+        make_gargaml("inner_grad_clip=0")

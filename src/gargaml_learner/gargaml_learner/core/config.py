@@ -92,6 +92,7 @@ class Config:
     meta_episodes: int | None = None      # post-adaptation episodes per task per cycle (None: num_envs)
     second_order: bool = False            # differentiate through the inner steps (else first-order MAML)
     meta_grad_clip: float = 10.0          # max global norm of the meta-gradient
+    inner_grad_clip: float | None = None  # max global norm of each inner critic SGD step's gradient (None: plain)
     # --- run / bookkeeping ---
     seed: int = 123
     init_checkpoint: str | None = None    # fine-tuning: start from this checkpoint's networks (None: scratch)
@@ -134,7 +135,8 @@ class Config:
         floats = ("actor_lr", "critic_lr", "alpha_lr", "gamma", "tau", "init_alpha", "log_std_min",
                   "log_std_max", "norm_clip", "norm_eps", "clip_obs", "inner_critic_lr", "inner_actor_lr",
                   "meta_lr", "meta_grad_clip", "random_eps")
-        for key in floats + (("target_entropy",) if self.target_entropy is not None else ()):
+        optional = tuple(k for k in ("target_entropy", "inner_grad_clip") if getattr(self, k) is not None)
+        for key in floats + optional:
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise bad(key, "a finite number")
@@ -142,6 +144,8 @@ class Config:
                     "inner_critic_lr", "inner_actor_lr", "meta_lr", "meta_grad_clip"):
             if getattr(self, key) <= 0:
                 raise bad(key, "> 0")
+        if self.inner_grad_clip is not None and self.inner_grad_clip <= 0:
+            raise bad("inner_grad_clip", "> 0 or null")
         if not 0.0 < self.gamma < 1.0:
             raise bad("gamma", "in (0, 1)")
         if not 0.0 < self.tau <= 1.0:

@@ -56,44 +56,54 @@ class TDData:
     y: Tensor
 
 
-def inner_adapt_critic(critic: TwinQ, params: Params, data: TDData, lr: float) -> Params:
+def inner_adapt_critic(critic: TwinQ, params: Params, data: TDData, lr: float,
+                       max_norm: float | None = None) -> Params:
     """k plain SGD steps theta_{j+1} = theta_j - lr * grad L(theta_j, batch_j), data [k, B, ...].
 
+    ``max_norm``: each step's gradient scaled down to that global norm (None: the plain
+    step). Plain SGD steps grow with the TD loss, so one loss spike can throw theta_i far
+    from theta, where the first-order meta-gradient is taken.
     Pure (torch.func.grad): differentiable w.r.t. ``params`` when called under an outer
     torch.func.grad (second order); works under vmap over tasks.
     """
     loss_grad = grad(lambda p, x, a, y: critic_td_loss(critic, p, x, a, y))
     for j in range(data.x.shape[0]):
         g = loss_grad(params, data.x[j], data.action[j], data.y[j])
+        if max_norm is not None:
+            norm = torch.sqrt(sum((v ** 2).sum() for v in g.values()))
+            scale = torch.clamp(max_norm / (norm + 1e-6), max=1.0)
+            g = {k: v * scale for k, v in g.items()}
         params = {k: params[k] - lr * g[k] for k in params}
     return params
 
 
-def adapt_critics(critic: TwinQ, params: Params, inner: TDData, lr: float) -> Params:
+def adapt_critics(critic: TwinQ, params: Params, inner: TDData, lr: float, max_norm: float | None = None
+                  ) -> Params:
     """theta_i = inner_adapt_critic(params, inner_i) for every task of inner [n_tasks, k, B, ...],
     vmapped over the tasks: stacked [n_tasks, ...] per parameter."""
     def per_task(x, a, y):
-        return inner_adapt_critic(critic, params, TDData(x, a, y), lr)
+        return inner_adapt_critic(critic, params, TDData(x, a, y), lr, max_norm)
     return vmap(per_task)(inner.x, inner.action, inner.y)
 
 
-def meta_objective(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float) -> Tensor:
+def meta_objective(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float,
+                   max_norm: float | None = None) -> Tensor:
     """Post-adaptation TD loss mean_i L(inner_adapt_critic(params, inner_i), meta_i).
 
     inner: [n_tasks, k, B, ...], meta: [n_tasks, Bm, ...].
     """
     def per_task(ix, ia, iy, mx, ma, my):
-        adapted = inner_adapt_critic(critic, params, TDData(ix, ia, iy), lr)
+        adapted = inner_adapt_critic(critic, params, TDData(ix, ia, iy), lr, max_norm)
         return critic_td_loss(critic, adapted, mx, ma, my)
     return vmap(per_task)(inner.x, inner.action, inner.y, meta.x, meta.action, meta.y).mean()
 
 
-def second_order_meta_gradient(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float
-                               ) -> tuple[Params, Tensor]:
+def second_order_meta_gradient(critic: TwinQ, params: Params, inner: TDData, meta: TDData, lr: float,
+                               max_norm: float | None = None) -> tuple[Params, Tensor]:
     """Exact gradient of :func:`meta_objective` w.r.t. the critics' initial ``params``, through
     the inner SGD steps (Hessian-vector products via nested torch.func.grad). Returns (grads, loss)."""
     params = {k: v.detach() for k, v in params.items()}
-    g, loss = torch.func.grad_and_value(lambda p: meta_objective(critic, p, inner, meta, lr))(params)
+    g, loss = torch.func.grad_and_value(lambda p: meta_objective(critic, p, inner, meta, lr, max_norm))(params)
     return g, loss.detach()
 
 
@@ -169,7 +179,8 @@ class Gargaml(OffPolicyAlgorithm):
         tasks = tasks or [f"task{i}" for i in range(n_tasks)]
         params = {name: v.detach() for name, v in self.sac.critic.named_parameters()}
         with torch.no_grad():
-            adapted = adapt_critics(self.sac.critic, params, inner, self.cfg.inner_critic_lr)
+            adapted = adapt_critics(self.sac.critic, params, inner, self.cfg.inner_critic_lr,
+                                    self.cfg.inner_grad_clip)
         actors, stats = [], []
         for i in range(n_tasks):
             actor_i, opt = self._actor_copy(tasks[i])
@@ -204,7 +215,8 @@ class Gargaml(OffPolicyAlgorithm):
         critic = self.sac.critic
         params = dict(critic.named_parameters())
         if self.cfg.second_order:
-            g, loss = second_order_meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr)
+            g, loss = second_order_meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr,
+                                                 self.cfg.inner_grad_clip)
         else:
             g, loss = first_order_meta_gradient(critic, adapted, meta)
         for k, p in params.items():
