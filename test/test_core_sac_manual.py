@@ -36,6 +36,20 @@ def parameters(sac):
     return [*sac.actor.parameters(), *sac.critic.parameters(), *sac.critic_target.parameters(), sac.log_alpha]
 
 
+def assert_updates_equal(ref, other, data, rtol, atol):
+    """Update both SACs on each batch with the same random draws: equal statistics after every
+    update and equal parameters (actor, critics, targets, temperature) at the end."""
+    for b in data:
+        torch.manual_seed(7)
+        s_ref = ref.update(b)
+        torch.manual_seed(7)
+        s_other = other.update(b)
+        for k in s_ref:
+            torch.testing.assert_close(s_other[k], s_ref[k], rtol=rtol, atol=atol, msg=k)
+    for p_ref, p_other in zip(parameters(ref), parameters(other)):
+        torch.testing.assert_close(p_other, p_ref, rtol=rtol, atol=atol)
+
+
 @pytest.mark.parametrize("hidden, learn_alpha, clip_return, n_step", [
     ((64, 64), True, -50.0, True), ((64, 64), False, None, False), ((32,), True, 50.0, False),
     ((16, 16, 16), True, -50.0, True)])
@@ -49,15 +63,7 @@ def test_manual_update_equals_autograd_in_float32(hidden, learn_alpha, clip_retu
         data = batches(5, n_step_discount=n_step)
     ref = make_sac("autograd", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return)
     man = make_sac("manual", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return)
-    for b in data:
-        torch.manual_seed(7)
-        s_ref = ref.update(b)
-        torch.manual_seed(7)
-        s_man = man.update(b)
-        for k in s_ref:
-            torch.testing.assert_close(s_man[k], s_ref[k], rtol=1e-5, atol=1e-6, msg=k)
-    for p_ref, p_man in zip(parameters(ref), parameters(man)):
-        torch.testing.assert_close(p_man, p_ref, rtol=1e-5, atol=1e-6)
+    assert_updates_equal(ref, man, data, rtol=1e-5, atol=1e-6)
     assert not any(torch.equal(a, b) for a, b in zip(ref.actor.parameters(), make_sac("autograd").actor.parameters()))
 
 
@@ -95,6 +101,24 @@ def test_manual_bfloat16_training_follows_float32():
     assert abs(float(l_man[-20:].mean()) - float(l_ref[-20:].mean())) <= 0.25 * float(l_ref[-20:].mean()) + 1e-3
 
 
+def test_squashed_gaussian_log_density_is_the_tanh_transformed_normal():
+    """The one sampling formula of actor and hand-derived update: its action and log-density
+    are torch.distributions' tanh-transformed Gaussian's, summed over action dims."""
+    from torch.distributions import Independent, Normal, TransformedDistribution
+    from torch.distributions.transforms import TanhTransform
+
+    from gargaml_learner.core.networks import squashed_gaussian_sample
+
+    g = torch.Generator().manual_seed(3)
+    mean, log_std = torch.randn(64, A, generator=g), torch.rand(64, A, generator=g) * 3 - 2.5
+    eps = torch.randn(64, A, generator=g)
+    action, log_prob, std = squashed_gaussian_sample(mean, log_std, eps)
+    dist = TransformedDistribution(Independent(Normal(mean, log_std.exp()), 1), [TanhTransform()])
+    torch.testing.assert_close(action, torch.tanh(mean + std * eps))
+    inside = action.abs().amax(-1) < 0.999  # TanhTransform's inverse loses precision at +-1
+    torch.testing.assert_close(log_prob[inside], dist.log_prob(action)[inside], rtol=1e-4, atol=1e-4)
+
+
 def test_sac_update_is_a_checked_config_value():
     assert load_config("budget", ["sac_update=manual"]).sac_update == "manual"
     with pytest.raises(ConfigError, match="sac_update"):
@@ -107,16 +131,7 @@ def test_sac_update_is_a_checked_config_value():
 def test_compiled_update_equals_autograd_in_float32():
     """torch.compile of the same two gradient functions (inductor reorders float sums: looser
     tolerance than eager); the compiled bf16 path runs and keeps its gradients float32."""
-    ref, comp = make_sac("autograd"), make_sac("compiled")
-    for b in batches(3):
-        torch.manual_seed(7)
-        s_ref = ref.update(b)
-        torch.manual_seed(7)
-        s_comp = comp.update(b)
-        for k in s_ref:
-            torch.testing.assert_close(s_comp[k], s_ref[k], rtol=1e-4, atol=1e-5, msg=k)
-    for p_ref, p_comp in zip(parameters(ref), parameters(comp)):
-        torch.testing.assert_close(p_comp, p_ref, rtol=1e-4, atol=1e-5)
+    assert_updates_equal(make_sac("autograd"), make_sac("compiled"), batches(3), rtol=1e-4, atol=1e-5)
     b16 = make_sac("compiled", "bfloat16")
     stats = b16.update(batches(1)[0])
     assert all(torch.isfinite(v) for v in stats.values())

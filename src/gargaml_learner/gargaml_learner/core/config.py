@@ -22,6 +22,7 @@ from fetch_sim_node.sim.reward import check_reward_type
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 ALGORITHMS = ("sac_her", "mtl", "gargaml")
+SAC_UPDATES = ("autograd", "manual", "compiled")  # how SAC.update computes its gradients (sac.py, sac_manual.py)
 # keys of earlier versions: rejected with the reason (a silently ignored key would hide that a
 # saved config no longer means what it says)
 REMOVED_KEYS = {
@@ -116,8 +117,8 @@ class Config:
             raise ConfigError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
         if self.meta_batch_source not in ("meta", "task_and_meta"):
             raise ConfigError(f"meta_batch_source must be 'meta' or 'task_and_meta', got {self.meta_batch_source!r}")
-        if self.sac_update not in ("autograd", "manual", "compiled"):
-            raise ConfigError(f"sac_update must be 'autograd', 'manual' or 'compiled', got {self.sac_update!r}")
+        if self.sac_update not in SAC_UPDATES:
+            raise ConfigError(f"sac_update must be one of {', '.join(SAC_UPDATES)}, got {self.sac_update!r}")
         try:
             check_reward_type(self.reward_type)
         except ValueError as e:

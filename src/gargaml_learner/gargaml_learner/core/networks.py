@@ -21,6 +21,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 LOG_2 = math.log(2.0)
+HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 
 
 def mlp(in_dim: int, hidden_sizes: Sequence[int]) -> nn.Sequential:
@@ -43,6 +44,25 @@ def _fp32_output(fn, *tensors: Tensor) -> Tensor:
         return fn(*(t.float() for t in tensors))
 
 
+def bounded_log_std(tanh_raw: Tensor, log_std_min: float, log_std_max: float) -> Tensor:
+    """CleanRL-style smooth bound of the actor head's raw log_std into [min, max], from
+    tanh(raw) [B, A] (the hand-derived backward reuses tanh(raw) for its derivative)."""
+    return log_std_min + 0.5 * (log_std_max - log_std_min) * (tanh_raw + 1.0)
+
+
+def squashed_gaussian_sample(mean: Tensor, log_std: Tensor, eps: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Reparameterised tanh-Gaussian draw from noise eps ~ N(0, 1) [B, A]:
+    (action = tanh(u) [B, A], log_prob [B], std [B, A]) with u = mean + std * eps."""
+    std = log_std.exp()
+    u = mean + std * eps
+    # log N(u; mean, std), summed over action dims ((u - mean) / std, not eps: the
+    # rounding every seeded run so far was made with)
+    log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - HALF_LOG_2PI).sum(-1)
+    # tanh change of variables, numerically stable: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))
+    log_prob = log_prob - (2.0 * (LOG_2 - u - F.softplus(-2.0 * u))).sum(-1)
+    return torch.tanh(u), log_prob, std
+
+
 class SquashedGaussianActor(nn.Module):
     """pi(a | s, g): a Gaussian in pre-squash space, squashed by tanh into [-1, 1].
 
@@ -59,21 +79,14 @@ class SquashedGaussianActor(nn.Module):
         self.head = nn.Linear(hidden_sizes[-1] if hidden_sizes else in_dim, 2 * action_dim)
 
     def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
-        mean, log_std = _fp32_output(self.head, self.body(x)).chunk(2, dim=-1)
-        # CleanRL-style smooth bound of log_std into [min, max]
-        log_std = self.log_std_min + 0.5 * (self.log_std_max - self.log_std_min) * (torch.tanh(log_std) + 1.0)
-        return mean, log_std
+        mean, raw = _fp32_output(self.head, self.body(x)).chunk(2, dim=-1)
+        return mean, bounded_log_std(torch.tanh(raw), self.log_std_min, self.log_std_max)
 
     def sample(self, x: Tensor) -> tuple[Tensor, Tensor]:
         """Reparameterised sample: (action [B, A] in [-1, 1], log_prob [B])."""
         mean, log_std = self(x)
-        std = log_std.exp()
-        u = mean + std * torch.randn_like(mean)
-        # log N(u; mean, std), summed over action dims
-        log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
-        # tanh change of variables, numerically stable: log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u))
-        log_prob = log_prob - (2.0 * (LOG_2 - u - F.softplus(-2.0 * u))).sum(-1)
-        return torch.tanh(u), log_prob
+        action, log_prob, _ = squashed_gaussian_sample(mean, log_std, torch.randn_like(mean))
+        return action, log_prob
 
     def act(self, x: Tensor, deterministic: bool = False) -> Tensor:
         """Action [B, A] for acting in the environment (deterministic: tanh(mean))."""

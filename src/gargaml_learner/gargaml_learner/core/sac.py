@@ -18,12 +18,12 @@ import torch
 from torch import Tensor
 from torch.func import functional_call
 
+from .config import SAC_UPDATES
 from .networks import SquashedGaussianActor, TwinQ
 from .normalizer import GoalObsNormalizer
-from .sac_manual import manual_update
+from .sac_manual import clip_to_return_range, manual_update
 
 Params = Mapping[str, Tensor]
-SAC_UPDATES = ("autograd", "manual", "compiled")  # how SAC.update computes its gradients
 
 
 @torch.no_grad()
@@ -37,10 +37,7 @@ def td_target(actor: SquashedGaussianActor, critic_target: TwinQ, x_next: Tensor
     """
     next_action, next_logp = actor.sample(x_next)
     q_next = critic_target(x_next, next_action).min(0).values
-    y = reward + gamma * (q_next - alpha * next_logp)
-    if clip_return is not None:
-        y = y.clamp(0.0, clip_return) if clip_return > 0 else y.clamp(clip_return, 0.0)
-    return y
+    return clip_to_return_range(reward + gamma * (q_next - alpha * next_logp), clip_return)
 
 
 def critic_td_loss(critic: TwinQ, params: Params, x: Tensor, action: Tensor, y: Tensor) -> Tensor:
@@ -104,7 +101,6 @@ class SAC:
         if update not in SAC_UPDATES:
             raise ValueError(f"update must be one of {', '.join(SAC_UPDATES)}, got {update!r}")
         self.update_impl = update
-        self.manual_dtype = torch.bfloat16 if self.autocast else torch.float32
         self.actor = SquashedGaussianActor(in_dim, action_dim, hidden_sizes, log_std_min, log_std_max).to(device)
         self.critic = TwinQ(in_dim, action_dim, hidden_sizes).to(device)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
@@ -142,7 +138,10 @@ class SAC:
             raise RuntimeError("this SAC was built with optimisers=False: its owner (GARGAML) steps the "
                                "networks with its own optimisers, not SAC.update")
         if self.update_impl != "autograd":
-            return manual_update(self, batch, self.manual_dtype, compiled=self.update_impl == "compiled")
+            stats = manual_update(self, batch, torch.bfloat16 if self.autocast else torch.float32,
+                                  compiled=self.update_impl == "compiled")
+            polyak_update(self.critic_target, self.critic, self.tau)
+            return stats
         x = self.inputs(batch["obs"], batch["goal"])
         x_next = self.inputs(batch["next_obs"], batch["goal"])
         alpha = self.alpha

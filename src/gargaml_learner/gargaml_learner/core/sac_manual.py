@@ -24,15 +24,12 @@ outside (``torch.randn``, the draws ``SquashedGaussianActor.sample`` makes).
 """
 from __future__ import annotations
 
-import math
-
 import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from .networks import LOG_2
+from .networks import bounded_log_std, squashed_gaussian_sample
 
-_HALF_LOG_2PI = 0.5 * math.log(2 * math.pi)
 relu_backward = torch.ops.aten.threshold_backward  # grad * (out > 0), one kernel
 Layers = list[tuple[Tensor, Tensor]]               # [(weight, bias), ...], float32
 
@@ -84,7 +81,7 @@ def actor_forward(layers: Layers, x: Tensor, log_std_bounds: tuple[float, float]
     hs.append(h.float())
     mean, raw = F.linear(hs[-1], *layers[-1]).chunk(2, -1)
     tanh_raw = torch.tanh(raw)
-    return mean, lo + 0.5 * (hi - lo) * (tanh_raw + 1.0), tanh_raw, hs
+    return mean, bounded_log_std(tanh_raw, lo, hi), tanh_raw, hs
 
 
 def actor_backward(layers: Layers, dout: Tensor, hs: list[Tensor], dtype: torch.dtype
@@ -101,14 +98,12 @@ def actor_backward(layers: Layers, dout: Tensor, hs: list[Tensor], dtype: torch.
     return dw[::-1], db[::-1]
 
 
-def squashed_sample(mean: Tensor, log_std: Tensor, eps: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-    """(action = tanh(u) [B, A], log_prob [B], std [B, A]) with u = mean + std * eps; the formula
-    of ``SquashedGaussianActor.sample``."""
-    std = log_std.exp()
-    u = mean + std * eps
-    log_prob = (-0.5 * eps ** 2 - log_std - _HALF_LOG_2PI).sum(-1)
-    log_prob = log_prob - (2.0 * (LOG_2 - u - F.softplus(-2.0 * u))).sum(-1)
-    return torch.tanh(u), log_prob, std
+def clip_to_return_range(y: Tensor, clip_return: float | None) -> Tensor:
+    """TD targets y [B] clipped to the returns the rewards allow: [0, clip_return] for 0/1
+    rewards (clip_return = 1/(1-gamma) > 0), [clip_return, 0] for -1/0 ones; None: unclipped."""
+    if clip_return is None:
+        return y
+    return y.clamp(0.0, clip_return) if clip_return > 0 else y.clamp(clip_return, 0.0)
 
 
 def critic_gradients(actor: Layers, target: Layers, critic: Layers, x: Tensor, x_next: Tensor, action: Tensor,
@@ -118,11 +113,9 @@ def critic_gradients(actor: Layers, target: Layers, critic: Layers, x: Tensor, x
     """Gradients of L = sum_j 0.5 mean_b (Q_j(s, a) - y)^2 towards the soft TD target
     y = r + discount (min_j Qbar_j(s', a') - alpha log pi(a'|s')): (dweights, dbiases, L, y [B])."""
     mean, log_std, _, _ = actor_forward(actor, x_next, log_std_bounds, dtype)
-    next_action, next_logp, _ = squashed_sample(mean, log_std, eps_next)
+    next_action, next_logp, _ = squashed_gaussian_sample(mean, log_std, eps_next)
     q_next = critic_forward(target, x_next, next_action, dtype)[0].min(0).values
-    y = reward + discount * (q_next - alpha * next_logp)
-    if clip_return is not None:
-        y = y.clamp(0.0, clip_return) if clip_return > 0 else y.clamp(clip_return, 0.0)
+    y = clip_to_return_range(reward + discount * (q_next - alpha * next_logp), clip_return)
     q, hs = critic_forward(critic, x, action, dtype)
     err = q - y
     dw, db, _ = critic_backward(critic, err / x.shape[0], hs, dtype)  # dL/dQ_j = (Q_j - y) / B
@@ -137,7 +130,7 @@ def actor_gradients(actor: Layers, critic: Layers, x: Tensor, alpha: Tensor, eps
     lo, hi = log_std_bounds
     n = x.shape[0]
     mean, log_std, tanh_raw, hs_actor = actor_forward(actor, x, log_std_bounds, dtype)
-    pi_action, logp, std = squashed_sample(mean, log_std, eps)
+    pi_action, logp, std = squashed_gaussian_sample(mean, log_std, eps)
     q, hs = critic_forward(critic, x, pi_action, dtype)
     q_min, j_min = q.min(0)
     dq = torch.zeros_like(q).scatter_(0, j_min.unsqueeze(0), -1.0 / n)
@@ -215,8 +208,9 @@ def actor_layers(actor: torch.nn.Module) -> list[torch.nn.Linear]:
 @torch.no_grad()
 def manual_update(sac, batch: dict[str, Tensor], dtype: torch.dtype, compiled: bool = False
                   ) -> dict[str, Tensor]:
-    """One SAC update of ``sac`` (a ``sac.SAC``, not imported here: sac.py imports this module)
-    with hand-derived gradients: what :meth:`SAC.update` does."""
+    """The critic and actor + temperature Adam steps of one SAC update of ``sac`` (a ``sac.SAC``,
+    not imported here: sac.py imports this module) with hand-derived gradients; the caller
+    (:meth:`SAC.update`) then moves the targets."""
     critic_fn, actor_fn = _compiled_fns() if compiled else (critic_gradients, actor_gradients)
     x = sac.inputs(batch["obs"], batch["goal"])
     x_next = sac.inputs(batch["next_obs"], batch["goal"])
@@ -243,7 +237,5 @@ def manual_update(sac, batch: dict[str, Tensor], dtype: torch.dtype, compiled: b
     if sac.learn_alpha:
         sac.log_alpha.grad = d_log_alpha
     adam_step(sac.actor_opt)
-
-    torch._foreach_lerp_(list(sac.critic_target.parameters()), list(critic.parameters()), sac.tau)
     return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": alpha,
             "entropy": -logp.mean(), "td_target": y.mean()}
