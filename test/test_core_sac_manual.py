@@ -12,11 +12,11 @@ torch.set_num_threads(1)
 B, OBS, G, A = 128, 7, 3, 4
 
 
-def make_sac(update, precision="float32", hidden=(64, 64), learn_alpha=True, clip_return=-50.0):
+def make_sac(update, precision="float32", hidden=(64, 64), learn_alpha=True, clip_return=-50.0, alpha_lr=1e-3):
     torch.manual_seed(0)  # the same initial networks for every update path
     return SAC(obs_dim=OBS, goal_dim=G, action_dim=A, normalizer=GoalObsNormalizer(OBS, G), hidden_sizes=hidden,
                init_alpha=0.3, learn_alpha=learn_alpha, clip_return=clip_return, tau=0.05, update=update,
-               precision=precision)
+               precision=precision, alpha_lr=alpha_lr)
 
 
 def batches(n, seed=1, n_step_discount=True):
@@ -50,10 +50,10 @@ def assert_updates_equal(ref, other, data, rtol, atol):
         torch.testing.assert_close(p_other, p_ref, rtol=rtol, atol=atol)
 
 
-@pytest.mark.parametrize("hidden, learn_alpha, clip_return, n_step", [
-    ((64, 64), True, -50.0, True), ((64, 64), False, None, False), ((32,), True, 50.0, False),
-    ((16, 16, 16), True, -50.0, True)])
-def test_manual_update_equals_autograd_in_float32(hidden, learn_alpha, clip_return, n_step):
+@pytest.mark.parametrize("hidden, learn_alpha, clip_return, n_step, alpha_lr", [
+    ((64, 64), True, -50.0, True, 1e-3), ((64, 64), False, None, False, 1e-3), ((32,), True, 50.0, False, 1e-3),
+    ((16, 16, 16), True, -50.0, True, 3e-3)])
+def test_manual_update_equals_autograd_in_float32(hidden, learn_alpha, clip_return, n_step, alpha_lr):
     """Same draws, same maths: after 5 updates every parameter (actor, critics, targets,
     temperature) and every returned statistic equals autograd's to float32 rounding. Any
     wrong term of the derived backward (a sign, a missing tanh' or entropy factor) breaks it."""
@@ -61,8 +61,8 @@ def test_manual_update_equals_autograd_in_float32(hidden, learn_alpha, clip_retu
         data = [{**b, "reward": b["reward"] + 1.0} for b in batches(5, n_step_discount=n_step)]
     else:
         data = batches(5, n_step_discount=n_step)
-    ref = make_sac("autograd", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return)
-    man = make_sac("manual", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return)
+    ref = make_sac("autograd", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return, alpha_lr=alpha_lr)
+    man = make_sac("manual", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return, alpha_lr=alpha_lr)
     assert_updates_equal(ref, man, data, rtol=1e-5, atol=1e-6)
     assert not any(torch.equal(a, b) for a, b in zip(ref.actor.parameters(), make_sac("autograd").actor.parameters()))
 

@@ -9,7 +9,9 @@ In float32 they give the autograd path's parameters to rounding
 (``test/test_core_sac_manual.py``); in bfloat16 the critics' matmuls (output layer
 included), the actor's hidden layers, the ReLUs and their masks run in bf16 on AMX (float32
 accumulation), with the actor's head, the losses, the gradients and the Adam states in
-float32. ``compiled`` runs the same two functions through ``torch.compile``
+float32. The actor's forwards at s' (TD target) and at s (actor step) run as one batch of 2B
+rows, since the actor does not change between them. ``compiled`` runs the same two functions
+through ``torch.compile``
 (inductor fuses the element-wise work and the casts between the matmuls); the Adam steps
 and Polyak averaging stay eager, on the ``torch.optim.Adam`` states (:func:`adam_step`), so
 checkpoints are the same.
@@ -42,10 +44,13 @@ def critic_forward(layers: Layers, x: Tensor, a: Tensor, dtype: torch.dtype) -> 
     h = torch.cat([x, a], -1).to(dtype).unsqueeze(0).expand(layers[0][0].shape[0], -1, -1)
     hs = [h]
     for w, b in layers[:-1]:
-        h = torch.baddbmm(b.to(dtype), h, w.to(dtype)).relu_()
+        # bias and ReLU after the matmul, not baddbmm: compiled, they fuse into one kernel
+        h = (torch.bmm(h, w.to(dtype)) + b.to(dtype)).relu_()
         hs.append(h)
     w, b = layers[-1]
-    return torch.baddbmm(b.to(dtype), h, w.to(dtype)).squeeze(-1).float(), hs
+    # fan-out 1: a dot product per row (a reduction that fuses with the ReLU before it),
+    # not an N = 1 matmul call
+    return ((h * w.transpose(1, 2).to(dtype)).sum(-1, dtype=torch.float32) + b.squeeze(-1)), hs
 
 
 def critic_backward(layers: Layers, dq: Tensor, hs: list[Tensor], dtype: torch.dtype, weight_grads: bool = True
@@ -55,7 +60,7 @@ def critic_backward(layers: Layers, dq: Tensor, hs: list[Tensor], dtype: torch.d
     g = dq.unsqueeze(-1)                                          # [2, B, 1]
     dw, db = [], []
     if weight_grads:
-        dw.append(torch.bmm(hs[-1].transpose(1, 2), g.to(dtype)).float())
+        dw.append((hs[-1] * g.to(dtype)).sum(1, keepdim=True, dtype=torch.float32).transpose(1, 2))
         db.append(g.sum(1, keepdim=True))
     # the output layer's fan-out is 1: its input gradient is a broadcast product, not a K = 1 matmul
     dh = g.to(dtype) * layers[-1][0].transpose(1, 2).to(dtype)
@@ -76,7 +81,7 @@ def actor_forward(layers: Layers, x: Tensor, log_std_bounds: tuple[float, float]
     h = x.to(dtype)
     hs = [h]
     for w, b in layers[:-1]:
-        h = F.linear(h, w.to(dtype), b.to(dtype)).relu_()
+        h = (h @ w.t().to(dtype) + b.to(dtype)).relu_()
         hs.append(h)
     hs.append(h.float())
     mean, raw = F.linear(hs[-1], *layers[-1]).chunk(2, -1)
@@ -106,30 +111,41 @@ def clip_to_return_range(y: Tensor, clip_return: float | None) -> Tensor:
     return y.clamp(0.0, clip_return) if clip_return > 0 else y.clamp(clip_return, 0.0)
 
 
+Policy = tuple[Tensor, Tensor, Tensor, list[Tensor]]  # actor_forward's (mean, log_std, tanh(raw), inputs)
+
+
 def critic_gradients(actor: Layers, target: Layers, critic: Layers, x: Tensor, x_next: Tensor, action: Tensor,
                      reward: Tensor, discount: Tensor | float, alpha: Tensor, eps_next: Tensor,
                      log_std_bounds: tuple[float, float], clip_return: float | None, dtype: torch.dtype
-                     ) -> tuple[list[Tensor], list[Tensor], Tensor, Tensor]:
+                     ) -> tuple[list[Tensor], list[Tensor], Tensor, Tensor, Policy]:
     """Gradients of L = sum_j 0.5 mean_b (Q_j(s, a) - y)^2 towards the soft TD target
-    y = r + discount (min_j Qbar_j(s', a') - alpha log pi(a'|s')): (dweights, dbiases, L, y [B])."""
-    mean, log_std, _, _ = actor_forward(actor, x_next, log_std_bounds, dtype)
-    next_action, next_logp, _ = squashed_gaussian_sample(mean, log_std, eps_next)
+    y = r + discount (min_j Qbar_j(s', a') - alpha log pi(a'|s')): (dweights, dbiases, L, y [B],
+    the actor's forward at s for :func:`actor_gradients`).
+
+    The actor does not change between the two steps, so its forwards at s' (here) and at s
+    (the actor step's) run as one of 2B rows: 3 matmul calls fewer, each at a batch where AMX
+    runs faster."""
+    n = x.shape[0]
+    mean, log_std, tanh_raw, hs = actor_forward(actor, torch.cat([x_next, x]), log_std_bounds, dtype)
+    next_action, next_logp, _ = squashed_gaussian_sample(mean[:n], log_std[:n], eps_next)
     q_next = critic_forward(target, x_next, next_action, dtype)[0].min(0).values
     y = clip_to_return_range(reward + discount * (q_next - alpha * next_logp), clip_return)
-    q, hs = critic_forward(critic, x, action, dtype)
+    q, hs_critic = critic_forward(critic, x, action, dtype)
     err = q - y
-    dw, db, _ = critic_backward(critic, err / x.shape[0], hs, dtype)  # dL/dQ_j = (Q_j - y) / B
-    return dw, db, 0.5 * (err ** 2).mean(-1).sum(), y
+    dw, db, _ = critic_backward(critic, err / n, hs_critic, dtype)  # dL/dQ_j = (Q_j - y) / B
+    policy = (mean[n:], log_std[n:], tanh_raw[n:], [h[n:] for h in hs])
+    return dw, db, 0.5 * (err ** 2).mean(-1).sum(), y, policy
 
 
-def actor_gradients(actor: Layers, critic: Layers, x: Tensor, alpha: Tensor, eps: Tensor, target_entropy: float,
-                    log_std_bounds: tuple[float, float], dtype: torch.dtype
+def actor_gradients(actor: Layers, critic: Layers, x: Tensor, policy: Policy, alpha: Tensor, eps: Tensor,
+                    target_entropy: float, log_std_bounds: tuple[float, float], dtype: torch.dtype
                     ) -> tuple[list[Tensor], list[Tensor], Tensor, Tensor, Tensor]:
     """Gradients of L = mean_b [alpha log pi(a|s) - min_j Q_j(s, a)], a = tanh(mean + std eps),
-    critics fixed: (dweights, dbiases, d log_alpha of the temperature loss, L, log pi [B])."""
+    critics fixed, from the actor's forward at s (``policy``): (dweights, dbiases, d log_alpha of
+    the temperature loss, L, log pi [B])."""
     lo, hi = log_std_bounds
     n = x.shape[0]
-    mean, log_std, tanh_raw, hs_actor = actor_forward(actor, x, log_std_bounds, dtype)
+    mean, log_std, tanh_raw, hs_actor = policy
     pi_action, logp, std = squashed_gaussian_sample(mean, log_std, eps)
     q, hs = critic_forward(critic, x, pi_action, dtype)
     q_min, j_min = q.min(0)
@@ -170,24 +186,27 @@ def _explain_compile_errors(fn):
 
 def adam_step(opt: torch.optim.Adam) -> None:
     """``opt.step()`` for a fused, plain Adam (no amsgrad, weight decay or maximize) as one
-    ``torch._fused_adam_`` call per parameter group on the optimiser's own state, without
-    ``Optimizer.step``'s per-call Python work (~0.2 ms, a twentieth of a compiled update).
-    The first step (empty state) and any other Adam go through ``opt.step()``, which also
-    creates the state exactly as torch does."""
+    ``torch._fused_adam_`` call per set of equal hyper-parameters (the actor's and the
+    temperature's groups share one at equal learning rates) on the optimiser's own state,
+    without ``Optimizer.step``'s per-call Python work (~0.2 ms, a twentieth of a compiled
+    update). The first step (empty state) and any other Adam go through ``opt.step()``, which
+    also creates the state exactly as torch does."""
     groups = opt.param_groups
     plain = all(g["fused"] and not (g["amsgrad"] or g["maximize"] or g["weight_decay"] or g["capturable"])
                 for g in groups)
     if not plain or any(p not in opt.state for g in groups for p in g["params"]):
         opt.step()
         return
+    calls: dict[tuple, list[Tensor]] = {}
     for g in groups:
-        params = [p for p in g["params"] if p.grad is not None]
+        calls.setdefault((g["lr"], *g["betas"], g["eps"]), []).extend(p for p in g["params"] if p.grad is not None)
+    for (lr, beta1, beta2, eps), params in calls.items():
         state = [opt.state[p] for p in params]
         steps = [s["step"] for s in state]
         torch._foreach_add_(steps, 1)
         torch._fused_adam_(params, [p.grad for p in params], [s["exp_avg"] for s in state],
-                           [s["exp_avg_sq"] for s in state], [], steps, amsgrad=False, lr=g["lr"],
-                           beta1=g["betas"][0], beta2=g["betas"][1], weight_decay=0.0, eps=g["eps"],
+                           [s["exp_avg_sq"] for s in state], [], steps, amsgrad=False, lr=lr,
+                           beta1=beta1, beta2=beta2, weight_decay=0.0, eps=eps,
                            maximize=False, grad_scale=None, found_inf=None)
 
 
@@ -219,9 +238,9 @@ def manual_update(sac, batch: dict[str, Tensor], dtype: torch.dtype, compiled: b
     linears = actor_layers(sac.actor)
     actor = [(m.weight.detach(), m.bias.detach()) for m in linears]
     shape = (x.shape[0], sac.action_dim)
-    eps_next = torch.randn(shape)  # the draws of the autograd path, in its order
+    eps_next, eps = torch.randn(shape), torch.randn(shape)  # the autograd path's draws, in its order
 
-    dw, db, q_loss, y = critic_fn(actor, critic_layers(sac.critic_target), critic_layers(sac.critic), x, x_next,
+    dw, db, q_loss, y, policy = critic_fn(actor, critic_layers(sac.critic_target), critic_layers(sac.critic), x, x_next,
                                   batch["action"], batch["reward"], batch.get("discount", sac.gamma), alpha,
                                   eps_next, bounds, sac.clip_return, dtype)
     critic = sac.critic
@@ -229,8 +248,7 @@ def manual_update(sac, batch: dict[str, Tensor], dtype: torch.dtype, compiled: b
     _set_grads([getattr(critic, f"bias_{i}") for i in range(critic.n_layers)], db)
     adam_step(sac.critic_opt)
 
-    eps = torch.randn(shape)
-    dw, db, d_log_alpha, pi_loss, logp = actor_fn(actor, critic_layers(critic), x, alpha, eps,
+    dw, db, d_log_alpha, pi_loss, logp = actor_fn(actor, critic_layers(critic), x, policy, alpha, eps,
                                                   sac.target_entropy, bounds, dtype)
     _set_grads([m.weight for m in linears], dw)
     _set_grads([m.bias for m in linears], db)
