@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-from gargaml_learner.core import (METRIC_COLUMNS, CheckpointError, Trainer, load_checkpoint, load_config)
+from gargaml_learner.core import (METRIC_COLUMNS, CheckpointError, ConfigError, Trainer, load_checkpoint,
+                                  load_config)
 from gargaml_learner.core.toy_env import PointMassVecEnv, toy_goal_reward
 
 torch.set_num_threads(1)
@@ -179,3 +180,37 @@ def test_eval_tasks_add_one_success_column_per_task(tmp_path):
     resumed = Trainer.resume(tmp_path / "run")  # the rewritten CSV keeps the columns
     with open(tmp_path / "run" / "metrics.csv") as f:
         assert csv.DictReader(f).fieldnames == list(resumed.metric_columns)
+
+
+def test_scripted_envs_act_with_the_controller_and_stay_out_of_train_success():
+    """scripted_envs=1 of 2: row 0 of every training batch takes the task's scripted action (the
+    demonstration lands in the buffer), row 1 the policy's; train success counts row 1 only;
+    the deterministic evaluation never scripts."""
+    from fetch_sim_node.sim.scripted import pick_and_place
+
+    cfg = load_config("fast", ["algorithm=sac_her", "task=FetchPickAndPlace", "num_envs=2", "scripted_envs=1",
+                               "random_eps=0", "cycles=1", "episodes_per_epoch=2", "gradient_updates=1",
+                               "batch_size=8", "hidden_sizes=[8]", "eval_episodes=0", "progress=false",
+                               "buffer_size=500", "epochs=1"])
+    trainer = Trainer(cfg)
+    train, greedy = trainer.algo.policy(scripted_task="FetchPickAndPlace"), trainer.algo.policy(deterministic=True)
+    eps = trainer.collect("FetchPickAndPlace", "train", 2, train)
+    for t in (0, 10, 30):
+        obs = {"observation": eps.obs[0, t], "desired_goal": eps.goal[0]}
+        np.testing.assert_allclose(eps.actions[0, t], pick_and_place(obs), atol=1e-6)
+        assert not np.allclose(eps.actions[1, t], pick_and_place({"observation": eps.obs[1, t],
+                                                                  "desired_goal": eps.goal[1]}), atol=1e-3)
+    evaluated = trainer.collect("FetchPickAndPlace", "test", 2, greedy, phase="eval")
+    assert not np.allclose(evaluated.actions[0, 0], pick_and_place(
+        {"observation": evaluated.obs[0, 0], "desired_goal": evaluated.goal[0]}), atol=1e-3)
+    from gargaml_learner.core.algorithms import policy_rows
+    np.testing.assert_array_equal(policy_rows(4, 2, 1), [False, True, False, True])
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["num_envs=2", "scripted_envs=2"], "scripted_envs must be"),
+    (["num_envs=2", "scripted_envs=1", "task=FetchSlide"], "no scripted controller for FetchSlide"),
+    (["num_envs=2", "scripted_envs=1", "algorithm=gargaml", "train_tasks=[FetchPush]"], "sac_her and mtl")])
+def test_scripted_envs_is_checked(extra, message):
+    with pytest.raises(ConfigError, match=message):
+        load_config("fast", extra)

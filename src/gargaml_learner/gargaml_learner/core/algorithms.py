@@ -71,19 +71,26 @@ class OffPolicyAlgorithm:
         return buffer.sample(batch_size or self.cfg.batch_size).to_torch(self.cfg.device)
 
     # --- acting ---
-    def policy(self, actor: torch.nn.Module | None = None, deterministic: bool = False) -> Policy:
+    def policy(self, actor: torch.nn.Module | None = None, deterministic: bool = False,
+               scripted_task: str | None = None) -> Policy:
         """(obs [N, obs_dim], goal [N, goal_dim]) -> actions [N, A] with ``actor`` (default: the agent's).
 
         Stochastic (training) policies replace each env's action by a uniform random one with
-        probability ``cfg.random_eps`` (HER baselines' exploration; 0 = pure SAC)."""
+        probability ``cfg.random_eps`` (HER baselines' exploration; 0 = pure SAC). With
+        ``scripted_task``, the first ``cfg.scripted_envs`` rows act with that task's scripted
+        controller (``fetch_sim_node.sim.scripted``) instead, the random actions on top."""
         actor = self.sac.actor if actor is None else actor
         random_eps = 0.0 if deterministic else float(self.cfg.random_eps)
+        scripted = scripted_controller(scripted_task) if scripted_task and self.cfg.scripted_envs else None
+        k = int(self.cfg.scripted_envs)
 
         @torch.no_grad()
         def act(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
             x = self.normalizer.inputs(torch.as_tensor(obs, dtype=torch.float32),
                                        torch.as_tensor(goal, dtype=torch.float32))
             a = actor.act(x, deterministic).numpy().astype(np.float64)
+            if scripted is not None:
+                a[:k] = [scripted({"observation": o, "desired_goal": g}) for o, g in zip(obs[:k], goal[:k])]
             if random_eps > 0.0:
                 explore = self.rng.random(a.shape[0]) < random_eps
                 a[explore] = self.rng.uniform(-1.0, 1.0, (int(explore.sum()), a.shape[1]))
@@ -143,6 +150,18 @@ def mean_stats(stats: list[dict[str, torch.Tensor]]) -> dict[str, float]:
     return {k: float(torch.stack([s[k] for s in stats]).mean()) for k in stats[0]}
 
 
+def scripted_controller(task: str):
+    """The task's hand-written controller: obs dict -> action [4] (the simulator package's)."""
+    from fetch_sim_node.sim.scripted import policy_for
+    return policy_for(task)
+
+
+def policy_rows(n_episodes: int, num_envs: int, scripted_envs: int) -> np.ndarray:
+    """Mask [n_episodes] of the episodes of a collection that the policy acted in (collections
+    run num_envs episodes at a time; the first scripted_envs of each batch are scripted)."""
+    return np.arange(n_episodes) % num_envs >= scripted_envs
+
+
 class SacHer(OffPolicyAlgorithm):
     """SAC + GCP + HER on one task and one buffer (paper appendix B)."""
 
@@ -163,9 +182,11 @@ class SacHer(OffPolicyAlgorithm):
         buffer = self.buffer_for(task)
         for _ in range(self.cfg.cycles):
             episodes = trainer.collect(task, self.cfg.train_goal_split, self.cfg.episodes_per_cycle,
-                                       self.policy(), phase="train")
+                                       self.policy(scripted_task=task), phase="train")
             self.store(buffer, episodes)
-            successes.append(episodes.success)
+            # train success is the policy's: scripted episodes are left out
+            successes.append(episodes.success[policy_rows(len(episodes.success), self.cfg.num_envs,
+                                                          self.cfg.scripted_envs)])
             stats += self.sac_updates(buffer, self.cfg.gradient_updates)
         return {"task": task, "train_success": float(np.concatenate(successes).mean()), **mean_stats(stats)}
 

@@ -76,6 +76,8 @@ class Config:
     k_her: int = 4                        # 'future' strategy, relabel prob 1 - 1/(1+k)
     n_step: int = 1                       # n-step returns from the buffer (1: the paper's one-step TD)
     random_eps: float = 0.0               # training episodes: prob. of a uniform random action (HER baselines 0.3)
+    scripted_envs: int = 0                # sac_her / mtl training episodes: the first k env instances act with the
+                                          # task's scripted controller (demonstrations in the replay; 0: none)
     # --- observation/goal normaliser (HER baselines; not in the paper) ---
     normalize: bool = True
     norm_clip: float = 5.0
@@ -123,10 +125,26 @@ class Config:
             check_reward_type(self.reward_type)
         except ValueError as e:
             raise ConfigError(str(e)) from None
+        if self.scripted_envs:
+            self._validate_scripted_envs()
         if self.device != "cpu":
             raise ConfigError(f"device {self.device!r} is not supported: the core runs on the CPU (device: cpu)")
         self._validate_numbers()
         return self
+
+    def _validate_scripted_envs(self) -> None:
+        from fetch_sim_node.sim.scripted import POLICIES
+        k = self.scripted_envs
+        if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < self.num_envs:
+            raise ConfigError(f"scripted_envs must be an integer in [0, num_envs - 1 = {self.num_envs - 1}] "
+                              f"(some instances must run the policy), got {k!r}")
+        if self.algorithm == "gargaml":
+            raise ConfigError("scripted_envs is for sac_her and mtl: GARGAML's post-adaptation episodes must be "
+                              "the adapted policy's")
+        missing = [t for t in self.tasks if t not in POLICIES]
+        if missing:
+            raise ConfigError(f"scripted_envs: no scripted controller for {', '.join(missing)}; "
+                              f"available: {', '.join(POLICIES)}")
 
     def _validate_numbers(self) -> None:
         """Ranges of every numeric value, checked before anything is started or written."""
