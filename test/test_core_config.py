@@ -68,6 +68,13 @@ def test_budget_preset_resolves_per_algorithm_and_per_task_values():
     gmulti = load_config("budget", [], algorithm="gargaml",
                          train_tasks=["FetchReach", "FetchPush", "FetchPickAndPlace"])
     assert gmulti.epochs == 50 and gmulti.inner_updates == 2  # multitask section's own per_algorithm
+    # PickAndPlace: scripted episodes for sac_her only (refused for gargaml, not in the multitask section)
+    assert load_config("budget", [], algorithm="sac_her", task="FetchPickAndPlace").scripted_envs == 1
+    assert load_config("budget", [], algorithm="gargaml", train_tasks=["FetchPickAndPlace"]).scripted_envs == 0
+    assert multi.scripted_envs == 0 and push.scripted_envs == 0
+    for algorithm in ("sac_her", "mtl", "gargaml"):  # every algorithm x task of the preset loads
+        for task in ("FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide"):
+            load_config("budget", [], algorithm=algorithm, task=task, train_tasks=[task])
     # user values override every section; the saved config is flat and loads back the same
     assert load_config("budget", ["epochs=3"], algorithm="sac_her", task="FetchPush").epochs == 3
     assert load_config("budget", [], algorithm="sac_her", task="FetchPush", epochs=4).epochs == 4

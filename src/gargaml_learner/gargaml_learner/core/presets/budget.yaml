@@ -47,7 +47,11 @@ per_task:
       gargaml:                 # post-adaptation episodes double an epoch's env steps: the same 260k
         epochs: 65
   FetchPickAndPlace:
-    epochs: 200
+    epochs: 200                # 400k env steps
+    scripted_envs: 1           # 1 of the 4 training episodes a cycle from the scripted controller: the
+    per_algorithm:             # block must be lifted before HER has any goal in the air to relabel
+      gargaml:
+        scripted_envs: 0       # post-adaptation episodes are the adapted policy's
   FetchSlide:
     epochs: 250
   multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace: 600k env steps (3 Push budgets of 200k, 2.3 of 260k)
