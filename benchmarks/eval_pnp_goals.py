@@ -14,7 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-FRESH_SEED = 271828   # eval_final.py's default: no run's per-epoch evaluation uses it
+from eval_final import FRESH_SEED  # no run's per-epoch evaluation uses it
+
 AIR_MARGIN = 0.005    # m above the block's resting height
 LIFT_MARGIN = 0.025   # m: the block is off the table (half its size)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from fetch_sim_node.sim.scripted import policy_for
 
 from .buffer import EpisodeReplayBuffer, RewardFn
 from .config import Config
@@ -81,7 +82,7 @@ class OffPolicyAlgorithm:
         controller (``fetch_sim_node.sim.scripted``) instead, the random actions on top."""
         actor = self.sac.actor if actor is None else actor
         random_eps = 0.0 if deterministic else float(self.cfg.random_eps)
-        scripted = scripted_controller(scripted_task) if scripted_task and self.cfg.scripted_envs else None
+        scripted = policy_for(scripted_task) if scripted_task and self.cfg.scripted_envs else None
         k = int(self.cfg.scripted_envs)
 
         @torch.no_grad()
@@ -148,12 +149,6 @@ def mean_stats(stats: list[dict[str, torch.Tensor]]) -> dict[str, float]:
     if not stats:
         return {}
     return {k: float(torch.stack([s[k] for s in stats]).mean()) for k in stats[0]}
-
-
-def scripted_controller(task: str):
-    """The task's hand-written controller: obs dict -> action [4] (the simulator package's)."""
-    from fetch_sim_node.sim.scripted import policy_for
-    return policy_for(task)
 
 
 def policy_rows(n_episodes: int, num_envs: int, scripted_envs: int) -> np.ndarray:
