@@ -209,7 +209,6 @@ def test_scripted_envs_act_with_the_controller_and_stay_out_of_train_success():
 
 @pytest.mark.parametrize("extra, message", [
     (["num_envs=2", "scripted_envs=2"], "scripted_envs must be"),
-    (["num_envs=2", "scripted_envs=1", "task=FetchSlide"], "no scripted controller for FetchSlide"),
     (["num_envs=2", "scripted_envs=1", "algorithm=gargaml", "train_tasks=[FetchPush]"], "sac_her and mtl")])
 def test_scripted_envs_is_checked(extra, message):
     with pytest.raises(ConfigError, match=message):

@@ -21,6 +21,9 @@ from fetch_sim_node.sim.scripted import policy_for  # noqa: E402
 SEEDS = 40
 # required success rate at the last step, over SEEDS seeded episodes
 REQUIRED = {"FetchReach": 0.95, "FetchPush": 0.90, "FetchPickAndPlace": 0.85}
+# Slide: one open-loop strike, aimed from a measured speed-to-distance fit (0.44 train / 0.28
+# test on 100 seeds). The floor is far above a random policy's (0 of 40) and below the measurement.
+REQUIRED_SLIDE = {"train": 0.30, "test": 0.15}
 
 
 @pytest.mark.parametrize("task", list(REQUIRED))
@@ -32,9 +35,33 @@ def test_scripted_success(task, split):
     assert res["success_rate"] >= REQUIRED[task], res["success_rate"]
 
 
-def test_no_slide_controller():
-    with pytest.raises(KeyError):
-        policy_for("FetchSlide")
+@pytest.mark.parametrize("split", ["train", "test"])
+def test_scripted_slide_success(split):
+    env = FetchEnv("FetchSlide", goal_split=split)
+    res = run_scripted_episodes(env, SEEDS, seed=1000, verbose=False)
+    assert res["success_rate"] >= REQUIRED_SLIDE[split], res["success_rate"]
+
+
+def test_slide_strike_scales_with_distance():
+    """Puck at rest, gripper behind it and low: the strike speed grows with the distance to
+    the goal and points at the goal; a sliding puck gets no push."""
+    obs = {"observation": np.zeros(25), "desired_goal": np.array([1.5, 0.8, 0.42])}
+    obs["observation"][3:6] = [1.2, 0.8, 0.42]                   # puck
+    obs["observation"][:3] = [1.15, 0.8, 0.415]                  # gripper 5 cm behind, push height
+    policy = policy_for("FetchSlide")
+    near = policy({**obs, "desired_goal": np.array([1.3, 0.8, 0.42])})
+    far = policy(obs)
+    assert 0 < near[0] < far[0] <= 1.0 and abs(far[1]) < 1e-9
+    sliding = {**obs, "observation": obs["observation"].copy()}
+    sliding["observation"][14] = 0.02                            # puck moving away at 0.5 m/s
+    action = policy(sliding)
+    np.testing.assert_allclose(action[:2], 0.0)
+    assert action[2] > 0
+
+
+def test_unknown_task_has_no_controller():
+    with pytest.raises(KeyError, match="available"):
+        policy_for("FetchFly")
 
 
 def test_demo_subcommand():

@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-SCRIPTED_TASKS = ("FetchReach", "FetchPush", "FetchPickAndPlace")
+SCRIPTED_TASKS = ("FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide")
 
 
 def run_scripted_episodes(env, n: int, policy: Callable | None = None, seed: int | None = None,

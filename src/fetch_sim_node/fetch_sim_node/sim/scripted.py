@@ -8,6 +8,9 @@ work on any FetchEnv (`gargaml demo` runs them, `fetch_sim_node.demo`).
   lower to pushing height, push along the object-to-goal line with a lateral
   correction, back off and re-approach when misaligned.
 - pick_and_place: open, move above the object, lower, close, carry to the goal.
+- slide: as push to a point behind the puck, then one strike along the puck-to-goal
+  line at a speed from the distance to go (most goals are beyond the arm's reach),
+  hands off while the puck slides; a puck that stops short is struck again.
 """
 from __future__ import annotations
 
@@ -75,11 +78,48 @@ def pick_and_place(obs: dict) -> np.ndarray:
     return _to_action([rel[0], rel[1], rel[2]], grip=-1.0)          # close
 
 
-POLICIES = {"FetchReach": reach, "FetchPush": push, "FetchPickAndPlace": pick_and_place}
+# Slide strike: the puck slides about SLIDE_METRES_PER_SPEED * (s - SLIDE_DEAD_SPEED) metres
+# after a strike at action speed s (measured on this simulator at strike speeds 0.4-1.0:
+# 0.18, 0.28, 0.39, 0.55 m; the spread over strike directions is about +-20 %).
+SLIDE_METRES_PER_SPEED = 0.55
+SLIDE_DEAD_SPEED = 0.04 / SLIDE_METRES_PER_SPEED
+SLIDING = 0.002  # puck speed (metres per step) above which the controller keeps off it
+
+
+def slide(obs: dict) -> np.ndarray:
+    o = obs["observation"]
+    grip, obj, goal = o[:3], o[3:6], obs["desired_goal"]
+    obj_vel = o[14:17] + o[20:23]          # the observation's object velocity is gripper-relative
+    to_goal = goal[:2] - obj[:2]
+    dist = float(np.linalg.norm(to_goal))
+    rel = grip[:2] - obj[:2]
+    push_z = obj[2] - 0.005
+    safe_z = obj[2] + 0.07
+    if np.linalg.norm(obj_vel[:2]) > SLIDING or dist < 0.02:
+        if grip[2] < safe_z - 0.01 and np.linalg.norm(rel) < 0.1:
+            return _to_action([0.0, 0.0, safe_z - grip[2]])         # clear of the sliding puck
+        return np.zeros(4)
+    u = to_goal / dist
+    along = float(rel @ u)
+    lateral = rel - along * u
+    xy_err = obj[:2] - u * 0.05 - grip[:2]
+    if np.linalg.norm(xy_err) < 0.01:
+        if abs(grip[2] - push_z) < 0.01:   # behind the puck and low: strike (striking while still
+            a = np.zeros(4)                # lowering sends the puck off the aimed line)
+            a[:2] = u * min(dist / SLIDE_METRES_PER_SPEED + SLIDE_DEAD_SPEED, 1.0) - lateral / ACTION_SCALE
+            return np.clip(a, -1.0, 1.0)
+        return _to_action([xy_err[0], xy_err[1], push_z - grip[2]])   # lower
+    if grip[2] < safe_z - 0.01 and (np.linalg.norm(rel) < 0.08 or along > -0.03):
+        return _to_action([0.0, 0.0, safe_z + 0.01 - grip[2]])       # lift clear first
+    return _to_action([xy_err[0], xy_err[1], safe_z - grip[2]])       # travel above
+
+
+POLICIES = {"FetchReach": reach, "FetchPush": push, "FetchPickAndPlace": pick_and_place,
+            "FetchSlide": slide}
 
 
 def policy_for(task: str):
-    """The scripted controller of `task` (KeyError for FetchSlide: none)."""
+    """The scripted controller of `task` (KeyError for an unknown task)."""
     if task not in POLICIES:
         raise KeyError(f"no scripted controller for {task}; available: {', '.join(POLICIES)}")
     return POLICIES[task]

@@ -133,7 +133,6 @@ class Config:
         return self
 
     def _validate_scripted_envs(self) -> None:
-        from fetch_sim_node.sim.scripted import POLICIES
         k = self.scripted_envs
         if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < self.num_envs:
             raise ConfigError(f"scripted_envs must be an integer in [0, num_envs - 1 = {self.num_envs - 1}] "
@@ -141,10 +140,6 @@ class Config:
         if self.algorithm == "gargaml":
             raise ConfigError("scripted_envs is for sac_her and mtl: GARGAML's post-adaptation episodes must be "
                               "the adapted policy's")
-        missing = [t for t in self.tasks if t not in POLICIES]
-        if missing:
-            raise ConfigError(f"scripted_envs: no scripted controller for {', '.join(missing)}; "
-                              f"available: {', '.join(POLICIES)}")
 
     def _validate_numbers(self) -> None:
         """Ranges of every numeric value, checked before anything is started or written."""
