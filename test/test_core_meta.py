@@ -390,3 +390,55 @@ def test_inner_grad_clip_bounds_each_inner_step():
     assert step_norm(1e6) == pytest.approx(plain, rel=1e-6)
     with pytest.raises(Exception, match="inner_grad_clip"):
         make_gargaml("inner_grad_clip=0")
+
+
+def test_actor_copies_restart_from_phi_and_keep_their_adam_moments():
+    """Each meta-iteration's phi_i starts at the current initial actor phi (not where the task's
+    copy ended last time); its inner Adam's moments carry over from one meta-iteration to the next."""
+    algo = make_gargaml()
+    g = torch.Generator().manual_seed(0)
+    inner = TDData(torch.randn(2, 3, 8, 12, generator=g), torch.rand(2, 3, 8, 4, generator=g),
+                   torch.rand(2, 3, 8, generator=g))
+    _, actors, _ = algo.inner_adapt(inner, ["PointReach", "PointSlow"])
+    algo.transfer_actor(actors)
+    with torch.no_grad():
+        for p in algo.sac.actor.parameters():
+            p.add_(0.5)
+    phi = copy.deepcopy(algo.sac.actor.state_dict())
+    actor_i, opt = algo._actor_copy("PointSlow")
+    for k, v in actor_i.state_dict().items():
+        assert torch.equal(v, phi[k]), k
+    assert actor_i is not algo.sac.actor
+    steps = {float(s["step"]) for s in opt.state.values()}
+    assert steps == {3.0}, steps                       # the 3 inner steps of the first meta-iteration
+    # and a checkpoint round trip keeps them
+    other = make_gargaml()
+    other.load_state_dict(algo.state_dict(include_buffers=False))
+    assert {float(s["step"]) for s in other._actor_copy("PointSlow")[1].state.values()} == {3.0}
+
+
+def test_bfloat16_meta_iteration_agrees_with_float32():
+    """precision: bfloat16 runs the GARGAML matmuls under autocast (not bitwise the float32
+    result), and its inner adaptation and meta-gradient agree with float32's to bf16 accuracy."""
+    runs = {}
+    for precision in ("float32", "bfloat16"):
+        algo = make_gargaml(f"precision={precision}", "hidden_sizes=[64, 64]", "inner_critic_lr=0.05")
+        g = torch.Generator().manual_seed(0)
+        inner = TDData(torch.randn(2, 1, 256, 12, generator=g), torch.rand(2, 1, 256, 4, generator=g) * 2 - 1,
+                       -3 * torch.rand(2, 1, 256, generator=g))
+        meta = TDData(torch.randn(2, 256, 12, generator=g), torch.rand(2, 256, 4, generator=g) * 2 - 1,
+                      -3 * torch.rand(2, 256, generator=g))
+        adapted, actors, _ = algo.inner_adapt(inner, ["PointReach", "PointSlow"])
+        with algo.autocast():
+            grads, loss = first_order_meta_gradient(algo.sac.critic, adapted, meta)
+        runs[precision] = (adapted, grads, float(loss), actors[0].state_dict())
+    (a32, g32, l32, act32), (a16, g16, l16, act16) = runs["float32"], runs["bfloat16"]
+    assert not all(torch.equal(g32[k], g16[k]) for k in g32)        # autocast did run in bf16
+    assert all(a.dtype == torch.float32 for a in a16.values()) and all(v.dtype == torch.float32 for v in g16.values())
+    assert abs(l16 - l32) <= 0.02 * abs(l32)
+    for k in g32:
+        cos = torch.nn.functional.cosine_similarity(g32[k].flatten(), g16[k].flatten(), dim=0)
+        assert cos > 0.99, (k, float(cos))
+        torch.testing.assert_close(a16[k], a32[k], rtol=0.0, atol=2e-3)
+    for k in act32:
+        torch.testing.assert_close(act16[k], act32[k], rtol=0.0, atol=2e-3)

@@ -138,10 +138,17 @@ class Gargaml(OffPolicyAlgorithm):
             self.buffers[f"meta/{task}"] = self.make_buffer()
         self.meta_critic_opt = torch.optim.Adam(self.sac.critic.parameters(), lr=self.cfg.meta_lr, foreach=True)
         self.alpha_opt = torch.optim.Adam([self.sac.log_alpha], lr=self.cfg.alpha_lr, foreach=True)
-        self.inner_actor_opt_states: dict[str, dict] = {}  # task -> Adam state of its actor copies
+        # task -> its actor copy phi_i and that copy's inner Adam, kept across meta-iterations
+        # (reset to phi at the start of each; only the Adam moments carry over)
+        self.actor_copies: dict[str, tuple[SquashedGaussianActor, torch.optim.Adam]] = {}
 
     def buffer_for(self, task: str) -> EpisodeReplayBuffer:
         return self.buffer_for_key(task)
+
+    def autocast(self) -> torch.autocast:
+        """bf16 hidden-layer matmuls where ``precision: bfloat16`` (as SAC's updates: parameters,
+        optimiser states, losses and adapted parameters stay float32)."""
+        return torch.autocast("cpu", torch.bfloat16, enabled=self.sac.autocast)
 
     def meta_buffer_for(self, task: str) -> EpisodeReplayBuffer:
         return self.buffer_for_key(f"meta/{task}")
@@ -156,8 +163,9 @@ class Gargaml(OffPolicyAlgorithm):
             b = self.sample(buffer, batch_size)
             x = self.normalizer.inputs(b["obs"], b["goal"])
             x_next = self.normalizer.inputs(b["next_obs"], b["goal"])
-            ys.append(td_target(actor, self.sac.critic_target, x_next, b["reward"], self.sac.alpha,
-                                b["discount"], self.sac.clip_return))
+            with self.autocast():
+                ys.append(td_target(actor, self.sac.critic_target, x_next, b["reward"], self.sac.alpha,
+                                    b["discount"], self.sac.clip_return).float())
             xs.append(x)
             acts.append(b["action"])
         return TDData(torch.stack(xs), torch.stack(acts), torch.stack(ys))
@@ -178,7 +186,7 @@ class Gargaml(OffPolicyAlgorithm):
         n_tasks, k = inner.x.shape[:2]
         tasks = tasks or [f"task{i}" for i in range(n_tasks)]
         params = {name: v.detach() for name, v in self.sac.critic.named_parameters()}
-        with torch.no_grad():
+        with torch.no_grad(), self.autocast():
             adapted = adapt_critics(self.sac.critic, params, inner, self.cfg.inner_critic_lr,
                                     self.cfg.inner_grad_clip)
         actors, stats = [], []
@@ -186,7 +194,8 @@ class Gargaml(OffPolicyAlgorithm):
             actor_i, opt = self._actor_copy(tasks[i])
             theta_i = {name: v[i] for name, v in adapted.items()}
             for j in range(k):
-                loss, logp = actor_loss(actor_i, self.sac.critic, theta_i, inner.x[i, j], self.sac.alpha)
+                with self.autocast():
+                    loss, logp = actor_loss(actor_i, self.sac.critic, theta_i, inner.x[i, j], self.sac.alpha)
                 total = loss + self.sac.temperature_loss(logp)
                 opt.zero_grad(set_to_none=True)
                 self.alpha_opt.zero_grad(set_to_none=True)
@@ -195,16 +204,20 @@ class Gargaml(OffPolicyAlgorithm):
                 if self.sac.learn_alpha:
                     self.alpha_opt.step()
                 stats.append({"actor_loss": loss.detach(), "entropy": -logp.detach().mean()})
-            self.inner_actor_opt_states[tasks[i]] = opt.state_dict()
             actors.append(actor_i)
         return adapted, actors, stats
 
     def _actor_copy(self, task: str) -> tuple[SquashedGaussianActor, torch.optim.Adam]:
-        """A copy phi_i of the initial actor and its inner Adam, with the task's moments so far."""
-        actor_i = copy.deepcopy(self.sac.actor)
-        opt = torch.optim.Adam(actor_i.parameters(), lr=self.cfg.inner_actor_lr, fused=True)
-        if task in self.inner_actor_opt_states:
-            opt.load_state_dict(self.inner_actor_opt_states[task])
+        """The task's copy phi_i, set to the initial actor phi, and its inner Adam (the task's
+        moments so far). One module per task, reused: a deepcopy and a new optimiser every
+        meta-iteration cost more than the copy's Adam step."""
+        if task not in self.actor_copies:
+            actor_i = copy.deepcopy(self.sac.actor)
+            self.actor_copies[task] = (actor_i, torch.optim.Adam(actor_i.parameters(), lr=self.cfg.inner_actor_lr,
+                                                                 fused=True))
+        actor_i, opt = self.actor_copies[task]
+        with torch.no_grad():
+            torch._foreach_copy_(list(actor_i.parameters()), list(self.sac.actor.parameters()))
         return actor_i, opt
 
     # --- outer loop ---
@@ -214,11 +227,12 @@ class Gargaml(OffPolicyAlgorithm):
         second order differentiates through the inner steps again)."""
         critic = self.sac.critic
         params = dict(critic.named_parameters())
-        if self.cfg.second_order:
-            g, loss = second_order_meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr,
-                                                 self.cfg.inner_grad_clip)
-        else:
-            g, loss = first_order_meta_gradient(critic, adapted, meta)
+        with self.autocast():
+            if self.cfg.second_order:
+                g, loss = second_order_meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr,
+                                                     self.cfg.inner_grad_clip)
+            else:
+                g, loss = first_order_meta_gradient(critic, adapted, meta)
         for k, p in params.items():
             p.grad = g[k]
         grad_norm = torch.nn.utils.clip_grad_norm_(list(params.values()), self.cfg.meta_grad_clip)
@@ -332,10 +346,14 @@ class Gargaml(OffPolicyAlgorithm):
 
     def state_dict(self, include_buffers: bool = True) -> dict:
         return {**super().state_dict(include_buffers), "meta_critic_opt": self.meta_critic_opt.state_dict(),
-                "alpha_opt": self.alpha_opt.state_dict(), "inner_actor_opt": dict(self.inner_actor_opt_states)}
+                "alpha_opt": self.alpha_opt.state_dict(),
+                "inner_actor_opt": {task: opt.state_dict() for task, (_, opt) in self.actor_copies.items()}}
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
         self.meta_critic_opt.load_state_dict(state["meta_critic_opt"])
         self.alpha_opt.load_state_dict(state["alpha_opt"])
-        self.inner_actor_opt_states = dict(state.get("inner_actor_opt", {}))
+        self.actor_copies = {}
+        for task, opt_state in state.get("inner_actor_opt", {}).items():
+            _, opt = self._actor_copy(task)
+            opt.load_state_dict(opt_state)
