@@ -29,9 +29,13 @@ eval_episodes: 20
 buffer_size: 1000000
 epochs: 100
 per_algorithm:
-  gargaml:                     # as many inner actor steps per cycle as SAC+HER's updates
-    inner_updates: 2           # meta_iterations = gradient_updates // inner_updates
-    meta_lr: 0.002
+  gargaml:                     # the critics' meta-step matches SAC+HER's critic step (docs/LEARNER.md "GARGAML schedule")
+    inner_updates: 1           # one plain SGD inner step (paper's inner lr 0.001), each clipped to norm 10
+    inner_grad_clip: 10.0
+    meta_iterations: 100       # a cycle collects twice SAC+HER's env steps (post-adaptation episodes):
+    meta_batch_size: 512       #   twice its updates keeps 0.25 critic and actor steps per env step
+    meta_lr: 0.001             # Adam at SAC's critic lr and batch
+    meta_batch_source: task_and_meta   # the critics' only gradient sees R_i and R_meta_i, half each
 per_task:
   FetchReach:                  # the `fast` schedule (rewards and returns as the other tasks, so
     epochs: 10                 # that fine-tuning from a multitask init keeps the critic's scale)
