@@ -180,7 +180,7 @@ class SacHer(OffPolicyAlgorithm):
                                        self.policy(scripted_task=task), phase="train")
             self.store(buffer, episodes)
             # train success is the policy's: scripted episodes are left out
-            successes.append(episodes.success[policy_rows(len(episodes.success), self.cfg.num_envs,
+            successes.append(episodes.success[policy_rows(len(episodes.success), int(trainer.env.num_envs),
                                                           self.cfg.scripted_envs)])
             stats += self.sac_updates(buffer, self.cfg.gradient_updates)
         return {"task": task, "train_success": float(np.concatenate(successes).mean()), **mean_stats(stats)}
