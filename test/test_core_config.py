@@ -59,15 +59,17 @@ def test_budget_preset_resolves_per_algorithm_and_per_task_values():
     assert (push.epochs, push.batch_size, push.n_step, push.reward_type) == (130, 512, 3, "negative")
     assert (push.sac_update, reach.sac_update) == ("compiled", "autograd")
     assert push.train_goal_split == "train" and push.eval_goal_split == "test"
-    # gargaml on one task: the task's schedule plus gargaml's values; meta-iterations derived
+    # gargaml on one task: the task's schedule plus gargaml's values: SAC+HER's critic step per
+    # meta-step, twice its updates per cycle (a cycle holds twice its env steps)
     g = load_config("budget", [], algorithm="gargaml", train_tasks=["FetchPush"])
-    assert (g.epochs, g.inner_updates, g.meta_lr) == (65, 2, 0.002)  # 260k env steps, as SAC+HER's 130
-    assert g.meta_iterations is None and g.meta_iterations_per_cycle == push.gradient_updates // 2
+    assert (g.epochs, g.inner_updates, g.meta_lr) == (65, 1, push.critic_lr)  # 260k env steps, as SAC+HER's 130
+    assert (g.meta_batch_size, g.meta_batch_source, g.inner_grad_clip) == (push.batch_size, "task_and_meta", 10.0)
+    assert g.meta_iterations_per_cycle == 2 * push.gradient_updates
     multi = load_config("budget", [], algorithm="mtl", train_tasks=["FetchReach", "FetchPush", "FetchPickAndPlace"])
     assert multi.epochs == 300 and multi.inner_updates == 10  # no gargaml values for mtl
     gmulti = load_config("budget", [], algorithm="gargaml",
                          train_tasks=["FetchReach", "FetchPush", "FetchPickAndPlace"])
-    assert gmulti.epochs == 50 and gmulti.inner_updates == 2  # multitask section's own per_algorithm
+    assert gmulti.epochs == 50 and gmulti.inner_updates == 1  # multitask section's own per_algorithm
     # PickAndPlace: scripted episodes for sac_her only (refused for gargaml, not in the multitask section)
     assert load_config("budget", [], algorithm="sac_her", task="FetchPickAndPlace").scripted_envs == 1
     assert load_config("budget", [], algorithm="gargaml", train_tasks=["FetchPickAndPlace"]).scripted_envs == 0
