@@ -52,11 +52,17 @@ def push(obs: dict) -> np.ndarray:
         speed = min(dist, 0.04)
         target_xy = grip[:2] + u * speed - lateral
         return _to_action([target_xy[0] - grip[0], target_xy[1] - grip[1], push_z - grip[2]])
+    return _approach(grip, behind, rel, along, push_z, safe_z, lower_within=0.012)
+
+
+def _approach(grip, behind, rel, along: float, push_z: float, safe_z: float, lower_within: float) -> np.ndarray:
+    """Get the gripper to `behind` (x-y) at `push_z` without touching the object: lower once
+    within `lower_within` of it, else lift clear when low and near (or in front of) the object,
+    else travel above at `safe_z`. rel: gripper - object (x-y); along: rel on the push line."""
     xy_err = behind - grip[:2]
-    if np.linalg.norm(xy_err) < 0.012:
+    if np.linalg.norm(xy_err) < lower_within:
         return _to_action([xy_err[0], xy_err[1], push_z - grip[2]])   # lower
-    near_object = np.linalg.norm(rel) < 0.08
-    if grip[2] < safe_z - 0.01 and (near_object or along > -0.03):
+    if grip[2] < safe_z - 0.01 and (np.linalg.norm(rel) < 0.08 or along > -0.03):
         return _to_action([0.0, 0.0, safe_z + 0.01 - grip[2]])       # lift clear first
     return _to_action([xy_err[0], xy_err[1], safe_z - grip[2]])       # travel above
 
@@ -102,16 +108,13 @@ def slide(obs: dict) -> np.ndarray:
     u = to_goal / dist
     along = float(rel @ u)
     lateral = rel - along * u
-    xy_err = obj[:2] - u * 0.05 - grip[:2]
-    if np.linalg.norm(xy_err) < 0.01:
-        if abs(grip[2] - push_z) < 0.01:   # behind the puck and low: strike (striking while still
-            a = np.zeros(4)                # lowering sends the puck off the aimed line)
-            a[:2] = u * min(dist / SLIDE_METRES_PER_SPEED + SLIDE_DEAD_SPEED, 1.0) - lateral / ACTION_SCALE
-            return np.clip(a, -1.0, 1.0)
-        return _to_action([xy_err[0], xy_err[1], push_z - grip[2]])   # lower
-    if grip[2] < safe_z - 0.01 and (np.linalg.norm(rel) < 0.08 or along > -0.03):
-        return _to_action([0.0, 0.0, safe_z + 0.01 - grip[2]])       # lift clear first
-    return _to_action([xy_err[0], xy_err[1], safe_z - grip[2]])       # travel above
+    behind = obj[:2] - u * 0.05
+    if np.linalg.norm(behind - grip[:2]) < 0.01 and abs(grip[2] - push_z) < 0.01:
+        # behind the puck and low: strike (striking while still lowering sends it off the line)
+        a = np.zeros(4)
+        a[:2] = u * min(dist / SLIDE_METRES_PER_SPEED + SLIDE_DEAD_SPEED, 1.0) - lateral / ACTION_SCALE
+        return np.clip(a, -1.0, 1.0)
+    return _approach(grip, behind, rel, along, push_z, safe_z, lower_within=0.01)
 
 
 POLICIES = {"FetchReach": reach, "FetchPush": push, "FetchPickAndPlace": pick_and_place,
