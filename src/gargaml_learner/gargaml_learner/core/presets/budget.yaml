@@ -57,7 +57,7 @@ per_task:
       gargaml:
         scripted_envs: 0       # post-adaptation episodes are the adapted policy's
   FetchSlide:
-    epochs: 400                # 800k env steps: zone-D 0.42 at 500k and still rising (+0.04 per 40k)
+    epochs: 250                # 500k env steps (seed 1: 0.42 on 100 fresh zone-D episodes; 800k gave 0.41)
   multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace: 600k env steps (3 Push budgets of 200k, 2.3 of 260k)
     epochs: 300                # mtl: one task per epoch, 2k env steps an epoch
     per_algorithm:
