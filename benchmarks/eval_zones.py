@@ -7,9 +7,10 @@ policy runs fresh episodes on the train split (zones A, B, C) and on the test sp
 goals from ``eval_final.FRESH_SEED``. Per zone it prints the success rate and the mean distance
 from the object's start to the goal. For the failures it prints the median final error, and the
 fraction where the object went further than the goal was ("overshoot") or moved less than 2 cm
-("untouched"). ``--scripted`` also runs the task's scripted controller (``sim/scripted.py``) on
-the same episodes, a policy with no learnt bias between zones. Written to tell a held-out-zone gap (zone D against its mirror zone A) from a
-reach or strength limit (undershoot on far goals) on FetchSlide.
+("untouched"). ``--scripted`` also runs the task's scripted controller (``sim/scripted.py``)
+on the same episodes, a policy with no learnt bias between zones. Written to tell a held-out-zone
+gap (zone D against its mirror zone A) from a reach or strength limit (undershoot on far goals)
+on FetchSlide.
 """
 from __future__ import annotations
 
@@ -66,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=FRESH_SEED, help="goal seed of the fresh episodes")
     p.add_argument("--scripted", action="store_true", help="also the scripted controller, on the first run's simulator")
     args = p.parse_args(argv)
-    from fetch_sim_node.sim.scripted import policy_for
+    from fetch_sim_node.sim.scripted import batch_policy_for
     from fetch_sim_node.sim.tasks import Task
     from gargaml_learner.core import Trainer
     for run in args.runs:
@@ -78,9 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{run}: {trainer.cfg.algorithm} {task} epoch {trainer.epoch} env_steps {trainer.env_steps}")
         policies = [(run, trainer.algo.policy(None, deterministic=True))]
         if args.scripted and run == args.runs[0]:
-            controller = policy_for(task)
-            policies.append(("scripted", lambda obs, goal: np.stack(
-                [controller({"observation": o, "desired_goal": g}) for o, g in zip(obs, goal)])))
+            policies.append(("scripted", batch_policy_for(task)))
         for name, policy in policies:
             for split, n in (("train", args.train_episodes), ("test", args.test_episodes)):
                 eps = trainer.collect(task, split, n, policy, phase="eval", seed=args.seed)

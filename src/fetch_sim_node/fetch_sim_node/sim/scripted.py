@@ -127,3 +127,12 @@ def policy_for(task: str):
         raise KeyError(f"no scripted controller for {task}; available: {', '.join(POLICIES)}")
     return POLICIES[task]
 
+
+def batch_policy_for(task: str):
+    """`policy_for(task)` over a batch: (obs [N, obs_dim], goal [N, 3]) -> actions [N, 4]."""
+    controller = policy_for(task)
+
+    def act(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        return np.stack([controller({"observation": o, "desired_goal": g}) for o, g in zip(obs, goal)])
+    return act
+

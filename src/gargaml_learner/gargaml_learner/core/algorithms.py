@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-from fetch_sim_node.sim.scripted import policy_for
+from fetch_sim_node.sim.scripted import batch_policy_for
 
 from .buffer import EpisodeReplayBuffer, RewardFn
 from .config import Config
@@ -82,7 +82,7 @@ class OffPolicyAlgorithm:
         controller (``fetch_sim_node.sim.scripted``) instead, the random actions on top."""
         actor = self.sac.actor if actor is None else actor
         random_eps = 0.0 if deterministic else float(self.cfg.random_eps)
-        scripted = policy_for(scripted_task) if scripted_task and self.cfg.scripted_envs else None
+        scripted = batch_policy_for(scripted_task) if scripted_task and self.cfg.scripted_envs else None
         k = int(self.cfg.scripted_envs)
 
         @torch.no_grad()
@@ -91,7 +91,7 @@ class OffPolicyAlgorithm:
                                        torch.as_tensor(goal, dtype=torch.float32))
             a = actor.act(x, deterministic).numpy().astype(np.float64)
             if scripted is not None:
-                a[:k] = [scripted({"observation": o, "desired_goal": g}) for o, g in zip(obs[:k], goal[:k])]
+                a[:k] = scripted(obs[:k], goal[:k])
             if random_eps > 0.0:
                 explore = self.rng.random(a.shape[0]) < random_eps
                 a[explore] = self.rng.uniform(-1.0, 1.0, (int(explore.sum()), a.shape[1]))
