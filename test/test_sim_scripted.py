@@ -21,9 +21,10 @@ from fetch_sim_node.sim.scripted import policy_for  # noqa: E402
 SEEDS = 40
 # required success rate at the last step, over SEEDS seeded episodes
 REQUIRED = {"FetchReach": 0.95, "FetchPush": 0.90, "FetchPickAndPlace": 0.85}
-# Slide: one open-loop strike, aimed from a measured speed-to-distance fit (0.44 train / 0.28
-# test on 100 seeds). The floor is far above a random policy's (0 of 40) and below the measurement.
-REQUIRED_SLIDE = {"train": 0.30, "test": 0.15}
+# Slide: one open-loop two-step strike, aimed from a measured speed-to-distance table (0.60 train
+# / 0.58 test on 100 seeds, 0.675 / 0.60 on these 40). The floor is far above a random policy's
+# (0 of 40) and above the one-step strike's 0.28 on test (zone D: most goals are beyond its reach).
+REQUIRED_SLIDE = {"train": 0.45, "test": 0.40}
 
 
 @pytest.mark.parametrize("task", list(REQUIRED))
@@ -57,6 +58,22 @@ def test_slide_strike_scales_with_distance():
     action = policy(sliding)
     np.testing.assert_allclose(action[:2], 0.0)
     assert action[2] > 0
+
+
+def test_slide_strike_second_step_keeps_pushing():
+    """The strike's second step: the puck has started sliding with the gripper still on it, so the
+    gripper goes on along the puck-to-goal line at the strike's speed (one step slides the puck
+    only 0.40 m at full speed); once the gripper has fallen behind, it keeps off."""
+    obs = {"observation": np.zeros(25), "desired_goal": np.array([1.8, 0.8, 0.42])}
+    obs["observation"][3:6] = [1.2, 0.8, 0.42]                   # puck, 0.6 m from the goal
+    obs["observation"][:3] = [1.17, 0.8, 0.415]                  # gripper 3 cm behind, in contact
+    obs["observation"][14] = 0.02                                # puck sliding away
+    policy = policy_for("FetchSlide")
+    action = policy(obs)
+    assert action[0] > 0.85 and abs(action[1]) < 1e-9 and action[2] == 0.0
+    behind = {**obs, "observation": obs["observation"].copy()}
+    behind["observation"][0] = 1.12                              # 8 cm behind: the puck has left it
+    np.testing.assert_allclose(policy(behind)[:2], 0.0)
 
 
 def test_unknown_task_has_no_controller():

@@ -8,9 +8,9 @@ work on any FetchEnv (`gargaml demo` runs them, `fetch_sim_node.demo`).
   lower to pushing height, push along the object-to-goal line with a lateral
   correction, back off and re-approach when misaligned.
 - pick_and_place: open, move above the object, lower, close, carry to the goal.
-- slide: as push to a point behind the puck, then one strike along the puck-to-goal
-  line at a speed from the distance to go (most goals are beyond the arm's reach),
-  hands off while the puck slides; a puck that stops short is struck again.
+- slide: as push to a point behind the puck, then a two-step strike along the
+  puck-to-goal line at a speed from the distance to go (most goals are beyond the
+  arm's reach), hands off while the puck slides; a puck that stops short is struck again.
 """
 from __future__ import annotations
 
@@ -84,12 +84,20 @@ def pick_and_place(obs: dict) -> np.ndarray:
     return _to_action([rel[0], rel[1], rel[2]], grip=-1.0)          # close
 
 
-# Slide strike: the puck slides about SLIDE_METRES_PER_SPEED * (s - SLIDE_DEAD_SPEED) metres
-# after a strike at action speed s (measured on this simulator at strike speeds 0.4-1.0:
-# 0.18, 0.28, 0.39, 0.55 m; the spread over strike directions is about +-20 %).
-SLIDE_METRES_PER_SPEED = 0.55
-SLIDE_DEAD_SPEED = 0.04 / SLIDE_METRES_PER_SPEED
+# Slide strike: two steps at action speed s, the first closing the 5 cm gap to the puck, the
+# second pushing it (a third adds nothing: the puck has left the gripper). Measured on this
+# simulator along +x (puck travel in metres at s = 0.4, 0.6, 0.8, 1.0: 0.095, 0.256, 0.435,
+# 0.698; along -30 degrees 0.13, 0.26, 0.45, 0.65). A one-step strike at s = 1 gives only
+# 0.40 m, so two steps reach the far goals (zone D: median 0.57 m, 18 % beyond 0.69 m).
+# The speed for a distance is the inverse of that table, linearly interpolated.
+SLIDE_TRAVEL_M = (0.0, 0.095, 0.256, 0.435, 0.698)
+SLIDE_SPEED = (0.33, 0.40, 0.60, 0.80, 1.00)
 SLIDING = 0.002  # puck speed (metres per step) above which the controller keeps off it
+
+
+def slide_strike_speed(dist: float) -> float:
+    """Action speed of a two-step strike that slides the puck `dist` metres (1 beyond reach)."""
+    return float(np.interp(dist, SLIDE_TRAVEL_M, SLIDE_SPEED))
 
 
 def slide(obs: dict) -> np.ndarray:
@@ -101,18 +109,24 @@ def slide(obs: dict) -> np.ndarray:
     rel = grip[:2] - obj[:2]
     push_z = obj[2] - 0.005
     safe_z = obj[2] + 0.07
+    u = to_goal / max(dist, 1e-9)
+    along = float(rel @ u)
+    lateral = rel - along * u
+    low = abs(grip[2] - push_z) < 0.01
+    speed = slide_strike_speed(dist)
     if np.linalg.norm(obj_vel[:2]) > SLIDING or dist < 0.02:
+        if low and -0.045 < along < -0.015 and np.linalg.norm(lateral) < 0.015 and dist >= 0.02:
+            a = np.zeros(4)
+            a[:2] = u * speed                # the strike's second step: the gripper is still on the puck
+            return a
         if grip[2] < safe_z - 0.01 and np.linalg.norm(rel) < 0.1:
             return _to_action([0.0, 0.0, safe_z - grip[2]])         # clear of the sliding puck
         return np.zeros(4)
-    u = to_goal / dist
-    along = float(rel @ u)
-    lateral = rel - along * u
     behind = obj[:2] - u * 0.05
-    if np.linalg.norm(behind - grip[:2]) < 0.01 and abs(grip[2] - push_z) < 0.01:
+    if np.linalg.norm(behind - grip[:2]) < 0.01 and low:
         # behind the puck and low: strike (striking while still lowering sends it off the line)
         a = np.zeros(4)
-        a[:2] = u * min(dist / SLIDE_METRES_PER_SPEED + SLIDE_DEAD_SPEED, 1.0) - lateral / ACTION_SCALE
+        a[:2] = u * speed - lateral / ACTION_SCALE
         return np.clip(a, -1.0, 1.0)
     return _approach(grip, behind, rel, along, push_z, safe_z, lower_within=0.01)
 
