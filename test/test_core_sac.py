@@ -6,7 +6,8 @@ import torch
 
 from gargaml_learner.core.networks import TwinQ
 from gargaml_learner.core.normalizer import GoalObsNormalizer
-from gargaml_learner.core.sac import SAC, critic_td_loss, td_target
+from gargaml_learner.core import sac as sac_module
+from gargaml_learner.core.sac import SAC, critic_td_loss, resolve_precision, td_target
 
 torch.set_num_threads(1)
 B, OBS, G, A = 128, 6, 3, 4
@@ -186,3 +187,25 @@ def test_constructor_arguments_are_keyword_only():
     sac = make_sac(actor_lr=1e-4, critic_lr=2e-4, alpha_lr=3e-4, gamma=0.9, tau=0.01)
     assert [g["lr"] for g in sac.actor_opt.param_groups] == [1e-4, 3e-4]
     assert sac.critic_opt.param_groups[0]["lr"] == 2e-4 and (sac.gamma, sac.tau) == (0.9, 0.01)
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_auto_precision_follows_the_cpu(monkeypatch, native):
+    """``auto`` runs bf16 only where the CPU has native bf16 matmuls; elsewhere bf16 is emulated
+    (20x slower than float32 on an AVX2 CPU), so auto must pick float32 there. An explicit
+    bfloat16 is kept, with a warning where it is emulated."""
+    monkeypatch.setattr(sac_module, "native_bf16_matmul", lambda: native)
+    assert resolve_precision("auto") == ("bfloat16" if native else "float32")
+    sac = make_sac(precision="auto")
+    assert sac.precision == ("bfloat16" if native else "float32") and sac.autocast is native
+    assert resolve_precision("float32") == "float32"
+    if native:
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            assert resolve_precision("bfloat16") == "bfloat16"
+    else:
+        with pytest.warns(RuntimeWarning, match="without native bf16"):
+            assert resolve_precision("bfloat16") == "bfloat16"
+    with pytest.raises(ValueError, match="precision must be one of"):
+        resolve_precision("bf16")

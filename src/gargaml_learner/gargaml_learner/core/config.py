@@ -23,6 +23,7 @@ from fetch_sim_node.sim.reward import check_reward_type
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 ALGORITHMS = ("sac_her", "mtl", "gargaml")
 SAC_UPDATES = ("autograd", "manual", "compiled")  # how SAC.update computes its gradients (sac.py, sac_manual.py)
+PRECISIONS = ("float32", "bfloat16", "auto")  # auto: bfloat16 where the CPU has native bf16 matmuls (sac.py)
 # keys of earlier versions: rejected with the reason (a silently ignored key would hide that a
 # saved config no longer means what it says)
 REMOVED_KEYS = {
@@ -104,6 +105,7 @@ class Config:
     torch_threads: int = 1
     device: str = "cpu"
     precision: str = "float32"            # float32 | bfloat16 (mixed: bf16 hidden-layer matmuls in SAC updates)
+                                          # | auto (bfloat16 on AMX / AVX512-BF16 CPUs, else float32)
     sac_update: str = "autograd"          # autograd | manual | compiled (hand-derived backward, core/sac_manual.py)
     progress: bool = True                 # tqdm bar
 
@@ -115,8 +117,8 @@ class Config:
             raise ConfigError("need cycles >= 1 and episodes_per_epoch >= cycles")
         if self.algorithm in ("mtl", "gargaml") and not self.train_tasks:
             raise ConfigError(f"{self.algorithm} needs a non-empty train_tasks list")
-        if self.precision not in ("float32", "bfloat16"):
-            raise ConfigError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
+        if self.precision not in PRECISIONS:
+            raise ConfigError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
         if self.meta_batch_source not in ("meta", "task_and_meta"):
             raise ConfigError(f"meta_batch_source must be 'meta' or 'task_and_meta', got {self.meta_batch_source!r}")
         if self.sac_update not in SAC_UPDATES:

@@ -12,18 +12,42 @@ differentiated path.
 from __future__ import annotations
 
 import copy
+import warnings
 from typing import Mapping
 
 import torch
 from torch import Tensor
 from torch.func import functional_call
 
-from .config import SAC_UPDATES
+from .config import PRECISIONS, SAC_UPDATES
 from .networks import SquashedGaussianActor, TwinQ
 from .normalizer import GoalObsNormalizer
 from .sac_manual import clip_to_return_range, manual_update
 
 Params = Mapping[str, Tensor]
+
+
+def native_bf16_matmul() -> bool:
+    """Whether oneDNN runs bfloat16 matmuls natively on this CPU (AMX or AVX512-BF16).
+
+    Elsewhere (e.g. an AVX2-only CPU) bf16 is emulated: a SAC update at batch 512 measured
+    474 ms against 23 ms in float32 on a 2-core AMD EPYC (AVX2), 20x slower.
+    """
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
+def resolve_precision(precision: str) -> str:
+    """The precision a SAC runs at: ``auto`` -> ``bfloat16`` where :func:`native_bf16_matmul`,
+    else ``float32``. An explicit ``bfloat16`` is kept, with a warning where it is emulated."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
+    if precision == "auto":
+        return "bfloat16" if native_bf16_matmul() else "float32"
+    if precision == "bfloat16" and not native_bf16_matmul():
+        warnings.warn("precision bfloat16 on a CPU without native bf16 matmuls (no AMX or AVX512-BF16): "
+                      "emulated, about 20x slower than float32; precision=auto picks float32 here",
+                      RuntimeWarning, stacklevel=3)
+    return precision
 
 
 @torch.no_grad()
@@ -91,11 +115,10 @@ class SAC:
         self.learn_alpha = learn_alpha
         self.target_entropy = float(-action_dim if target_entropy is None else target_entropy)
         self.device = torch.device(device)
-        if precision not in ("float32", "bfloat16"):
-            raise ValueError(f"precision must be 'float32' or 'bfloat16', got {precision!r}")
         # bfloat16: hidden-layer matmuls under autocast (AMX/AVX512-BF16 CPUs); output layers,
-        # losses, parameters and optimiser states stay float32
-        self.autocast = precision == "bfloat16"
+        # losses, parameters and optimiser states stay float32. ``auto`` resolves per CPU.
+        self.precision = resolve_precision(precision)
+        self.autocast = self.precision == "bfloat16"
         # update "manual": the same update with hand-derived gradients (sac_manual.py);
         # "compiled": those through torch.compile
         if update not in SAC_UPDATES:

@@ -172,6 +172,14 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 # ---------------------------------------------------------------------------- the loop
+def precision_label(requested: str, resolved: str) -> str:
+    """'float32', or 'float32 (auto: no native bf16 on this CPU)' where ``auto`` chose it."""
+    if requested != "auto":
+        return resolved
+    why = "native bf16 on this CPU" if resolved == "bfloat16" else "no native bf16 on this CPU"
+    return f"{resolved} (auto: {why})"
+
+
 def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReporter, stop: StopSignals) -> int:
     """Epochs until the plan's count. Ctrl-C ends with a resume hint (130); a simulator
     failure propagates to the caller, which may restart the simulators and resume."""
@@ -183,7 +191,7 @@ def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReport
     if line:
         print(line)
     print(f"[train] {cfg.algorithm} on {','.join(cfg.tasks)} -> {plan.run_dir}"
-          + (f", bag {plan.bag_dir}" if plan.bag_dir else "") + f" ({cfg.epochs} epochs, {cfg.num_envs} envs)")
+          + (f", bag {plan.bag_dir}" if plan.bag_dir else "") + f" ({cfg.epochs} epochs, {cfg.num_envs} envs, {precision_label(cfg.precision, trainer.algo.sac.precision)})")
     try:
         while trainer.epoch < cfg.epochs:
             stop.check()

@@ -4,8 +4,9 @@
 #   gargaml train --algo mtl --tasks FetchReach FetchPush FetchPickAndPlace --preset budget
 # Levers over paper_sac_her, each measured in docs/LEARNER.md: -1/0 rewards (an optimistic
 # zero-initialised critic), 3-step returns, 30% uniform random actions while training,
-# tau 0.05, initial temperature 0.1, 4 envs per cycle, bf16 batches of 512 through the compiled
-# hand-derived update (sac_update: compiled, 1.7x the autograd update at this batch).
+# tau 0.05, initial temperature 0.1, 4 envs per cycle, batches of 512 (bf16 where the CPU has native
+# bf16 matmuls) through the compiled hand-derived update (sac_update: compiled, 1.7x the autograd update
+# at this batch on an AMX CPU).
 # per_algorithm, then per_task (or `multitask` for several train tasks) override the top level;
 # --set and the command-line flags override everything.
 algorithm: sac_her
@@ -23,7 +24,7 @@ cycles: 10
 episodes_per_epoch: 40         # 4 per cycle = 200 env steps, then gradient_updates updates
 gradient_updates: 50
 batch_size: 512
-precision: bfloat16
+precision: auto                # bf16 batches where the CPU has native bf16 matmuls (AMX, AVX512-BF16); float32 elsewhere
 sac_update: compiled
 eval_episodes: 20
 buffer_size: 1000000
