@@ -105,18 +105,22 @@ def random_play_success(task: str, goal_split: str, episodes: int = 40, seed: in
 
 @pytest.mark.slow
 def test_sac_her_budget_learns_fetch_push_beyond_random_play(tmp_path):
-    """A few minutes of the budget Push schedule (30 of its 130 epochs, 60k env steps) push the
-    block onto test-zone goals, which random play does not. The autograd update: where learning
-    starts varies from epoch ~17 to ~45 over seeds, seed 1 of this path starts early; the
-    compiled update of the preset equals it in float32 (test_core_sac_manual.py)."""
-    cfg = load_config("budget", ["progress=false", "seed=1", "epochs=30", "sac_update=autograd"],
+    """A few minutes of the budget Push schedule (20 epochs, 40k env steps) push the block onto
+    test-zone goals, which random play does not. One of the 4 training episodes a cycle is the
+    scripted controller's (``scripted_envs=1``, as the PickAndPlace preset): without them, where
+    learning starts varies from epoch ~17 to ~45 over seeds and machines (seed 1 in float32 on
+    an AVX2 CPU: 0.03 at epoch 30). Batches of 256 in float32 on every CPU, so the test costs
+    the same everywhere (~4 min on 2 AVX2 cores). The train success counts the learnt policy's
+    episodes only, and the final figure is its deterministic policy on held-out zone D."""
+    cfg = load_config("budget", ["progress=false", "seed=1", "epochs=20", "scripted_envs=1", "batch_size=256",
+                                 "precision=float32", "sac_update=compiled"],
                       algorithm="sac_her", task="FetchPush")
     random_success = random_play_success("FetchPush", cfg.eval_goal_split)
     trainer = Trainer(cfg, run_dir=tmp_path / "push")
     rows = trainer.train()
     final = trainer.evaluate(episodes=40)
-    late_train = sum(r["train_success"] for r in rows[-10:]) / 10
-    print(f"FetchPush budget: random play {random_success:.2f}; train success of the last 10 epochs "
+    late_train = sum(r["train_success"] for r in rows[-5:]) / 5
+    print(f"FetchPush budget: random play {random_success:.2f}; train success of the last 5 epochs "
           f"{late_train:.3f}; test per epoch {[r['test_success'] for r in rows]}; final {final:.2f}")
     assert random_success <= 0.05
-    assert late_train >= 0.05 and final >= 0.1
+    assert late_train >= 0.15 and final >= 0.25
