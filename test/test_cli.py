@@ -23,3 +23,13 @@ def test_closed_pipe_ends_quietly(small_bag, args):
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) == 141, err
     assert "Traceback" not in err and "BrokenPipeError" not in err, err
+
+
+def test_train_line_says_which_precision_auto_chose():
+    """`[train]`'s first line names the precision the updates run at, and why where `auto` chose it
+    (bf16 is emulated, 20x slower, on CPUs without AMX or AVX512-BF16)."""
+    from gargaml_learner.ros.train_session import precision_label
+    assert precision_label("float32", "float32") == "float32"
+    assert precision_label("bfloat16", "bfloat16") == "bfloat16"
+    assert precision_label("auto", "float32") == "float32 (auto: no native bf16 on this CPU)"
+    assert precision_label("auto", "bfloat16") == "bfloat16 (auto: native bf16 on this CPU)"

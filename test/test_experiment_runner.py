@@ -244,6 +244,7 @@ def test_goals_sweep_over_ros_isolates_each_run(tmp_path, children):
     for name, text in logs.items():
         assert f"[train] simulators: {namespaces[name]} (started as child processes)" in text, text
         assert "[train] done: 1 epochs" in text
+        assert "envs, float32)" in text, text  # the precision the run's updates use
     domains = [_manifest(work)["state"][n]["attempts"][0]["domain"] for n in logs]
     assert domains[0] != domains[1]
     assert "ROS_DOMAIN_ID=" in logs["sac_her-Reach-s3"]

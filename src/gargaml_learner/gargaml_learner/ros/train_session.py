@@ -190,8 +190,9 @@ def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReport
     line = parallel_tasks_line(cfg, trainer, plan.namespaces if plan.use_ros else ())
     if line:
         print(line)
+    precision = precision_label(cfg.precision, trainer.algo.sac.precision)
     print(f"[train] {cfg.algorithm} on {','.join(cfg.tasks)} -> {plan.run_dir}"
-          + (f", bag {plan.bag_dir}" if plan.bag_dir else "") + f" ({cfg.epochs} epochs, {cfg.num_envs} envs, {precision_label(cfg.precision, trainer.algo.sac.precision)})")
+          + (f", bag {plan.bag_dir}" if plan.bag_dir else "") + f" ({cfg.epochs} epochs, {cfg.num_envs} envs, {precision})")
     try:
         while trainer.epoch < cfg.epochs:
             stop.check()
