@@ -539,12 +539,21 @@ class RosSimClient:
         if getattr(self, "_thread", None) is not None:
             self._thread.join(timeout=2.0)
         ex = getattr(self, "_executor", None)
+        node = getattr(self, "_node", None)
         if ex is not None:
+            # remove the node before destroying it, so the EventsExecutor lets go of its entities
+            # first: destroy_node after a plain shutdown segfaulted once in CI (2026-12-17,
+            # test_run_heals_from_simulator_killed_twice, just after a simulator was SIGKILLed);
+            # the suspected cause is rmw events still reaching the executor (cf. ros2/rclpy#1644)
+            if node is not None:
+                try:
+                    ex.remove_node(node)
+                except Exception:  # noqa: BLE001
+                    pass
             try:
                 ex.shutdown(timeout_sec=1.0)
             except Exception:  # noqa: BLE001
                 pass
-        node = getattr(self, "_node", None)
         if node is not None:
             try:
                 node.destroy_node()
