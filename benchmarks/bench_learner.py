@@ -10,7 +10,12 @@
    adaptation (critic copies + actor copies);
 3. env steps/s of full SAC+HER training at one gradient step per env step:
    ours (Trainer + in-process FetchVecEnv FetchReach) vs SB3 SAC + HerReplayBuffer
-   on gymnasium-robotics FetchReach-v4, same step budget.
+   on gymnasium-robotics FetchReach-v4, same step budget;
+4. the arithmetic limit of section 1: the FLOPs of one update (counted by
+   ``torch.utils.flop_counter``) against one thread's matmul rate at the update's
+   widest shape, [256, 256] x [256, 256], in float32 and bfloat16. Their ratio is an
+   upper bound on updates/s (the other matmuls are narrower and slower); with
+   section 1 in the same run, each learner's share of that bound is printed.
 Runs are interleaved (ours, SB3, ours, SB3 ...) in short blocks and medians
 reported, since the machine is shared; rates are given per wall-clock second and
 per CPU second of this process (``time.process_time``, robust to other
@@ -183,6 +188,26 @@ def sb3_training(steps: int) -> tuple[float, float, int]:
     return (*rates, int(model._n_updates), float(np.mean(successes)))
 
 
+# ------------------------------------------------------------------------ 4. the arithmetic limit
+def update_flops() -> int:
+    """FLOPs of one float32 SAC update at batch B (critic, actor and temperature steps)."""
+    from torch.utils.flop_counter import FlopCounterMode
+    fn = ours_update_fn("float32", update="manual")
+    fn()
+    with FlopCounterMode(display=False) as counter:
+        fn()
+    return counter.get_total_flops()
+
+
+def matmul_gflops(dtype: torch.dtype, block_s: float = 1.0) -> float:
+    """One thread's rate (GFLOP/s) of [B, 256] x [256, 256] in `dtype`, median of 3 blocks of ~block_s."""
+    g = torch.Generator().manual_seed(0)
+    a, w = torch.randn(B, 256, generator=g).to(dtype), torch.randn(256, 256, generator=g).to(dtype)
+    n = max(10, int(block_s * timed(lambda: torch.mm(a, w), 20, 5)[0]))  # emulated bf16 is ~20x slower
+    rates = [timed(lambda: torch.mm(a, w), n, 5)[0] for _ in range(3)]
+    return statistics.median(rates) * 2 * B * 256 * 256 / 1e9
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--updates", type=int, default=200, help="updates per timing of section 1")
@@ -191,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--train-repeats", type=int, default=2, help="interleaved repeats of section 3")
     p.add_argument("--meta-reps", type=int, default=5)
     p.add_argument("--no-sb3", action="store_true")
-    p.add_argument("--sections", default="123")
+    p.add_argument("--sections", default="123", help="any of 1234 (4: the arithmetic limit)")
     args = p.parse_args(argv)
     have_sb3 = not args.no_sb3
     if have_sb3:
@@ -226,6 +251,23 @@ def main(argv: list[str] | None = None) -> int:
             ratio = (f"  ({w / med['SB3 SAC.train'][0]:.2f}x / {c / med['SB3 SAC.train'][1]:.2f}x SB3)"
                      if have_sb3 else "")
             print(f"  {k:32s} {w:12.1f} {c:12.1f}{ratio}")
+
+    if "4" in args.sections:
+        from gargaml_learner.core.sac import native_bf16_matmul
+        flops = update_flops()
+        rates = {"float32": matmul_gflops(torch.float32), "bfloat16": matmul_gflops(torch.bfloat16)}
+        print(f"\n[4] arithmetic limit: {flops / 1e9:.3f} GFLOP per update (batch {B}); CPU "
+              f"{torch.backends.cpu.get_cpu_capability()}, native bf16 matmuls: {native_bf16_matmul()}")
+        for dtype, rate in rates.items():
+            print(f"  [{B},256]x[256,256] {dtype:9s} {rate:8.1f} GFLOP/s -> at most {rate * 1e9 / flops:7.1f} updates/s")
+        if "1" in args.sections:
+            for k, (w, _) in med.items():
+                if k.startswith("ours") and "sampling" not in k:
+                    bound = rates["bfloat16" if "bfloat16" in k else "float32"] * 1e9 / flops
+                    print(f"  {k:32s} {w:8.1f} updates/s = {w / bound:5.1%} of its dtype's bound")
+            if have_sb3:
+                need = 3 * med["SB3 SAC.train"][0]
+                print(f"  3x SB3 = {need:.1f} updates/s = {need * flops / 1e9:.1f} GFLOP/s sustained")
 
     if "2" in args.sections:
         costs = gargaml_costs(args.meta_reps)
