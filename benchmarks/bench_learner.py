@@ -262,7 +262,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  [{B},256]x[256,256] {dtype:9s} {rate:8.1f} GFLOP/s -> at most {rate * 1e9 / flops:7.1f} updates/s")
         if "1" in args.sections:
             for k, (w, _) in med.items():
-                if k.startswith("ours") and "sampling" not in k:
+                # bf16 updates are mixed (hidden-layer matmuls only): the bf16 rate bounds them only
+                # where it is the faster one, on a CPU with native bf16 matmuls
+                if k.startswith("ours") and "sampling" not in k and ("bfloat16" not in k or native_bf16_matmul()):
                     bound = rates["bfloat16" if "bfloat16" in k else "float32"] * 1e9 / flops
                     print(f"  {k:32s} {w:8.1f} updates/s = {w / bound:5.1%} of its dtype's bound")
             if have_sb3:
