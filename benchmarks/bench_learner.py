@@ -190,7 +190,8 @@ def sb3_training(steps: int) -> tuple[float, float, int]:
 
 # ------------------------------------------------------------------------ 4. the arithmetic limit
 def update_flops() -> int:
-    """FLOPs of one float32 SAC update at batch B (critic, actor and temperature steps)."""
+    """FLOPs of one float32 SAC update at batch B (critic, actor and temperature steps), counted on
+    the hand-derived update: the fewest of our three (the autograd one also forms gradients it drops)."""
     from torch.utils.flop_counter import FlopCounterMode
     fn = ours_update_fn("float32", update="manual")
     fn()
