@@ -191,7 +191,7 @@ def sb3_training(steps: int) -> tuple[float, float, int]:
 # ------------------------------------------------------------------------ 4. the arithmetic limit
 def update_flops() -> int:
     """FLOPs of one float32 SAC update at batch B (critic, actor and temperature steps), counted on
-    the hand-derived update: the fewest of our three (the autograd one also forms gradients it drops)."""
+    the hand-derived update (the autograd one's count is within 1 %: 0.570 against 0.573 GFLOP)."""
     from torch.utils.flop_counter import FlopCounterMode
     fn = ours_update_fn("float32", update="manual")
     fn()
