@@ -24,8 +24,7 @@ import numpy as np
 
 from fetch_sim_node.sim import scripted
 from fetch_sim_node.sim.env import FetchEnv
-
-SUCCESS_RADIUS_M = 0.05
+from fetch_sim_node.sim.reward import DISTANCE_THRESHOLD as SUCCESS_RADIUS_M
 RUNWAYS_M = (0.05, 0.06, 0.07, 0.08, 0.10)
 STEPS = (1, 2, 3, 4)
 ANGLES_DEG = (0.0, -30.0, 30.0)
