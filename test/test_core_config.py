@@ -70,10 +70,13 @@ def test_budget_preset_resolves_per_algorithm_and_per_task_values():
     gmulti = load_config("budget", [], algorithm="gargaml",
                          train_tasks=["FetchReach", "FetchPush", "FetchPickAndPlace"])
     assert gmulti.epochs == 50 and gmulti.inner_updates == 1  # multitask section's own per_algorithm
-    # PickAndPlace: scripted episodes for sac_her only (refused for gargaml, not in the multitask section)
-    assert load_config("budget", [], algorithm="sac_her", task="FetchPickAndPlace").scripted_envs == 1
-    assert load_config("budget", [], algorithm="gargaml", train_tasks=["FetchPickAndPlace"]).scripted_envs == 0
-    assert multi.scripted_envs == 0 and push.scripted_envs == 0
+    # the same share of scripted episodes for every algorithm on every task (experiment 1's arms and
+    # experiment 2's pre-training see the same data): 1 of 4 on PickAndPlace, none elsewhere
+    for task, share in (("FetchReach", 0), ("FetchPush", 0), ("FetchPickAndPlace", 1), ("FetchSlide", 0)):
+        for algorithm in ("sac_her", "mtl", "gargaml"):
+            cfg = load_config("budget", [], algorithm=algorithm, task=task, train_tasks=[task])
+            assert (cfg.scripted_envs, cfg.num_envs) == (share, 4), (algorithm, task)
+    assert multi.scripted_envs == gmulti.scripted_envs == 0 and push.scripted_envs == 0
     for algorithm in ("sac_her", "mtl", "gargaml"):  # every algorithm x task of the preset loads
         for task in ("FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide"):
             load_config("budget", [], algorithm=algorithm, task=task, train_tasks=[task])

@@ -442,3 +442,58 @@ def test_bfloat16_meta_iteration_agrees_with_float32():
         torch.testing.assert_close(a16[k], a32[k], rtol=0.0, atol=2e-3)
     for k in act32:
         torch.testing.assert_close(act16[k], act32[k], rtol=0.0, atol=2e-3)
+
+
+def _gargaml_epoch(update: str, *extra: str):
+    """One GARGAML epoch on the toy tasks with the given SAC update path; the trainer after it."""
+    from gargaml_learner.core import Trainer, load_config
+    from gargaml_learner.core.toy_env import PointMassVecEnv, toy_goal_reward
+    cfg = load_config("fast", ["algorithm=gargaml", "task=PointReach", "train_tasks=[PointReach, PointSlow]",
+                               "eval_task=PointReach", "max_episode_steps=5", "episodes_per_epoch=4",
+                               "batch_size=16", "meta_batch_size=8", "inner_updates=2", "meta_iterations=3",
+                               "hidden_sizes=[16, 16]", "inner_critic_lr=0.05", "inner_grad_clip=0.5",
+                               "eval_episodes=0", "progress=false", "buffer_size=500", "epochs=1",
+                               "meta_batch_source=task_and_meta", "clip_return=true", f"sac_update={update}",
+                               *extra])
+    torch.manual_seed(0)
+    t = Trainer(cfg, PointMassVecEnv(2, max_episode_steps=5), run_dir=None, reward_fn=toy_goal_reward)
+    t.train_epoch()
+    return t
+
+
+@pytest.mark.parametrize("extra", [(), ("second_order=true",), ("learn_alpha=false",)])
+def test_manual_gargaml_steps_equal_autograd_in_float32(extra):
+    """sac_update manual: GARGAML's TD targets, inner critic SGD steps (clipped), inner actor and
+    temperature Adam steps and first-order meta-gradient go through SAC+HER's hand-derived
+    gradients (sac_manual.py), and give the autograd / torch.func path's parameters to rounding."""
+    ref, manual = _gargaml_epoch("autograd", *extra), _gargaml_epoch("manual", *extra)
+    assert manual.algo.manual and not ref.algo.manual
+    for (name, p_ref), p_manual in zip(ref.algo.sac.critic.named_parameters(), manual.algo.sac.critic.parameters()):
+        assert not torch.equal(p_ref, ref.algo.sac.critic_target.state_dict()[name])  # the critics did move
+        torch.testing.assert_close(p_manual, p_ref, rtol=1e-4, atol=1e-5)
+    for p_ref, p_manual in zip(ref.algo.sac.actor.parameters(), manual.algo.sac.actor.parameters()):
+        torch.testing.assert_close(p_manual, p_ref, rtol=1e-4, atol=1e-5)
+    torch.testing.assert_close(manual.algo.sac.log_alpha, ref.algo.sac.log_alpha, rtol=1e-5, atol=1e-6)
+    row_ref, row_manual = ref.history[-1], manual.history[-1]
+    for key in ("critic_loss", "actor_loss", "meta_loss", "meta_grad_norm", "entropy"):
+        assert row_manual[key] == pytest.approx(row_ref[key], rel=1e-4, abs=1e-5), key
+
+
+def test_execution_records_the_update_path_and_resolved_precision():
+    """What ran, for run.yaml: the precision `auto` resolved to on this CPU and the update path,
+    the same keys for every algorithm (GARGAML adds its meta-gradient)."""
+    from gargaml_learner.core.sac import resolve_precision
+    algo = make_gargaml("precision=auto", "sac_update=manual")
+    assert algo.execution() == {"precision": resolve_precision("auto"), "sac_update": "manual",
+                                "meta_gradient": "first-order"}
+
+
+@pytest.mark.slow
+def test_compiled_gargaml_steps_equal_autograd_in_float32():
+    """sac_update compiled: the same gradient functions through torch.compile (inductor reorders
+    float sums: a looser tolerance than eager)."""
+    ref, compiled = _gargaml_epoch("autograd"), _gargaml_epoch("compiled")
+    for p_ref, p_compiled in zip(ref.algo.sac.critic.parameters(), compiled.algo.sac.critic.parameters()):
+        torch.testing.assert_close(p_compiled, p_ref, rtol=1e-4, atol=1e-5)
+    for p_ref, p_compiled in zip(ref.algo.sac.actor.parameters(), compiled.algo.sac.actor.parameters()):
+        torch.testing.assert_close(p_compiled, p_ref, rtol=1e-4, atol=1e-5)

@@ -207,9 +207,50 @@ def test_scripted_envs_act_with_the_controller_and_stay_out_of_train_success():
     np.testing.assert_array_equal(policy_rows(4, 2, 1), [False, True, False, True])
 
 
+def test_gargaml_pre_adaptation_episodes_get_the_same_scripted_share_and_post_adaptation_none():
+    """scripted_envs=1 of 2 for GARGAML: row 0 of each pre-adaptation (R_i) batch is the scripted
+    controller's, as for SAC+HER and MTL; the post-adaptation (R_meta_i) episodes are all the adapted
+    actor's; train success counts the policy's rows only."""
+    from fetch_sim_node.sim.scripted import pick_and_place
+
+    cfg = load_config("fast", ["algorithm=gargaml", "train_tasks=[FetchPickAndPlace]", "num_envs=2",
+                               "scripted_envs=1", "random_eps=0", "cycles=1", "episodes_per_epoch=2",
+                               "meta_iterations=1", "inner_updates=1", "batch_size=8", "meta_batch_size=8",
+                               "hidden_sizes=[8]", "eval_episodes=0", "progress=false", "buffer_size=500",
+                               "epochs=1"])
+    trainer = Trainer(cfg)
+    seen, collect = [], trainer.collect
+
+    def recording_collect(*args, **kwargs):
+        eps = collect(*args, **kwargs)
+        seen.append(eps)
+        return eps
+    trainer.collect = recording_collect
+    row = trainer.train_epoch()
+
+    def scripted(eps, i, t):
+        return np.allclose(eps.actions[i, t], pick_and_place({"observation": eps.obs[i, t],
+                                                              "desired_goal": eps.goal[i]}), atol=1e-6)
+    by_phase = {eps.phase: eps for eps in seen}
+    assert sorted(by_phase) == ["meta", "train"]
+    assert all(scripted(by_phase["train"], 0, t) for t in (0, 10, 30))
+    assert not any(scripted(by_phase[phase], i, 10) for phase, i in (("train", 1), ("meta", 0), ("meta", 1)))
+    assert row["train_success"] == float(by_phase["train"].success[1])
+
+
+def test_a_batch_with_no_instance_left_for_the_policy_is_refused():
+    """scripted_envs must leave the policy an instance in every batch it acts in (a task group of the
+    simulators may hold fewer instances than num_envs)."""
+    cfg = load_config("fast", ["algorithm=sac_her", "task=FetchPickAndPlace", "num_envs=2", "scripted_envs=1",
+                               "hidden_sizes=[8]", "progress=false", "buffer_size=500"])
+    policy = Trainer(cfg).algo.policy(scripted_task="FetchPickAndPlace")
+    with pytest.raises(RuntimeError, match="leaves no env instance for the policy in a batch of 1"):
+        policy(np.zeros((1, 25)), np.zeros((1, 3)))
+
+
 @pytest.mark.parametrize("extra, message", [
     (["num_envs=2", "scripted_envs=2"], "scripted_envs must be"),
-    (["num_envs=2", "scripted_envs=1", "algorithm=gargaml", "train_tasks=[FetchPush]"], "sac_her and mtl")])
+    (["num_envs=1", "scripted_envs=1", "algorithm=gargaml", "train_tasks=[FetchPush]"], "scripted_envs must be")])
 def test_scripted_envs_is_checked(extra, message):
     with pytest.raises(ConfigError, match=message):
         load_config("fast", extra)

@@ -50,6 +50,11 @@ class OffPolicyAlgorithm:
                    log_std_min=c.log_std_min, log_std_max=c.log_std_max, device=c.device, precision=c.precision,
                    update=c.sac_update, optimisers=optimisers)
 
+    def execution(self) -> dict[str, str]:
+        """How this run's updates execute on this machine (recorded in run.yaml): the resolved
+        precision (``auto`` chosen per CPU) and the SAC update path."""
+        return {"precision": self.sac.precision, "sac_update": self.sac.update_impl}
+
     # --- buffers ---
     def make_buffer(self) -> EpisodeReplayBuffer:
         c = self.cfg
@@ -79,7 +84,8 @@ class OffPolicyAlgorithm:
         Stochastic (training) policies replace each env's action by a uniform random one with
         probability ``cfg.random_eps`` (HER baselines' exploration; 0 = pure SAC). With
         ``scripted_task``, the first ``cfg.scripted_envs`` rows act with that task's scripted
-        controller (``fetch_sim_node.sim.scripted``) instead, the random actions on top."""
+        controller (``fetch_sim_node.sim.scripted``) instead, the random actions on top: every
+        algorithm's pre-adaptation collection (SAC+HER's, MTL's, GARGAML's R_i) gets the same share."""
         actor = self.sac.actor if actor is None else actor
         random_eps = 0.0 if deterministic else float(self.cfg.random_eps)
         scripted = batch_policy_for(scripted_task) if scripted_task and self.cfg.scripted_envs else None
@@ -91,6 +97,9 @@ class OffPolicyAlgorithm:
                                        torch.as_tensor(goal, dtype=torch.float32))
             a = actor.act(x, deterministic).numpy().astype(np.float64)
             if scripted is not None:
+                if a.shape[0] <= k:  # e.g. a task group of the simulators smaller than scripted_envs + 1
+                    raise RuntimeError(f"scripted_envs={k} leaves no env instance for the policy in a batch of "
+                                       f"{a.shape[0]}: lower scripted_envs or run more instances per task")
                 a[:k] = scripted(obs[:k], goal[:k])
             if random_eps > 0.0:
                 explore = self.rng.random(a.shape[0]) < random_eps
@@ -157,6 +166,15 @@ def policy_rows(n_episodes: int, num_envs: int, scripted_envs: int) -> np.ndarra
     return np.arange(n_episodes) % num_envs >= scripted_envs
 
 
+def policy_success(episodes: CollectedEpisodes, scripted_envs: int) -> np.ndarray:
+    """The success [m] of the episodes the policy acted in (scripted ones left out)."""
+    if not scripted_envs:
+        return episodes.success
+    if episodes.batch_envs < 1:
+        raise ValueError("episodes without batch_envs: which of them were scripted is unknown")
+    return episodes.success[policy_rows(len(episodes.success), episodes.batch_envs, scripted_envs)]
+
+
 class SacHer(OffPolicyAlgorithm):
     """SAC + GCP + HER on one task and one buffer (paper appendix B)."""
 
@@ -179,9 +197,7 @@ class SacHer(OffPolicyAlgorithm):
             episodes = trainer.collect(task, self.cfg.train_goal_split, self.cfg.episodes_per_cycle,
                                        self.policy(scripted_task=task), phase="train")
             self.store(buffer, episodes)
-            # train success is the policy's: scripted episodes are left out
-            successes.append(episodes.success[policy_rows(len(episodes.success), int(trainer.env.num_envs),
-                                                          self.cfg.scripted_envs)])
+            successes.append(policy_success(episodes, self.cfg.scripted_envs))  # the policy's: scripted left out
             stats += self.sac_updates(buffer, self.cfg.gradient_updates)
         return {"task": task, "train_success": float(np.concatenate(successes).mean()), **mean_stats(stats)}
 

@@ -77,7 +77,8 @@ class Config:
     k_her: int = 4                        # 'future' strategy, relabel prob 1 - 1/(1+k)
     n_step: int = 1                       # n-step returns from the buffer (1: the paper's one-step TD)
     random_eps: float = 0.0               # training episodes: prob. of a uniform random action (HER baselines 0.3)
-    scripted_envs: int = 0                # sac_her / mtl training episodes: the first k env instances act with the
+    scripted_envs: int = 0                # training episodes (every algorithm's; GARGAML's pre-adaptation R_i ones,
+                                          # never its post-adaptation ones): the first k env instances act with the
                                           # task's scripted controller (demonstrations in the replay; 0: none)
     # --- observation/goal normaliser (HER baselines; not in the paper) ---
     normalize: bool = True
@@ -139,9 +140,6 @@ class Config:
         if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < self.num_envs:
             raise ConfigError(f"scripted_envs must be an integer in [0, num_envs - 1 = {self.num_envs - 1}] "
                               f"(some instances must run the policy), got {k!r}")
-        if self.algorithm == "gargaml":
-            raise ConfigError("scripted_envs is for sac_her and mtl: GARGAML's post-adaptation episodes must be "
-                              "the adapted policy's")
 
     def _validate_numbers(self) -> None:
         """Ranges of every numeric value, checked before anything is started or written."""

@@ -21,7 +21,9 @@ class CollectedEpisodes:
     """n collected episodes of length T (obs padded to the learner's obs_dim).
 
     obs [n, T+1, obs_dim], ag [n, T+1, goal_dim], goal [n, goal_dim], actions [n, T, A],
-    rewards [n, T], success [n] bool (at the last step), lengths [n].
+    rewards [n, T], success [n] bool (at the last step), lengths [n]. ``batch_envs``: the env
+    instances that ran side by side, so episode i ran on instance i % batch_envs (a policy's
+    first ``scripted_envs`` rows are scripted: ``algorithms.policy_rows``); 0: unknown.
     """
 
     task: str
@@ -34,13 +36,14 @@ class CollectedEpisodes:
     rewards: np.ndarray
     success: np.ndarray
     lengths: np.ndarray
+    batch_envs: int = 0
 
     @staticmethod
     def concatenate(parts: list["CollectedEpisodes"]) -> "CollectedEpisodes":
         p0 = parts[0]
         cat = {k: np.concatenate([getattr(p, k) for p in parts])
                for k in ("obs", "ag", "goal", "actions", "rewards", "success", "lengths")}
-        return CollectedEpisodes(p0.task, p0.phase, p0.goal_split, **cat)
+        return CollectedEpisodes(p0.task, p0.phase, p0.goal_split, **cat, batch_envs=p0.batch_envs)
 
 
 class TaskRequest(NamedTuple):

@@ -37,11 +37,13 @@ import torch
 from torch import Tensor
 from torch.func import grad, vmap
 
-from .algorithms import OffPolicyAlgorithm, mean_stats
+from .algorithms import OffPolicyAlgorithm, mean_stats, policy_success
 from .buffer import EpisodeReplayBuffer
 from .episodes import EpisodeCollector, TaskRequest
 from .networks import SquashedGaussianActor, TwinQ
 from .sac import actor_loss, critic_td_loss, polyak_update, td_target
+from .sac_manual import (actor_layers, actor_weights, adam_step, critic_layers, gradient_fns, layers_of,
+                         params_of, set_grads)
 
 Params = dict[str, Tensor]
 
@@ -68,13 +70,17 @@ def inner_adapt_critic(critic: TwinQ, params: Params, data: TDData, lr: float,
     """
     loss_grad = grad(lambda p, x, a, y: critic_td_loss(critic, p, x, a, y))
     for j in range(data.x.shape[0]):
-        g = loss_grad(params, data.x[j], data.action[j], data.y[j])
-        if max_norm is not None:
-            norm = torch.sqrt(sum((v ** 2).sum() for v in g.values()))
-            scale = torch.clamp(max_norm / (norm + 1e-6), max=1.0)
-            g = {k: v * scale for k, v in g.items()}
-        params = {k: params[k] - lr * g[k] for k in params}
+        params = sgd_step(params, loss_grad(params, data.x[j], data.action[j], data.y[j]), lr, max_norm)
     return params
+
+
+def sgd_step(params: Params, g: Params, lr: float, max_norm: float | None) -> Params:
+    """params - lr * g, with g first scaled down to global norm ``max_norm`` (None: as it is)."""
+    if max_norm is not None:
+        norm = torch.sqrt(sum((g[k] ** 2).sum() for k in params))
+        scale = torch.clamp(max_norm / (norm + 1e-6), max=1.0)
+        g = {k: v * scale for k, v in g.items()}
+    return {k: params[k] - lr * g[k] for k in params}
 
 
 def adapt_critics(critic: TwinQ, params: Params, inner: TDData, lr: float, max_norm: float | None = None
@@ -141,9 +147,28 @@ class Gargaml(OffPolicyAlgorithm):
         # task -> its actor copy phi_i and that copy's inner Adam, kept across meta-iterations
         # (reset to phi at the start of each; only the Adam moments carry over)
         self.actor_copies: dict[str, tuple[SquashedGaussianActor, torch.optim.Adam]] = {}
+        self._grad_fns = gradient_fns(self.sac.update_impl == "compiled") if self.manual else {}
 
     def buffer_for(self, task: str) -> EpisodeReplayBuffer:
         return self.buffer_for_key(task)
+
+    @property
+    def manual(self) -> bool:
+        """Whether the SAC steps (TD targets, inner critic SGD steps, inner actor and temperature
+        steps, the first-order meta-gradient) use the hand-derived gradients of sac_manual.py, as
+        SAC+HER's and MTL's ``SAC.update`` does (``sac_update: manual | compiled``): every arm then
+        runs the same update code. ``autograd``: torch.func / autograd, as SAC's autograd update."""
+        return self.sac.update_impl != "autograd"
+
+    def execution(self) -> dict[str, str]:
+        meta = "second-order (torch.func through the inner steps)" if self.cfg.second_order else "first-order"
+        return {**super().execution(), "meta_gradient": meta}
+
+    def _dtype(self) -> torch.dtype:
+        return torch.bfloat16 if self.sac.autocast else torch.float32
+
+    def _bounds(self) -> tuple[float, float]:
+        return self.sac.actor.log_std_min, self.sac.actor.log_std_max
 
     def autocast(self) -> torch.autocast:
         """bf16 hidden-layer matmuls where ``precision: bfloat16`` (as SAC's updates: parameters,
@@ -163,9 +188,15 @@ class Gargaml(OffPolicyAlgorithm):
             b = self.sample(buffer, batch_size)
             x = self.normalizer.inputs(b["obs"], b["goal"])
             x_next = self.normalizer.inputs(b["next_obs"], b["goal"])
-            with self.autocast():
-                ys.append(td_target(actor, self.sac.critic_target, x_next, b["reward"], self.sac.alpha,
-                                    b["discount"], self.sac.clip_return).float())
+            if self.manual:
+                eps_next = torch.randn(x_next.shape[0], self.action_dim)  # actor.sample's draw
+                ys.append(self._grad_fns["target"](
+                    actor_weights(actor_layers(actor)), critic_layers(self.sac.critic_target), x_next, b["reward"],
+                    b["discount"], self.sac.alpha, eps_next, self._bounds(), self.sac.clip_return, self._dtype()))
+            else:
+                with self.autocast():
+                    ys.append(td_target(actor, self.sac.critic_target, x_next, b["reward"], self.sac.alpha,
+                                        b["discount"], self.sac.clip_return).float())
             xs.append(x)
             acts.append(b["action"])
         return TDData(torch.stack(xs), torch.stack(acts), torch.stack(ys))
@@ -186,26 +217,77 @@ class Gargaml(OffPolicyAlgorithm):
         n_tasks, k = inner.x.shape[:2]
         tasks = tasks or [f"task{i}" for i in range(n_tasks)]
         params = {name: v.detach() for name, v in self.sac.critic.named_parameters()}
-        with torch.no_grad(), self.autocast():
-            adapted = adapt_critics(self.sac.critic, params, inner, self.cfg.inner_critic_lr,
-                                    self.cfg.inner_grad_clip)
+        if self.manual:
+            adapted = self._adapt_critics_manual(params, inner)
+        else:
+            with torch.no_grad(), self.autocast():
+                adapted = adapt_critics(self.sac.critic, params, inner, self.cfg.inner_critic_lr,
+                                        self.cfg.inner_grad_clip)
         actors, stats = [], []
         for i in range(n_tasks):
             actor_i, opt = self._actor_copy(tasks[i])
             theta_i = {name: v[i] for name, v in adapted.items()}
-            for j in range(k):
-                with self.autocast():
-                    loss, logp = actor_loss(actor_i, self.sac.critic, theta_i, inner.x[i, j], self.sac.alpha)
-                total = loss + self.sac.temperature_loss(logp)
-                opt.zero_grad(set_to_none=True)
-                self.alpha_opt.zero_grad(set_to_none=True)
-                total.backward()
-                opt.step()
-                if self.sac.learn_alpha:
-                    self.alpha_opt.step()
-                stats.append({"actor_loss": loss.detach(), "entropy": -logp.detach().mean()})
+            step = self._actor_step_manual if self.manual else self._actor_step_autograd
+            stats += [step(actor_i, opt, theta_i, inner.x[i, j]) for j in range(k)]
             actors.append(actor_i)
         return adapted, actors, stats
+
+    def _actor_step_autograd(self, actor_i: SquashedGaussianActor, opt: torch.optim.Adam, theta_i: Params,
+                             x: Tensor) -> dict[str, Tensor]:
+        """One Adam step of the actor copy (and the temperature) against the critics theta_i, x [B, in_dim]."""
+        with self.autocast():
+            loss, logp = actor_loss(actor_i, self.sac.critic, theta_i, x, self.sac.alpha)
+        total = loss + self.sac.temperature_loss(logp)
+        opt.zero_grad(set_to_none=True)
+        self.alpha_opt.zero_grad(set_to_none=True)
+        total.backward()
+        opt.step()
+        if self.sac.learn_alpha:
+            self.alpha_opt.step()
+        return {"actor_loss": loss.detach(), "entropy": -logp.detach().mean()}
+
+    @torch.no_grad()
+    def _actor_step_manual(self, actor_i: SquashedGaussianActor, opt: torch.optim.Adam, theta_i: Params,
+                           x: Tensor) -> dict[str, Tensor]:
+        """:meth:`_actor_step_autograd` with SAC's hand-derived actor gradients (same noise draw)."""
+        linears = actor_layers(actor_i)
+        eps = torch.randn(x.shape[0], self.action_dim)  # actor.sample's draw
+        dw, db, d_log_alpha, loss, logp = self._grad_fns["actor_step"](
+            actor_weights(linears), layers_of(theta_i, self.sac.critic.n_layers), x, self.sac.alpha, eps,
+            self.sac.target_entropy, self._bounds(), self._dtype())
+        set_grads([m.weight for m in linears], dw)
+        set_grads([m.bias for m in linears], db)
+        adam_step(opt)
+        if self.sac.learn_alpha:
+            self.sac.log_alpha.grad = d_log_alpha
+            self.alpha_opt.step()
+        return {"actor_loss": loss, "entropy": -logp.mean()}
+
+    @torch.no_grad()
+    def _adapt_critics_manual(self, params: Params, inner: TDData) -> Params:
+        """:func:`adapt_critics` with SAC's hand-derived critic gradients, one task after the other:
+        stacked [n_tasks, ...] per parameter."""
+        n_layers, copies = self.sac.critic.n_layers, []
+        for i in range(inner.x.shape[0]):
+            theta = params
+            for j in range(inner.x.shape[1]):
+                dw, db, _ = self._grad_fns["td"](layers_of(theta, n_layers), inner.x[i, j], inner.action[i, j],
+                                                 inner.y[i, j], self._dtype())
+                theta = sgd_step(theta, params_of(dw, db), self.cfg.inner_critic_lr, self.cfg.inner_grad_clip)
+            copies.append(theta)
+        return {name: torch.stack([c[name] for c in copies]) for name in params}
+
+    @torch.no_grad()
+    def _first_order_meta_gradient_manual(self, adapted: Params, meta: TDData) -> tuple[Params, Tensor]:
+        """:func:`first_order_meta_gradient` with SAC's hand-derived critic gradients."""
+        grads, losses = [], []
+        for i in range(meta.x.shape[0]):
+            theta_i = {name: v[i] for name, v in adapted.items()}
+            dw, db, loss = self._grad_fns["td"](layers_of(theta_i, self.sac.critic.n_layers), meta.x[i],
+                                                meta.action[i], meta.y[i], self._dtype())
+            grads.append(params_of(dw, db))
+            losses.append(loss)
+        return {name: torch.stack([g[name] for g in grads]).mean(0) for name in adapted}, torch.stack(losses).mean()
 
     def _actor_copy(self, task: str) -> tuple[SquashedGaussianActor, torch.optim.Adam]:
         """The task's copy phi_i, set to the initial actor phi, and its inner Adam (the task's
@@ -227,11 +309,14 @@ class Gargaml(OffPolicyAlgorithm):
         second order differentiates through the inner steps again)."""
         critic = self.sac.critic
         params = dict(critic.named_parameters())
-        with self.autocast():
-            if self.cfg.second_order:
+        if self.cfg.second_order:  # differentiates through the inner steps: torch.func on top of either path
+            with self.autocast():
                 g, loss = second_order_meta_gradient(critic, params, inner, meta, self.cfg.inner_critic_lr,
                                                      self.cfg.inner_grad_clip)
-            else:
+        elif self.manual:
+            g, loss = self._first_order_meta_gradient_manual(adapted, meta)
+        else:
+            with self.autocast():
                 g, loss = first_order_meta_gradient(critic, adapted, meta)
         for k, p in params.items():
             p.grad = g[k]
@@ -302,11 +387,13 @@ class Gargaml(OffPolicyAlgorithm):
         for _ in range(c.cycles):
             tasks = self.sample_tasks()
             # Algorithm 1: rollouts of pi_phi into R_i, all tasks at once where the env runs
-            # several tasks side by side (collect_tasks); each task's episodes stored as they arrive
-            requests = [TaskRequest(task, c.episodes_per_cycle, self.policy()) for task in tasks]
+            # several tasks side by side (collect_tasks); each task's episodes stored as they arrive.
+            # The first scripted_envs instances act with the task's controller, as in SAC+HER's and
+            # MTL's collection (the same data for every arm); the post-adaptation ones never do.
+            requests = [TaskRequest(task, c.episodes_per_cycle, self.policy(scripted_task=task)) for task in tasks]
             for task, eps in zip(tasks, trainer.collect_tasks(requests, goal_split=c.train_goal_split)):
                 self.store(self.buffer_for(task), eps)
-                successes.append(eps.success)
+                successes.append(policy_success(eps, c.scripted_envs))
 
             def post_adaptation_rollouts(actors: list[SquashedGaussianActor], tasks=tasks) -> None:
                 # rollouts of each pi_phi_i into R_meta_i, side by side like the ones above

@@ -127,14 +127,49 @@ def critic_gradients(actor: Layers, target: Layers, critic: Layers, x: Tensor, x
     runs faster."""
     n = x.shape[0]
     mean, log_std, tanh_raw, hs = actor_forward(actor, torch.cat([x_next, x]), log_std_bounds, dtype)
-    next_action, next_logp, _ = squashed_gaussian_sample(mean[:n], log_std[:n], eps_next)
+    y = soft_target(target, x_next, mean[:n], log_std[:n], eps_next, reward, discount, alpha, clip_return, dtype)
+    dw, db, loss = td_regression_gradients(critic, x, action, y, dtype)
+    policy = (mean[n:], log_std[n:], tanh_raw[n:], [h[n:] for h in hs])
+    return dw, db, loss, y, policy
+
+
+def soft_target(target: Layers, x_next: Tensor, next_mean: Tensor, next_log_std: Tensor, eps_next: Tensor,
+                reward: Tensor, discount: Tensor | float, alpha: Tensor, clip_return: float | None,
+                dtype: torch.dtype) -> Tensor:
+    """y [B] = r + discount (min_j Qbar_j(s', a') - alpha log pi(a'|s')), a' from the actor's
+    (mean, log_std) at s' [B, A] and the noise eps_next [B, A]; clipped to the return range."""
+    next_action, next_logp, _ = squashed_gaussian_sample(next_mean, next_log_std, eps_next)
     q_next = critic_forward(target, x_next, next_action, dtype)[0].min(0).values
-    y = clip_to_return_range(reward + discount * (q_next - alpha * next_logp), clip_return)
+    return clip_to_return_range(reward + discount * (q_next - alpha * next_logp), clip_return)
+
+
+def td_targets(actor: Layers, target: Layers, x_next: Tensor, reward: Tensor, discount: Tensor | float,
+               alpha: Tensor, eps_next: Tensor, log_std_bounds: tuple[float, float], clip_return: float | None,
+               dtype: torch.dtype) -> Tensor:
+    """:func:`soft_target` with the actor's forward at s' [B, in_dim] (GARGAML's precomputed targets,
+    computed as SAC+HER's update computes its own)."""
+    mean, log_std, _, _ = actor_forward(actor, x_next, log_std_bounds, dtype)
+    return soft_target(target, x_next, mean, log_std, eps_next, reward, discount, alpha, clip_return, dtype)
+
+
+def actor_step_gradients(actor: Layers, critic: Layers, x: Tensor, alpha: Tensor, eps: Tensor,
+                         target_entropy: float, log_std_bounds: tuple[float, float], dtype: torch.dtype
+                         ) -> tuple[list[Tensor], list[Tensor], Tensor, Tensor, Tensor]:
+    """:func:`actor_gradients` with the actor's own forward at s (GARGAML's inner actor steps,
+    whose critics are the adapted copies theta_i)."""
+    policy = actor_forward(actor, x, log_std_bounds, dtype)
+    return actor_gradients(actor, critic, x, policy, alpha, eps, target_entropy, log_std_bounds, dtype)
+
+
+def td_regression_gradients(critic: Layers, x: Tensor, action: Tensor, y: Tensor, dtype: torch.dtype
+                            ) -> tuple[list[Tensor], list[Tensor], Tensor]:
+    """Gradients of L = sum_j 0.5 mean_b (Q_j(x, a) - y)^2 towards given targets y [B]:
+    (dweights, dbiases, L). The critic step of :func:`critic_gradients`, and GARGAML's inner
+    and first-order meta steps (their targets are precomputed)."""
     q, hs_critic = critic_forward(critic, x, action, dtype)
     err = q - y
-    dw, db, _ = critic_backward(critic, err / n, hs_critic, dtype)  # dL/dQ_j = (Q_j - y) / B
-    policy = (mean[n:], log_std[n:], tanh_raw[n:], [h[n:] for h in hs])
-    return dw, db, 0.5 * (err ** 2).mean(-1).sum(), y, policy
+    dw, db, _ = critic_backward(critic, err / x.shape[0], hs_critic, dtype)  # dL/dQ_j = (Q_j - y) / B
+    return dw, db, 0.5 * (err ** 2).mean(-1).sum()
 
 
 def actor_gradients(actor: Layers, critic: Layers, x: Tensor, policy: Policy, alpha: Tensor, eps: Tensor,
@@ -164,13 +199,18 @@ def actor_gradients(actor: Layers, critic: Layers, x: Tensor, policy: Policy, al
 _compiled: dict[str, object] = {}
 
 
-def _compiled_fns():
-    """critic_gradients and actor_gradients through torch.compile (once per process; inductor
-    also caches its kernels on disk, so later processes start faster)."""
+def gradient_fns(compiled: bool) -> dict[str, object]:
+    """The gradient functions by name (critic, actor: SAC's update; td, target, actor_step: GARGAML's), eager
+    or through torch.compile (compiled once per process; inductor also caches its kernels on disk,
+    so later processes start faster)."""
+    eager = {"critic": critic_gradients, "actor": actor_gradients, "td": td_regression_gradients,
+             "target": td_targets, "actor_step": actor_step_gradients}
+    if not compiled:
+        return eager
     if not _compiled:
-        for name, fn in (("critic", critic_gradients), ("actor", actor_gradients)):
+        for name, fn in eager.items():
             _compiled[name] = _explain_compile_errors(torch.compile(fn, fullgraph=True, dynamic=False))
-    return _compiled["critic"], _compiled["actor"]
+    return _compiled
 
 
 def _explain_compile_errors(fn):
@@ -210,7 +250,7 @@ def adam_step(opt: torch.optim.Adam) -> None:
                            maximize=False, grad_scale=None, found_inf=None)
 
 
-def _set_grads(params: list[Tensor], grads: list[Tensor]) -> None:
+def set_grads(params: list[Tensor], grads: list[Tensor]) -> None:
     for p, g in zip(params, grads):
         p.grad = g.view_as(p)
 
@@ -220,8 +260,23 @@ def critic_layers(critic: torch.nn.Module) -> Layers:
             for i in range(critic.n_layers)]
 
 
+def layers_of(params: dict[str, Tensor], n_layers: int) -> Layers:
+    """A TwinQ's parameter dict ({'weight_0': ..., 'bias_0': ...}, e.g. adapted copies) as Layers."""
+    return [(params[f"weight_{i}"], params[f"bias_{i}"]) for i in range(n_layers)]
+
+
+def params_of(dw: list[Tensor], db: list[Tensor]) -> dict[str, Tensor]:
+    """:func:`td_regression_gradients`' (dweights, dbiases) as a TwinQ parameter dict."""
+    return {**{f"weight_{i}": g for i, g in enumerate(dw)}, **{f"bias_{i}": g for i, g in enumerate(db)}}
+
+
 def actor_layers(actor: torch.nn.Module) -> list[torch.nn.Linear]:
     return [m for m in actor.body if isinstance(m, torch.nn.Linear)] + [actor.head]
+
+
+def actor_weights(linears: list[torch.nn.Linear]) -> Layers:
+    """The detached (weight, bias) of :func:`actor_layers`."""
+    return [(m.weight.detach(), m.bias.detach()) for m in linears]
 
 
 @torch.no_grad()
@@ -230,13 +285,14 @@ def manual_update(sac, batch: dict[str, Tensor], dtype: torch.dtype, compiled: b
     """The critic and actor + temperature Adam steps of one SAC update of ``sac`` (a ``sac.SAC``,
     not imported here: sac.py imports this module) with hand-derived gradients; the caller
     (:meth:`SAC.update`) then moves the targets."""
-    critic_fn, actor_fn = _compiled_fns() if compiled else (critic_gradients, actor_gradients)
+    fns = gradient_fns(compiled)
+    critic_fn, actor_fn = fns["critic"], fns["actor"]
     x = sac.inputs(batch["obs"], batch["goal"])
     x_next = sac.inputs(batch["next_obs"], batch["goal"])
     alpha = sac.alpha
     bounds = (sac.actor.log_std_min, sac.actor.log_std_max)
     linears = actor_layers(sac.actor)
-    actor = [(m.weight.detach(), m.bias.detach()) for m in linears]
+    actor = actor_weights(linears)
     shape = (x.shape[0], sac.action_dim)
     eps_next, eps = torch.randn(shape), torch.randn(shape)  # the autograd path's draws, in its order
 
@@ -244,14 +300,14 @@ def manual_update(sac, batch: dict[str, Tensor], dtype: torch.dtype, compiled: b
                                   batch["action"], batch["reward"], batch.get("discount", sac.gamma), alpha,
                                   eps_next, bounds, sac.clip_return, dtype)
     critic = sac.critic
-    _set_grads([getattr(critic, f"weight_{i}") for i in range(critic.n_layers)], dw)
-    _set_grads([getattr(critic, f"bias_{i}") for i in range(critic.n_layers)], db)
+    set_grads([getattr(critic, f"weight_{i}") for i in range(critic.n_layers)], dw)
+    set_grads([getattr(critic, f"bias_{i}") for i in range(critic.n_layers)], db)
     adam_step(sac.critic_opt)
 
     dw, db, d_log_alpha, pi_loss, logp = actor_fn(actor, critic_layers(critic), x, policy, alpha, eps,
                                                   sac.target_entropy, bounds, dtype)
-    _set_grads([m.weight for m in linears], dw)
-    _set_grads([m.bias for m in linears], db)
+    set_grads([m.weight for m in linears], dw)
+    set_grads([m.bias for m in linears], db)
     if sac.learn_alpha:
         sac.log_alpha.grad = d_log_alpha
     adam_step(sac.actor_opt)

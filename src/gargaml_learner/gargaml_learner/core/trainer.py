@@ -109,7 +109,7 @@ class _EpisodeArrays:
     def episodes(self, task: str, phase: str, goal_split: str) -> CollectedEpisodes:
         T = self.actions.shape[1]
         return CollectedEpisodes(task, phase, goal_split, self.obs, self.ag, self.goal, self.actions, self.rewards,
-                                 episode_success(self.successes), np.full(self.n, T, np.int64))
+                                 episode_success(self.successes), np.full(self.n, T, np.int64), batch_envs=self.n)
 
 
 class Trainer:

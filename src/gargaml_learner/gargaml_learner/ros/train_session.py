@@ -15,6 +15,7 @@ import yaml
 
 from fetch_sim_node.stop_signals import StopSignals
 
+from ..core.config import read_yaml_mapping
 from .progress import ProgressReporter, format_pct
 from .train_plan import RUN_FILE, TrainError, TrainPlan
 
@@ -144,10 +145,24 @@ def build_trainer(stack: ExitStack, plan: TrainPlan, env, rec: Recorder, progres
     if plan.resuming:
         trainer = Trainer.resume(plan.run_dir, env, cfg=plan.cfg, **callbacks)
         print(f"[train] resuming {plan.run_dir} at epoch {trainer.epoch}/{plan.cfg.epochs}")
-        return trainer
-    trainer = Trainer(plan.cfg, env, run_dir=plan.run_dir, **callbacks)
-    write_atomic(plan.run_dir / RUN_FILE, yaml.safe_dump(plan.run_record(), sort_keys=False))
+        record = read_yaml_mapping(plan.run_dir / RUN_FILE, RUN_FILE) or {}
+    else:
+        trainer = Trainer(plan.cfg, env, run_dir=plan.run_dir, **callbacks)
+        record = plan.run_record()
+    record["execution"] = execution_history(record.get("execution"), trainer.epoch, trainer.algo.execution())
+    write_atomic(plan.run_dir / RUN_FILE, yaml.safe_dump(record, sort_keys=False))
     return trainer
+
+
+def execution_history(history, epoch: int, execution: dict) -> list[dict]:
+    """run.yaml's ``execution``: how the updates ran (the precision ``auto`` resolved to, the
+    update path), one entry from each epoch at which that changed (a resume on another CPU may
+    resolve ``auto`` otherwise): [{'from_epoch': 0, 'precision': 'float32', ...}, ...]."""
+    history = [dict(h) for h in history] if isinstance(history, list) else []
+    last = {k: v for k, v in history[-1].items() if k != "from_epoch"} if history else None
+    if last != execution:
+        history.append({"from_epoch": int(epoch), **execution})
+    return history
 
 
 def fill_from_bags(plan: TrainPlan, trainer) -> None:

@@ -53,10 +53,10 @@ per_task:
         epochs: 65
   FetchPickAndPlace:
     epochs: 200                # 400k env steps
-    scripted_envs: 1           # 1 of the 4 training episodes a cycle from the scripted controller: the
-    per_algorithm:             # block must be lifted before HER has any goal in the air to relabel
-      gargaml:
-        scripted_envs: 0       # post-adaptation episodes are the adapted policy's
+    scripted_envs: 1           # 1 of the 4 training episodes a cycle from the scripted controller: the block
+                               # must be lifted before HER has any goal in the air to relabel. The same share
+                               # for every algorithm (GARGAML: of its pre-adaptation R_i episodes; its
+                               # post-adaptation episodes stay the adapted policy's own)
   FetchSlide:
     epochs: 250                # 500k env steps (seed 1: 0.42 on 100 fresh zone-D episodes; 800k gave 0.41)
   multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace: 600k env steps (3 Push budgets of 200k, 2.3 of 260k)
