@@ -14,7 +14,7 @@ import argparse
 import statistics
 import sys
 
-FRESH_SEED = 271828  # the per-epoch evaluation seeds come from SeedSequence([seed, 0x5EED])
+from gargaml_learner.core.trainer import FRESH_EVAL_SEED as FRESH_SEED  # no per-epoch evaluation uses it
 
 
 def main(argv: list[str] | None = None) -> int:

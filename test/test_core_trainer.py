@@ -254,3 +254,27 @@ def test_a_batch_with_no_instance_left_for_the_policy_is_refused():
 def test_scripted_envs_is_checked(extra, message):
     with pytest.raises(ConfigError, match=message):
         load_config("fast", extra)
+
+
+def test_policy_file_is_small_and_acts_as_the_checkpoint(tmp_path):
+    """Each checkpoint also writes run_dir/policy.pt (config, actor, normaliser): a small file that
+    evaluates exactly as the full training checkpoint does, and that `Trainer.from_policy` refuses
+    clearly when it is damaged."""
+    from gargaml_learner.core import CHECKPOINT_NAME, POLICY_NAME
+    cfg = load_config("fast", ["task=FetchReach", "epochs=1", "num_envs=2", "episodes_per_epoch=2", "cycles=1",
+                               "gradient_updates=3", "batch_size=32", "eval_episodes=2", "progress=false",
+                               "buffer_size=2000"])
+    Trainer(cfg, run_dir=tmp_path / "run").train()
+    policy, checkpoint = tmp_path / "run" / POLICY_NAME, tmp_path / "run" / CHECKPOINT_NAME
+    assert policy.stat().st_size < 1_000_000 < checkpoint.stat().st_size
+    small, full = Trainer.from_policy(policy), Trainer.resume(tmp_path / "run", write_metrics=False)
+    assert (small.epoch, small.env_steps) == (full.epoch, full.env_steps) == (1, full.env_steps)
+    for p_small, p_full in zip(small.algo.sac.actor.parameters(), full.algo.sac.actor.parameters()):
+        assert torch.equal(p_small, p_full)
+    obs, goal = np.random.default_rng(0).normal(size=(4, small.obs_dim)), np.zeros((4, 3))
+    np.testing.assert_array_equal(small.algo.policy(deterministic=True)(obs, goal),
+                                  full.algo.policy(deterministic=True)(obs, goal))
+    assert Trainer.from_policy(checkpoint).epoch == 1       # a training checkpoint works too
+    policy.write_bytes(policy.read_bytes()[:2000])
+    with pytest.raises(CheckpointError, match="policy.pt"):
+        Trainer.from_policy(policy)

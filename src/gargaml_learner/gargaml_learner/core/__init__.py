@@ -11,7 +11,7 @@ Public API (what the ROS layer uses)::
 """
 from .algorithms import MTL, OffPolicyAlgorithm, SacHer
 from .buffer import EpisodeReplayBuffer, TransitionBatch
-from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from .checkpoint import POLICY_FORMAT, CheckpointError, load_checkpoint, save_checkpoint
 from .config import (ALGORITHMS, Config, ConfigError, available_presets, load_config, load_run_config,
                      parse_overrides)
 from .env import ObsDict, TaskGroupedEnv, VecGoalEnv
@@ -22,7 +22,7 @@ from .networks import SquashedGaussianActor, TwinQ
 from .normalizer import GoalObsNormalizer, RunningNormalizer
 from .registry import ALGORITHM_CLASSES, make_algorithm
 from .sac import SAC, critic_td_loss, td_target
-from .trainer import (CHECKPOINT_NAME, METRIC_COLUMNS, Trainer, default_reward_fn, episode_success,
+from .trainer import (CHECKPOINT_NAME, METRIC_COLUMNS, POLICY_NAME, Trainer, default_reward_fn, episode_success,
                       fill_buffer_from_transitions, make_env)
 
 __all__ = [n for n in dir() if not n.startswith("_")]

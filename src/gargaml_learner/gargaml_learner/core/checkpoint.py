@@ -6,12 +6,14 @@ file of another program raises :class:`CheckpointError`.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch
 
 FORMAT = "gargaml-checkpoint"
+POLICY_FORMAT = "gargaml-policy"   # a run's actor and normaliser only (``Trainer.policy_state``)
 VERSION = 1
 
 
@@ -19,21 +21,21 @@ class CheckpointError(RuntimeError):
     """The file is not a (readable) GARGAML checkpoint."""
 
 
-def save_checkpoint(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
-    """Atomically write ``payload`` (plus format/version tags) to ``path``."""
+def save_checkpoint(path: str | os.PathLike, payload: dict[str, Any], fmt: str = FORMAT) -> Path:
+    """Atomically write ``payload`` (plus format/version tags; ``fmt``: FORMAT or POLICY_FORMAT) to ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as f:
-        torch.save({"format": FORMAT, "version": VERSION, **payload}, f)
+        torch.save({"format": fmt, "version": VERSION, **payload}, f)
         f.flush()
         os.fsync(f.fileno())  # the checkpoint is a resumed run's commit point: on disk before it counts
     os.replace(tmp, path)
     return path
 
 
-def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
-    """Read a checkpoint written by :func:`save_checkpoint` (weights_only)."""
+def load_checkpoint(path: str | os.PathLike, fmt: str = FORMAT) -> dict[str, Any]:
+    """Read a checkpoint written by :func:`save_checkpoint` with format ``fmt`` (weights_only)."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")
@@ -42,8 +44,42 @@ def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
     except Exception as e:  # truncated zip, pickle of foreign objects, not a torch file ...
         raise CheckpointError(f"{path} is not a readable GARGAML checkpoint "
                               f"({type(e).__name__}: {str(e).splitlines()[0][:200] if str(e) else ''})") from e
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise CheckpointError(f"{path} is a torch file but not a GARGAML checkpoint (no format={FORMAT!r} tag)")
+    if not isinstance(data, dict) or data.get("format") != fmt:
+        what = "policy file" if fmt == POLICY_FORMAT else "checkpoint"
+        raise CheckpointError(f"{path} is a torch file but not a GARGAML {what} (no format={fmt!r} tag)")
     if int(data.get("version", -1)) > VERSION:
         raise CheckpointError(f"{path} has checkpoint version {data.get('version')}, newer than supported {VERSION}")
     return data
+
+
+@dataclass
+class PolicyState:
+    """The acting part of a run: its config (a dict), obs_dim, the actor's and the normaliser's
+    state dicts, and the epoch / env steps it was saved at."""
+
+    config: dict
+    obs_dim: int
+    actor: dict
+    normalizer: dict
+    epoch: int
+    env_steps: int
+
+
+def read_policy(path: str | os.PathLike) -> PolicyState:
+    """The policy of a policy file (``policy.pt``) or of a training checkpoint; CheckpointError
+    naming the file if it is neither."""
+    path = Path(path)
+    try:
+        state = load_checkpoint(path, fmt=POLICY_FORMAT)
+        actor, normalizer = state.get("actor"), state.get("normalizer")
+    except CheckpointError:
+        state = load_checkpoint(path)  # raises its own error when the file is neither
+        algorithm = state.get("algorithm") or {}
+        actor, normalizer = (algorithm.get("sac") or {}).get("actor"), algorithm.get("normalizer")
+    try:
+        info = state["trainer"]
+        policy = PolicyState(dict(state["config"]), int(info["obs_dim"]), dict(actor), dict(normalizer),
+                             int(info["epoch"]), int(info["env_steps"]))
+    except (KeyError, TypeError, ValueError) as e:
+        raise CheckpointError(f"{path}: not a usable gargaml policy (missing or damaged {e})") from None
+    return policy

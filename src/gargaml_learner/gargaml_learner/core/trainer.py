@@ -28,6 +28,7 @@ so ``Trainer.resume(run_dir)`` continues exactly.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import functools
 import math
 import os
@@ -40,7 +41,7 @@ import torch
 
 from .algorithms import OffPolicyAlgorithm
 from .buffer import RewardFn
-from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from .checkpoint import POLICY_FORMAT, CheckpointError, load_checkpoint, read_policy, save_checkpoint
 from .config import Config, load_run_config
 from .env import ObsDict, TaskGroupedEnv, VecGoalEnv
 from .episodes import CollectedEpisodes, Policy, TaskRequest
@@ -50,6 +51,8 @@ METRIC_COLUMNS = ("epoch", "task", "env_steps", "episodes", "grad_updates", "wal
                   "test_success", "post_adapt_success", "critic_loss", "actor_loss", "alpha", "entropy",
                   "td_target", "meta_loss", "meta_grad_norm")
 CHECKPOINT_NAME = "checkpoints/last.pt"
+FRESH_EVAL_SEED = 271828  # goals of "fresh" final evaluations: per-epoch evaluations seed from SeedSequence([seed, 0x5EED])
+POLICY_NAME = "policy.pt"  # the actor and normaliser alone (Trainer.policy_state), written with each checkpoint
 
 
 def pad_obs(obs: np.ndarray, obs_dim: int) -> np.ndarray:
@@ -345,6 +348,7 @@ class Trainer:
             every = self.cfg.checkpoint_every
             if (every > 0 and self.epoch % every == 0) or self.epoch >= self.cfg.epochs:
                 self.save_checkpoint()
+                save_checkpoint(self.run_dir / POLICY_NAME, self.policy_state(), fmt=POLICY_FORMAT)
         return row
 
     def train(self, epochs: int | None = None) -> list[dict]:
@@ -391,6 +395,31 @@ class Trainer:
                             "obs_dim": self.obs_dim},
                 "rng": {"numpy": self.rng.bit_generator.state, "torch": torch.get_rng_state()},
                 "history": [{k: v for k, v in r.items()} for r in self.history]}
+
+    def policy_state(self) -> dict:
+        """What acting and evaluating need, and no more (``run_dir/policy.pt``, ~0.3 MB against a
+        training checkpoint's tens of MB): the config, the actor and the normaliser."""
+        return {"config": self.cfg.to_dict(), "actor": self.algo.sac.actor.state_dict(),
+                "normalizer": self.algo.normalizer.state_dict(),
+                "trainer": {"epoch": self.epoch, "env_steps": self.env_steps, "obs_dim": self.obs_dim}}
+
+    @classmethod
+    def from_policy(cls, path: str | os.PathLike, env: VecGoalEnv | None = None) -> "Trainer":
+        """An evaluation-only trainer (nothing written, a one-episode replay buffer) acting with the
+        policy of ``path``: a policy file (``policy.pt``) or a training checkpoint. ``epoch`` and
+        ``env_steps`` are those the policy was saved at."""
+        policy = read_policy(path)
+        try:
+            cfg = Config.from_dict(policy.config)
+            # no init to load, no replay to fill: a buffer of one episode
+            cfg = dataclasses.replace(cfg, buffer_size=cfg.max_episode_steps, init_checkpoint=None, progress=False)
+            trainer = cls(cfg, env, run_dir=None, _obs_dim=policy.obs_dim)
+            trainer.algo.sac.actor.load_state_dict(policy.actor)
+            trainer.algo.normalizer.load_state_dict(policy.normalizer)
+        except (KeyError, TypeError, ValueError, RuntimeError) as e:  # RuntimeError: state_dict mismatch
+            raise CheckpointError(f"{path}: not a usable gargaml policy ({type(e).__name__}: {e})") from None
+        trainer.epoch, trainer.env_steps = policy.epoch, policy.env_steps
+        return trainer
 
     def save_checkpoint(self, path: str | os.PathLike | None = None) -> Path:
         """Write a checkpoint (default ``run_dir/checkpoints/last.pt``)."""

@@ -29,7 +29,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = subparsers.add_parser("run", help="run a trained policy live (realtime) and follow goals set by hand",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--checkpoint", required=True, help="checkpoint written by `gargaml train` (checkpoints/last.pt)")
+    p.add_argument("--checkpoint", required=True, help="a policy file (runs/<run>/policy.pt, results/<sweep>/<run>/policy.pt) or a "
+                                                          "training checkpoint (checkpoints/last.pt)")
     p.add_argument("--task", choices=TASKS, help="task (default: the checkpoint's evaluation task)")
     p.add_argument("--goal-split", choices=GOAL_SPLITS, default="test", help="zone of the random goals")
     p.add_argument("--namespace", default=iface.SIM_NAMESPACE, help="simulator namespace")
@@ -44,18 +45,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def load_policy(checkpoint: str):
-    """(task, obs_dim, act(obs [obs_dim], goal [3]) -> action [4]) from a training checkpoint."""
-    from ..core import CheckpointError, Config, load_checkpoint, make_algorithm
+    """(task, act(obs [obs_dim], goal [3]) -> action [4]) from a policy file (``policy.pt``) or a
+    training checkpoint."""
+    from ..core import CheckpointError, Config, make_algorithm
+    from ..core.checkpoint import read_policy
     from ..core.trainer import default_reward_fn
 
-    state = load_checkpoint(checkpoint)  # raises CheckpointError with a clear message
+    state = read_policy(checkpoint)  # raises CheckpointError with a clear message
+    obs_dim = state.obs_dim
     try:
-        cfg = Config.from_dict(state["config"])
-        obs_dim = int(state["trainer"]["obs_dim"])
-        algo = make_algorithm(cfg, obs_dim, iface.GOAL_SIZE, iface.ACTION_SIZE, default_reward_fn(cfg.reward_type), np.random.default_rng(0))
-        algo.load_initialisation(state["algorithm"])
+        cfg = Config.from_dict({**state.config, "buffer_size": state.config.get("max_episode_steps", 50)})
+        algo = make_algorithm(cfg, obs_dim, iface.GOAL_SIZE, iface.ACTION_SIZE, default_reward_fn(cfg.reward_type),
+                              np.random.default_rng(0))
+        algo.sac.actor.load_state_dict(state.actor)
+        algo.normalizer.load_state_dict(state.normalizer)
     except (KeyError, TypeError, ValueError, RuntimeError) as e:  # RuntimeError: state_dict mismatch
-        raise CheckpointError(f"{checkpoint}: not a usable gargaml training checkpoint ({e})") from None
+        raise CheckpointError(f"{checkpoint}: not a usable gargaml policy ({e})") from None
     act = algo.policy(deterministic=True)
 
     def policy(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
