@@ -497,3 +497,27 @@ def test_compiled_gargaml_steps_equal_autograd_in_float32():
         torch.testing.assert_close(p_compiled, p_ref, rtol=1e-4, atol=1e-5)
     for p_ref, p_compiled in zip(ref.algo.sac.actor.parameters(), compiled.algo.sac.actor.parameters()):
         torch.testing.assert_close(p_compiled, p_ref, rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("update", ["autograd", "manual"])
+def test_inner_step_off_makes_the_meta_gradient_the_plain_td_gradient(update):
+    """inner_critic_lr=0 (the meta-step ablation): every theta_i is theta, so the first-order
+    meta-gradient is the TD-loss gradient of the initial critics on the meta batch; a negative
+    rate is refused."""
+    from gargaml_learner.core.config import ConfigError, load_config
+    algo = make_gargaml("inner_critic_lr=0", f"sac_update={update}")
+    g = torch.Generator().manual_seed(0)
+    inner = TDData(torch.randn(2, 1, 16, 12, generator=g), torch.rand(2, 1, 16, 4, generator=g),
+                   torch.rand(2, 1, 16, generator=g))
+    meta = TDData(torch.randn(2, 16, 12, generator=g), torch.rand(2, 16, 4, generator=g), torch.rand(2, 16, generator=g))
+    adapted, _, _ = algo.inner_adapt(inner, ["PointReach", "PointSlow"])
+    params = {k: v.detach() for k, v in algo.sac.critic.named_parameters()}
+    for k, v in adapted.items():
+        assert torch.equal(v[0], params[k]) and torch.equal(v[1], params[k])
+    grads, _ = first_order_meta_gradient(algo.sac.critic, adapted, meta)
+    plain = torch.func.grad(lambda p: torch.stack([critic_td_loss(algo.sac.critic, p, meta.x[i], meta.action[i],
+                                                                  meta.y[i]) for i in range(2)]).mean())(params)
+    for k in params:
+        torch.testing.assert_close(grads[k], plain[k])
+    with pytest.raises(ConfigError, match="inner_critic_lr must be >= 0"):
+        load_config(None, ["algorithm=gargaml", "inner_critic_lr=-0.001"])

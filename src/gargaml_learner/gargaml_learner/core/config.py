@@ -155,9 +155,11 @@ class Config:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise bad(key, "a finite number")
         for key in ("actor_lr", "critic_lr", "alpha_lr", "init_alpha", "norm_clip", "norm_eps", "clip_obs",
-                    "inner_critic_lr", "inner_actor_lr", "meta_lr", "meta_grad_clip"):
+                    "inner_actor_lr", "meta_lr", "meta_grad_clip"):
             if getattr(self, key) <= 0:
                 raise bad(key, "> 0")
+        if self.inner_critic_lr < 0:  # 0: no inner critic step (the meta-step ablation: theta_i = theta)
+            raise bad("inner_critic_lr", ">= 0")
         if self.inner_grad_clip is not None and self.inner_grad_clip <= 0:
             raise bad("inner_grad_clip", "> 0 or null")
         if not 0.0 < self.gamma < 1.0:

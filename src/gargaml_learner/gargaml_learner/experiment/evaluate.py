@@ -1,0 +1,78 @@
+"""`gargaml experiment evaluate results/<sweep>`: the final-success table from the committed policies.
+
+Every finished run of the results folder with a committed ``<run>/policy.pt`` (the actor and the
+normaliser, copied there as the run lands) is restored in-process and its deterministic policy
+runs ``episodes`` fresh episodes of each of its curves' tasks on its evaluation split (zone D),
+goals drawn from ``seed`` (by default :data:`~gargaml_learner.core.trainer.FRESH_EVAL_SEED`, a seed
+no per-epoch evaluation uses). Nothing but the results folder's ``final_eval.csv`` is written, so
+anyone can recompute the tables of docs/results.md from the repository:
+
+    final_eval.csv     figure, panel, method, run, seed, epoch, env_steps, episodes, eval_seed, success
+    (printed)          per figure, panel and method: every seed's success, the median and the IQM
+                       with its 95% stratified-bootstrap CI, as a Markdown table
+"""
+from __future__ import annotations
+
+import csv
+import statistics
+from collections import defaultdict
+from pathlib import Path
+
+from . import stats
+from .report import Results, figure_method_label
+from .spec import short
+from .sweep import write_atomic
+
+POLICY_FILE = "policy.pt"
+COLUMNS = ("figure", "panel", "method", "run", "seed", "epoch", "env_steps", "episodes", "eval_seed", "success")
+
+
+def evaluate_runs(results: Results, episodes: int, seed: int, log=print) -> tuple[list[dict], list[str]]:
+    """One row per finished run and curve (see COLUMNS); and the finished runs with no policy."""
+    from ..core import Trainer
+    rows, missing = [], []
+    for spec in results.finished:
+        path = results.dir / spec.name / POLICY_FILE
+        if not path.is_file():
+            missing.append(spec.name)
+            continue
+        trainer = Trainer.from_policy(path)
+        for curve in spec.curves:
+            task = curve.panel or trainer.cfg.evaluation_task
+            success = trainer.evaluate(task=task, episodes=episodes, seed=seed)
+            rows.append({"figure": curve.figure, "panel": task, "method": curve.method, "run": spec.name,
+                         "seed": spec.seed, "epoch": trainer.epoch, "env_steps": trainer.env_steps,
+                         "episodes": episodes, "eval_seed": seed, "success": round(success, 4)})
+            log(f"[evaluate] {spec.name}: {short(task)} {success:.2f} on {episodes} fresh "
+                f"{trainer.cfg.eval_goal_split}-split episodes (epoch {trainer.epoch}, {trainer.env_steps} env steps)")
+        trainer.env.close()
+    return rows, missing
+
+
+def summary_table(rows: list[dict], reps: int) -> str:
+    """Markdown: one line per (figure, panel, method) with each seed's success, median, IQM [CI]."""
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in rows:
+        groups[(r["figure"], r["panel"], r["method"])].append(r)
+    lines = ["| figure | task | method | env steps | success per seed | median | IQM [95% CI] |",
+             "|---|---|---|---|---|---|---|"]
+    for (figure, panel, method), group in groups.items():
+        group = sorted(group, key=lambda r: r["seed"])
+        values = [r["success"] for r in group]
+        ci = stats.iqm_ci(values, reps=reps)
+        median = statistics.median(values)
+        steps = sorted({r["env_steps"] for r in group})
+        lines.append(f"| {figure} | {short(panel)} | {figure_method_label(figure, method)} | "
+                     f"{steps[0] if len(steps) == 1 else f'{steps[0]}-{steps[-1]}'} | "
+                     f"{', '.join(f's{r['seed']} {r['success']:.2f}' for r in group)} | {median:.2f} | "
+                     f"{ci['iqm']:.2f} [{ci['ci_low']:.2f}, {ci['ci_high']:.2f}] |")
+    return "\n".join(lines)
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    import io
+    out = io.StringIO()
+    w = csv.DictWriter(out, COLUMNS)
+    w.writeheader()
+    w.writerows(rows)
+    write_atomic(path, out.getvalue())
