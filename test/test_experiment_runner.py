@@ -20,6 +20,7 @@ import pytest
 import yaml
 
 from conftest import ChildProcesses
+from gargaml_learner.experiment.stats import GRID_POINTS
 
 TINY = ["--preset", "fast", "--epochs", "1", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=5",
         "--set", "eval_episodes=2", "--reps", "200"]
@@ -95,7 +96,7 @@ def test_goals_sweep_produces_runs_table_plots_and_summary(reach_sweep):
         assert r["n_runs"] == "2" and 0 <= float(r["final_ci_low"]) <= float(r["final_iqm"]) <= float(r["final_ci_high"]) <= 1
     imp = _rows(results / "improvement.csv")
     assert {(r["x"], r["y"], r["metric"]) for r in imp} == {("gargaml", "sac_her", "final"), ("gargaml", "sac_her", "auc")}
-    assert len(_rows(results / "curves.csv")) == 2           # 2 methods x 1 epoch
+    assert len(_rows(results / "curves.csv")) == 2 * GRID_POINTS   # 2 methods x the panel's env-step grid
     assert (results / "fig2.png").stat().st_size > 10_000 and (results / "fig2_iqm.png").is_file()
     summary = (results / "summary.md").read_text()
     assert "4 of 4 runs finished" in summary and "| FetchReach | SAC+HER | 2 |" in summary

@@ -34,9 +34,25 @@ def test_iqm_known_values():
 
 
 def test_final_and_area_under_curve():
-    curves = np.array([[0.0, 0.5, 1.0], [0.0, 0.0, 0.5]])
-    assert stats.final_success(curves).tolist() == [1.0, 0.5]
-    assert stats.area_under_curve(curves) == pytest.approx([0.5, 1 / 6])
+    assert stats.final_success([[0.0, 0.5, 1.0], [0.0, 0.5]]).tolist() == [1.0, 0.5]   # each run's last epoch
+    # trapezoids on the grid over its range: (0.25 + 0.75) / 2 and (0 + 0.25) / 2
+    grid = [0.0, 100.0, 200.0]
+    assert stats.area_under_curve([[0.0, 0.5, 1.0], [0.0, 0.0, 0.5]], grid) == pytest.approx([0.5, 0.125])
+    assert stats.area_under_curve([[1.0, 1.0, 1.0]], grid) == pytest.approx([1.0])
+
+
+def test_env_step_grid_and_interpolation():
+    grid = stats.env_step_grid([4800, 3200, 3600], n_points=5)
+    assert grid.tolist() == [0, 800, 1600, 2400, 3200]           # from 0 to the shortest run's end
+    # from success 0 at 0 env steps, linear between epoch ends; a longer run is cut at the grid's end
+    on = stats.interpolate_curves([[1600, 3200], [1200, 2400, 3600]], [[0.5, 1.0], [0.3, 0.6, 0.9]], grid)
+    assert on == pytest.approx(np.array([[0, 0.25, 0.5, 0.75, 1.0], [0, 0.2, 0.4, 0.6, 0.8]]))
+    with pytest.raises(ValueError):                               # past a run's last env steps
+        stats.interpolate_curves([[800, 1600]], [[0.5, 1.0]], grid)
+    with pytest.raises(ValueError):                               # env steps that do not increase
+        stats.interpolate_curves([[800, 800, 3200]], [[0.1, 0.2, 0.3]], grid)
+    with pytest.raises(ValueError):                               # no env steps (offline epochs)
+        stats.env_step_grid([0, 3200])
 
 
 def test_probability_of_improvement_known_values():
@@ -138,17 +154,22 @@ def _synthetic_results(tmp: Path, finals: dict, epochs: int = 4) -> Path:
     (d / "sweep.yaml").write_text(yaml.safe_dump({"experiment": "tasks", "name": "syn", "options": {},
                                                   "runs": [r.to_dict() for r in runs]}, sort_keys=False))
     for spec in runs:
-        (d / spec.name).mkdir()
         method = spec.curves[0].method
         final = finals[method][spec.seed - 1] if spec.role == "finetune" else 0.5
-        rows = [{"epoch": e, "task": spec.task or "FetchReach", "env_steps": 400 * e, "wall_time_s": e,
-                 "test_success": final * e / epochs} for e in range(1, epochs + 1)]
-        with open(d / spec.name / "metrics.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
-        (d / spec.name / "run.json").write_text(json.dumps({"process_wall_time_s": 5.0, "train_wall_time_s": 4.0}))
+        _write_run(d / spec.name, [{"epoch": e, "task": spec.task or "FetchReach", "env_steps": 400 * e,
+                                    "wall_time_s": e, "test_success": final * e / epochs}
+                                   for e in range(1, epochs + 1)])
     return d
+
+
+def _write_run(run_dir: Path, rows: list[dict]) -> None:
+    """A finished run's metrics.csv (rows) and run.json in run_dir."""
+    run_dir.mkdir()
+    with open(run_dir / "metrics.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    (run_dir / "run.json").write_text(json.dumps({"process_wall_time_s": 5.0, "train_wall_time_s": 4.0}))
 
 
 def test_report_tables_figures_and_summary(tmp_path):
@@ -164,8 +185,9 @@ def test_report_tables_figures_and_summary(tmp_path):
     for method, values in finals.items():
         r = rows[("fig3", "FetchSlide", method)]
         assert float(r["final_iqm"]) == pytest.approx(stats.iqm(values), abs=1e-5)
-        # AUC of a linear ramp to f over 4 epochs: f * (1 + 2 + 3 + 4) / 16
-        assert float(r["auc_iqm"]) == pytest.approx(stats.iqm(np.array(values) * 10 / 16), abs=1e-5)
+        # AUC of a ramp from 0 at 0 env steps to f at the last epoch: f / 2
+        assert float(r["auc_iqm"]) == pytest.approx(stats.iqm(np.array(values) / 2), abs=1e-5)
+        assert float(r["final_env_steps"]) == float(r["auc_env_steps"]) == 1600
         assert float(r["final_ci_low"]) <= float(r["final_iqm"]) <= float(r["final_ci_high"])
         assert int(r["n_runs"]) == 3
     # pre-training: one curve per training task of the run's eval tasks (here the first train task)
@@ -176,9 +198,11 @@ def test_report_tables_figures_and_summary(tmp_path):
     assert imp[("FetchSlide", "final", "gargaml", "scratch")] == pytest.approx(1.0)
     assert imp[("FetchSlide", "final", "mtl", "scratch")] == pytest.approx(1.0)
     curves = [r for r in csv.DictReader(open(d / "curves.csv")) if r["figure"] == "fig3"]
-    assert len(curves) == 3 * 4
+    assert len(curves) == 3 * stats.GRID_POINTS
+    steps = np.array([float(r["env_steps"]) for r in curves if r["method"] == "gargaml"])
+    assert steps == pytest.approx(np.linspace(0, 1600, stats.GRID_POINTS))
     ramp = [float(r["mean"]) for r in curves if r["method"] == "gargaml"]
-    assert ramp == pytest.approx([0.9 * e / 4 for e in range(1, 5)], abs=1e-5)
+    assert ramp == pytest.approx((0.9 * steps / 1600).tolist(), abs=1e-5)
     summary = (d / "summary.md").read_text()
     assert "P(from GARGAML > from SAC+HER MTL) = 1.00" in summary and "![fig3](fig3.png)" in summary
     import matplotlib.image as mpimg
@@ -196,7 +220,89 @@ def test_report_counts_unfinished_runs_as_pending(tmp_path):
     (d / "finetune-Slide-scratch-s3" / "metrics.csv").write_text("\n".join(lines[:-1]) + "\n")   # 3 of 4 epochs
     res = Results(d)
     assert [s.name for s in res.pending] == ["finetune-Slide-scratch-s3"]
-    assert res.matrix("fig3", "FetchSlide", "scratch").shape == (2, 4)
+    assert res.on_grid("fig3", "FetchSlide", "scratch").shape == (2, stats.GRID_POINTS)
+
+
+# ---------------------------------------------------------------------------- the env-step axis
+def _ramp(x):
+    """Success after x env steps: 0 at 0, linear up to 1 at 2,400 env steps, then 1."""
+    return np.minimum(1.0, np.asarray(x, np.float64) / 2400)
+
+
+def _goals_results(tmp: Path, schedule: dict, seeds=(1, 2, 3)) -> Path:
+    """An experiment-1 results folder on FetchReach, `schedule`: algo -> (env steps per epoch, epochs);
+    every run's test success is _ramp of its env steps."""
+    runs = goals_runs(["FetchReach"], list(schedule), list(seeds), preset="fast")
+    for spec in runs:
+        spec.planned_epochs = schedule[spec.algo][1]
+    d = tmp / "results"
+    d.mkdir()
+    (d / "sweep.yaml").write_text(yaml.safe_dump({"experiment": "goals", "name": "steps", "options": {},
+                                                  "runs": [r.to_dict() for r in runs]}, sort_keys=False))
+    for spec in runs:
+        per_epoch, epochs = schedule[spec.algo]
+        _write_run(d / spec.name, [{"epoch": e, "env_steps": per_epoch * e, "test_success": float(_ramp(per_epoch * e))}
+                                   for e in range(1, epochs + 1)])
+    return d
+
+
+def _column(path: Path, method: str, column: str) -> list[float]:
+    return [float(r[column]) for r in csv.DictReader(open(path)) if r["method"] == method]
+
+
+def test_runs_with_equal_success_per_env_step_have_equal_curves_and_auc(tmp_path):
+    """GARGAML's epochs hold twice SAC+HER's env steps: at equal success per env step their curves
+    and AUCs are equal (per epoch, SAC+HER's would be lower: 0.6875 against 0.75)."""
+    from gargaml_learner.experiment.report import make_report
+    d = _goals_results(tmp_path, {"sac_her": (400, 8), "gargaml": (800, 4)})
+    make_report(d, reps=200, plots=False)
+    auc = {m: _column(d / "stats.csv", m, "auc_iqm")[0] for m in ("sac_her", "gargaml")}
+    # the area under the ramp over [0, 3200] env steps: (1200 + 800) / 3200
+    assert auc["sac_her"] == pytest.approx(auc["gargaml"], abs=1e-9) and auc["gargaml"] == pytest.approx(0.625)
+    assert _column(d / "curves.csv", "sac_her", "mean") == pytest.approx(_column(d / "curves.csv", "gargaml", "mean"))
+    steps = _column(d / "curves.csv", "sac_her", "env_steps")
+    assert _column(d / "curves.csv", "sac_her", "mean") == pytest.approx(_ramp(steps).tolist(), abs=1e-5)
+
+
+def test_env_step_grid_ends_at_the_shortest_run(tmp_path):
+    from gargaml_learner.experiment.report import make_report
+    d = _goals_results(tmp_path, {"sac_her": (400, 8), "gargaml": (800, 6)})     # 3,200 and 4,800 env steps
+    make_report(d, reps=200, plots=False)
+    for method, final_steps in (("sac_her", 3200), ("gargaml", 4800)):
+        steps = _column(d / "curves.csv", method, "env_steps")
+        assert steps[0] == 0 and max(steps) == 3200
+        assert _column(d / "stats.csv", method, "auc_env_steps") == [3200]
+        assert _column(d / "stats.csv", method, "final_env_steps") == [final_steps]
+        assert _column(d / "stats.csv", method, "final_iqm") == [1.0]               # the last epoch's
+        assert _column(d / "stats.csv", method, "auc_iqm") == pytest.approx([0.625])
+    runs = {r["run"]: r for r in csv.DictReader(open(d / "runs.csv"))}
+    assert runs["gargaml-Reach-s1"]["env_steps"] == "4800"
+    assert float(runs["gargaml-Reach-s1"]["auc_test_success"]) == pytest.approx(0.625)
+
+
+def test_figure_plots_success_against_env_steps(tmp_path, monkeypatch):
+    from matplotlib.axes import Axes
+
+    from gargaml_learner.experiment import plots
+    from gargaml_learner.experiment.report import Results, compute
+    res = Results(_goals_results(tmp_path, {"sac_her": (400, 8), "gargaml": (800, 6)}))
+    drawn, xlabels = [], []
+    plot, set_xlabel = Axes.plot, Axes.set_xlabel
+
+    def spy_plot(ax, x, y, *args, **kwargs):
+        drawn.append((np.asarray(x, np.float64), np.asarray(y, np.float64)))
+        return plot(ax, x, y, *args, **kwargs)
+
+    def spy_xlabel(ax, label, *args, **kwargs):
+        xlabels.append(label)
+        return set_xlabel(ax, label, *args, **kwargs)
+    monkeypatch.setattr(Axes, "plot", spy_plot)
+    monkeypatch.setattr(Axes, "set_xlabel", spy_xlabel)
+    plots.draw_curves(res, compute(res, reps=200), "fig2", tmp_path / "fig2.png")
+    assert len(drawn) == 2 and xlabels == ["env steps"]
+    for x, y in drawn:              # each method's mean on the panel's grid, in %
+        assert x == pytest.approx(np.linspace(0, 3200, stats.GRID_POINTS))
+        assert y == pytest.approx(100 * _ramp(x), abs=1e-6)
 
 
 def test_plot_command_redraws_from_the_results_folder(tmp_path):

@@ -1,7 +1,8 @@
 """Figures of a sweep (matplotlib, Agg): one PNG per paper figure, drawn from report.compute's tables.
 
-- `<figure>.png`: success rate against epochs, one panel per task, per method the
-  mean over runs (line) and its pointwise 95% bootstrap CI (band); the paper's
+- `<figure>.png`: success rate against training env steps (curves.csv: the panel's
+  common env-step grid, from 0 to its shortest run's last env steps), one panel per
+  task, per method the mean over runs (line) and its pointwise 95% bootstrap CI (band); the paper's
   Figure 2 (experiment 1) and Figure 3 (experiment 2's fine-tuning), plus the
   pre-training curves of experiment 2;
 - `<figure>_iqm.png`: per task and method, the IQM of final success and of AUC
@@ -38,7 +39,7 @@ def draw_curves(res, out: dict, figure: str, path: Path) -> Path:
         for method in res.methods(figure, panel):
             rows = [r for r in out["curves"] if r["figure"] == figure and r["panel"] == panel
                     and r["method"] == method]
-            x = [r["epoch"] for r in rows]
+            x = [r["env_steps"] for r in rows]
             colour = COLOURS.get(method)
             n = rows[0]["n_runs"] if rows else 0
             ax.plot(x, [100 * r["mean"] for r in rows], color=colour, lw=1.8,
@@ -46,7 +47,7 @@ def draw_curves(res, out: dict, figure: str, path: Path) -> Path:
             ax.fill_between(x, [100 * r["ci_low"] for r in rows], [100 * r["ci_high"] for r in rows],
                             color=colour, alpha=0.2, lw=0)
         ax.set_title(short(panel))
-        ax.set_xlabel("epoch")
+        ax.set_xlabel("env steps")
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")

@@ -3,12 +3,15 @@
 Reads `results/<sweep>/sweep.yaml` and each finished run's `<run>/metrics.csv`
 (and `run.json`), and writes next to them:
 
-    curves.csv                 figure, panel, method, epoch, n_runs, mean, ci_low, ci_high
-    stats.csv, stats.json      per figure / panel (task, or `all`) / method: final success and AUC,
-                               IQM with 95% stratified-bootstrap CI, and the mean
+    curves.csv                 figure, panel, method, env_steps, n_runs, mean, ci_low, ci_high: per panel
+                               on one env-step grid shared by its methods (stats.env_step_grid)
+    stats.csv, stats.json      per figure / panel (task, or `all`) / method: final success and AUC
+                               (over the panel's env-step grid, up to `auc_env_steps`), IQM with 95%
+                               stratified-bootstrap CI, the mean, and the runs' mean final env steps
     improvement.csv, .json     probability of improvement between the methods of each panel
-    runs.csv                   every run: labels, epochs, env steps, final success, AUC, wall times
-    <figure>.png               success curves: mean and 95% CI band per method, one panel per task
+    runs.csv                   every run: labels, epochs, final env steps, final success, AUC, wall times
+    <figure>.png               success against training env steps: mean and 95% CI band per method,
+                               one panel per task
     <figure>_iqm.png           IQM of final success and AUC with their CIs
     summary.md                 the tables above in Markdown
 
@@ -49,7 +52,11 @@ def _order(values, order):
 
 
 class Results:
-    """The finished runs of a results folder, grouped into curves per (figure, panel, method)."""
+    """The finished runs of a results folder, grouped into curves per (figure, panel, method).
+
+    groups[(figure, panel, method)]: "runs" [runs] names, "steps" and "curves" [runs] lists of
+    [epochs_i] env steps and success (a run whose column or env steps miss a value is left out).
+    """
 
     def __init__(self, results_dir: str | Path) -> None:
         self.dir = Path(results_dir)
@@ -60,17 +67,18 @@ class Results:
         self.finished = [s for s in self.specs
                          if completed_epochs(self.dir / s.name / "metrics.csv") >= max(1, s.planned_epochs)]
         self.pending = [s for s in self.specs if s not in self.finished]
-        self.groups: dict[tuple, dict] = defaultdict(lambda: {"runs": [], "curves": [], "env_steps": []})
+        self.groups: dict[tuple, dict] = defaultdict(lambda: {"runs": [], "steps": [], "curves": []})
         for spec in self.finished:
             rows = read_metrics(self.dir / spec.name / "metrics.csv")[:spec.planned_epochs]
+            steps = [_num(r.get("env_steps")) for r in rows]
             for curve in spec.curves:
                 values = [_num(r.get(curve.column)) for r in rows]
-                if not values or any(v is None for v in values):
+                if not values or None in values or None in steps:
                     continue
                 g = self.groups[(curve.figure, curve.panel, curve.method)]
                 g["runs"].append(spec.name)
+                g["steps"].append(steps)
                 g["curves"].append(values)
-                g["env_steps"].append([_num(r.get("env_steps")) or 0 for r in rows])
 
     def figures(self) -> list[str]:
         return _order({k[0] for k in self.groups}, list(FIGURES))
@@ -82,11 +90,15 @@ class Results:
         return _order({k[2] for k in self.groups if k[0] == figure and (panel is None or k[1] == panel)},
                       METHOD_ORDER)
 
-    def matrix(self, figure: str, panel: str, method: str) -> np.ndarray:
-        """[runs x epochs] (runs cut to the shortest if their lengths differ)."""
-        curves = self.groups[(figure, panel, method)]["curves"]
-        n = min(len(c) for c in curves)
-        return np.array([c[:n] for c in curves], np.float64)
+    def grid(self, figure: str, panel: str) -> np.ndarray:
+        """[stats.GRID_POINTS] env steps shared by every method of the panel, up to its shortest run."""
+        return stats.env_step_grid([s[-1] for (f, p, _), g in self.groups.items() if (f, p) == (figure, panel)
+                                    for s in g["steps"]])
+
+    def on_grid(self, figure: str, panel: str, method: str) -> np.ndarray:
+        """[runs x stats.GRID_POINTS]: the method's runs' success interpolated onto the panel's grid."""
+        g = self.groups[(figure, panel, method)]
+        return stats.interpolate_curves(g["steps"], g["curves"], self.grid(figure, panel))
 
     def run_info(self, name: str) -> dict:
         try:
@@ -105,31 +117,35 @@ def _num(text):
 
 # ---------------------------------------------------------------------------- computation
 def compute(res: Results, reps: int = stats.DEFAULT_REPS, seed: int = 0) -> dict:
-    curves, table, improvement = [], [], []
+    """The tables of a results folder: curves, stats, improvement and runs (lists of row dicts)."""
+    curves, table, improvement, run_auc = [], [], [], {}
     for figure in res.figures():
         per_method_final: dict[str, list] = defaultdict(list)
         per_method_auc: dict[str, list] = defaultdict(list)
         for panel in res.panels(figure):
+            grid = res.grid(figure, panel)
+            finals, aucs = {}, {}
             for method in res.methods(figure, panel):
-                m = res.matrix(figure, panel, method)
+                g = res.groups[(figure, panel, method)]
+                m = res.on_grid(figure, panel, method)
                 c = stats.mean_curve_ci(m, reps, seed)
-                steps = np.array([s[:m.shape[1]] for s in res.groups[(figure, panel, method)]["env_steps"]])
-                for e in range(m.shape[1]):
-                    curves.append({"figure": figure, "panel": panel, "method": method, "epoch": e + 1,
-                                   "env_steps": float(steps[:, e].mean()), "n_runs": c["n_runs"],
-                                   "mean": float(c["mean"][e]), "ci_low": float(c["ci_low"][e]),
-                                   "ci_high": float(c["ci_high"][e])})
-                final, auc = stats.final_success(m), stats.area_under_curve(m)
-                per_method_final[method].append(final)
-                per_method_auc[method].append(auc)
-                table.append(_row(figure, panel, method, m.shape[1], final, auc, reps, seed,
-                                  res.groups[(figure, panel, method)]["runs"]))
+                for i, x in enumerate(grid):
+                    curves.append({"figure": figure, "panel": panel, "method": method, "env_steps": float(x),
+                                   "n_runs": c["n_runs"], "mean": float(c["mean"][i]),
+                                   "ci_low": float(c["ci_low"][i]), "ci_high": float(c["ci_high"][i])})
+                finals[method], aucs[method] = stats.final_success(g["curves"]), stats.area_under_curve(m, grid)
+                per_method_final[method].append(finals[method])
+                per_method_auc[method].append(aucs[method])
+                run_auc.update({(figure, panel, method, run): float(a) for run, a in zip(g["runs"], aucs[method])})
+                info = {"epochs": min(map(len, g["curves"])),
+                        "final_env_steps": float(np.mean([s[-1] for s in g["steps"]])),
+                        "auc_env_steps": float(grid[-1])}
+                table.append(_row(figure, panel, method, info, finals[method], aucs[method], reps, seed, g["runs"]))
             methods = res.methods(figure, panel)
             for i, a in enumerate(methods):
                 for b in methods[i + 1:]:
-                    for metric, fn in (("final", stats.final_success), ("auc", stats.area_under_curve)):
-                        p = stats.probability_of_improvement(fn(res.matrix(figure, panel, a)),
-                                                             fn(res.matrix(figure, panel, b)), reps, seed)
+                    for metric, scores in (("final", finals), ("auc", aucs)):
+                        p = stats.probability_of_improvement(scores[a], scores[b], reps, seed)
                         improvement.append({"figure": figure, "panel": panel, "metric": metric, "x": a, "y": b,
                                             **p})
         if len(res.panels(figure)) > 1:       # aggregate over tasks: bootstrap stratified by task
@@ -140,33 +156,40 @@ def compute(res: Results, reps: int = stats.DEFAULT_REPS, seed: int = 0) -> dict
                     continue
                 final = np.stack([f[:n] for f in finals], axis=1)
                 auc = np.stack([a[:n] for a in aucs], axis=1)
-                table.append(_row(figure, "all", method, None, final, auc, reps, seed, []))
-    return {"curves": curves, "stats": table, "improvement": improvement, "runs": _runs_table(res)}
+                # the panels' grids differ: no single epoch count or env-step range
+                info = {"epochs": None, "final_env_steps": None, "auc_env_steps": None}
+                table.append(_row(figure, "all", method, info, final, auc, reps, seed, []))
+    return {"curves": curves, "stats": table, "improvement": improvement, "runs": _runs_table(res, run_auc)}
 
 
-def _row(figure, panel, method, epochs, final, auc, reps, seed, runs) -> dict:
+def _row(figure, panel, method, info, final, auc, reps, seed, runs) -> dict:
+    """A stats row: `info` (epochs, final_env_steps, auc_env_steps), then IQMs of final [runs (x tasks)]
+    and auc [runs (x tasks)] with their CIs."""
     f, a = stats.iqm_ci(final, reps, seed), stats.iqm_ci(auc, reps, seed)
     return {"figure": figure, "panel": panel, "method": method, "n_runs": f["n_runs"], "n_tasks": f["n_tasks"],
-            "epochs": epochs,
+            **info,
             "final_iqm": f["iqm"], "final_ci_low": f["ci_low"], "final_ci_high": f["ci_high"], "final_mean": f["mean"],
             "auc_iqm": a["iqm"], "auc_ci_low": a["ci_low"], "auc_ci_high": a["ci_high"], "auc_mean": a["mean"],
             "runs": " ".join(runs)}
 
 
-def _runs_table(res: Results) -> list[dict]:
+def _runs_table(res: Results, run_auc: dict) -> list[dict]:
+    """One row per run; its AUC (`run_auc[(figure, panel, method, run)]`) is that of its first curve
+    (a single-task run's test success) on that panel's env-step grid."""
     out = []
     for spec in res.specs:
         rows = read_metrics(res.dir / spec.name / "metrics.csv")
         info = res.run_info(spec.name)
         finished = spec in res.finished
         test = [_num(r.get("test_success")) for r in rows[:spec.planned_epochs]]
+        first = spec.curves[0] if spec.curves else None
         out.append({"run": spec.name, "role": spec.role, "algo": spec.algo, "seed": spec.seed,
                     "task": spec.task or "+".join(short(t) for t in spec.tasks or []),
                     "init_from": spec.init_from or "", "status": "finished" if finished else "pending",
                     "epochs": len(rows), "planned_epochs": spec.planned_epochs,
                     "env_steps": int(_num(rows[-1].get("env_steps")) or 0) if rows else 0,
                     "final_test_success": test[-1] if finished and test and test[-1] is not None else None,
-                    "auc_test_success": (float(np.mean(test)) if finished and test and None not in test else None),
+                    "auc_test_success": first and run_auc.get((first.figure, first.panel, first.method, spec.name)),
                     "train_wall_time_s": info.get("train_wall_time_s"),
                     "process_wall_time_s": info.get("process_wall_time_s")})
     return out
@@ -220,14 +243,18 @@ def summary_markdown(res: Results, out: dict) -> str:
     lines += [f"{len(res.finished)} of {len(res.specs)} runs finished"
               + (f"; pending: {', '.join(s.name for s in res.pending)}" if res.pending else "") + ".",
               f"IQM and 95% CIs: rliable, stratified bootstrap, {out.get('reps')} resamples. Final = success at "
-              "the last epoch; AUC = mean success over the epochs. Success in %.", ""]
+              "the last epoch (after `final env steps`); AUC = area under the success curve against training env "
+              "steps from 0 to `AUC env steps` (the panel's shortest run; linear interpolation between epochs, "
+              "success 0 at 0 env steps), divided by that range. Success in %.", ""]
     for figure in res.figures():
         lines += [f"## {FIGURES.get(figure, figure)}", "", f"![{figure}]({figure}.png)", "",
-                  "| task | method | runs | epochs | final IQM [95% CI] | final mean | AUC IQM [95% CI] | AUC mean |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| task | method | runs | epochs | final env steps | AUC env steps | final IQM [95% CI] | final mean "
+                  "| AUC IQM [95% CI] | AUC mean |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in [r for r in out["stats"] if r["figure"] == figure]:
             lines.append(f"| {r['panel']} | {figure_method_label(figure, r['method'])} | {r['n_runs']} | "
-                         f"{r['epochs'] or '-'} | {_pct(r['final_iqm'])} [{_pct(r['final_ci_low'])}, "
+                         f"{r['epochs'] or '-'} | {_steps(r['final_env_steps'])} | {_steps(r['auc_env_steps'])} | "
+                         f"{_pct(r['final_iqm'])} [{_pct(r['final_ci_low'])}, "
                          f"{_pct(r['final_ci_high'])}] | {_pct(r['final_mean'])} | {_pct(r['auc_iqm'])} "
                          f"[{_pct(r['auc_ci_low'])}, {_pct(r['auc_ci_high'])}] | {_pct(r['auc_mean'])} |")
         imp = [r for r in out["improvement"] if r["figure"] == figure]
@@ -238,7 +265,7 @@ def summary_markdown(res: Results, out: dict) -> str:
                              f"{figure_method_label(figure, r['y'])}) = {r['p']:.2f} | "
                              f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}] |")
         lines.append("")
-    lines += ["## Runs", "", "| run | status | epochs | env steps | final | AUC | train s | process s |",
+    lines += ["## Runs", "", "| run | status | epochs | final env steps | final | AUC | train s | process s |",
               "|---|---|---|---|---|---|---|---|"]
     for r in out["runs"]:
         lines.append(f"| {r['run']} | {r['status']} | {r['epochs']}/{r['planned_epochs']} | {r['env_steps']} | "
@@ -249,6 +276,10 @@ def summary_markdown(res: Results, out: dict) -> str:
 
 def _secs(v) -> str:
     return "-" if v is None else f"{v:.0f}"
+
+
+def _steps(v) -> str:
+    return "-" if v is None else f"{v:,.0f}"
 
 
 def make_report(results_dir: str | Path, reps: int = stats.DEFAULT_REPS, seed: int = 0,
