@@ -391,10 +391,12 @@ def test_tensorboard_events_follow_metrics_csv_and_resume(tmp_path):
         f.write("4,FetchReach,1600,1.0,0.1,0.4,\n")
     assert resumed.update() == 1
     resumed.close()
+    # one step per epoch, at its env steps; the epoch is a scalar of its own
     test = _scalars(tmp_path, "success/test")
-    assert test == pytest.approx({1: 0.25, 2: 0.5, 3: 0.75, 4: 1.0})
-    assert _scalars(tmp_path, "success/test_FetchPush")[4] == pytest.approx(0.4)
-    assert _scalars(tmp_path, "loss/critic")[1] == pytest.approx(0.5)
+    assert test == pytest.approx({400: 0.25, 800: 0.5, 1200: 0.75, 1600: 1.0})
+    assert _scalars(tmp_path, "progress/epoch") == pytest.approx({400: 1, 800: 2, 1200: 3, 1600: 4})
+    assert _scalars(tmp_path, "success/test_FetchPush")[1600] == pytest.approx(0.4)
+    assert _scalars(tmp_path, "loss/critic")[400] == pytest.approx(0.5)
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
     acc = EventAccumulator(str(tmp_path))
     acc.Reload()

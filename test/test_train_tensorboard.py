@@ -22,9 +22,10 @@ def test_train_writes_tensorboard_events_per_epoch_and_resumes(tmp_path):
     res = run_gargaml("train", "--resume", "runs/tb", "--epochs", "3", "--in-process", "--no-progress", cwd=tmp_path)
     assert res.rc == 0, res.out
     rows = metrics_rows(run)
-    steps = _scalars(run, "progress/env_steps")
-    assert [s for s, _ in steps] == [1, 2, 3]  # one per epoch, none written twice across the resume
-    assert [v for _, v in steps] == [float(r["env_steps"]) for r in rows]
+    # one step per epoch, at its env steps, none written twice across the resume
+    assert [(s, v) for s, v in _scalars(run, "progress/epoch")] == [(int(r["env_steps"]), float(r["epoch"]))
+                                                                    for r in rows] and len(rows) == 3
+    assert [s for s, _ in _scalars(run, "success/test")] == [int(r["env_steps"]) for r in rows]
     assert [v for _, v in _scalars(run, "success/test")] == pytest.approx([float(r["test_success"]) for r in rows])
 
 

@@ -4,12 +4,16 @@
     tb.update()                          # writes the rows not yet written; again as the run goes on
     tb.close()
 
+Each epoch's row is written at global_step = its `env_steps` (the training env steps
+collected so far), so that runs whose epochs differ in env steps (GARGAML's hold its
+post-adaptation episodes too) line up in TensorBoard; `progress/epoch` gives the epoch.
+
 Tags: `success/train`, `success/test`, `success/test_<task>`, `success/post_adapt`,
 `loss/critic`, `loss/actor`, `loss/meta`, `sac/alpha`, `sac/entropy`, `sac/td_target`,
-`meta/grad_norm`, `progress/env_steps`, `progress/episodes`, `progress/grad_updates`,
-`progress/wall_time_s`. A resumed run that rewrote metrics.csv to fewer rows (its
-checkpoint's epoch) is continued with TensorBoard's purge_step, which hides the
-events of the epochs written again. The epochs written so far are kept in
+`meta/grad_norm`, `progress/epoch`, `progress/env_steps`, `progress/episodes`,
+`progress/grad_updates`, `progress/wall_time_s`. A resumed run that rewrote metrics.csv
+to fewer rows (its checkpoint's epoch) is continued with TensorBoard's purge_step, which
+hides the events after the last epoch kept. The epochs written so far are kept in
 `.tensorboard_epochs` beside the events.
 """
 from __future__ import annotations
@@ -23,8 +27,8 @@ MARKER = ".tensorboard_epochs"
 TAGS = {"train_success": "success/train", "test_success": "success/test",
         "post_adapt_success": "success/post_adapt", "critic_loss": "loss/critic", "actor_loss": "loss/actor",
         "meta_loss": "loss/meta", "alpha": "sac/alpha", "entropy": "sac/entropy", "td_target": "sac/td_target",
-        "meta_grad_norm": "meta/grad_norm", "env_steps": "progress/env_steps", "episodes": "progress/episodes",
-        "grad_updates": "progress/grad_updates", "wall_time_s": "progress/wall_time_s"}
+        "meta_grad_norm": "meta/grad_norm", "epoch": "progress/epoch", "env_steps": "progress/env_steps",
+        "episodes": "progress/episodes", "grad_updates": "progress/grad_updates", "wall_time_s": "progress/wall_time_s"}
 
 
 def tag_of(column: str) -> str | None:
@@ -47,23 +51,25 @@ class MetricsToTensorBoard:
     def update(self) -> int:
         """Write the rows after the last written epoch; returns how many were written."""
         rows = read_metrics(self.run_dir / "metrics.csv")
-        epochs = []
+        epochs, steps = [], []
         for row in rows:
             try:
                 epochs.append(int(row["epoch"]))
-            except (KeyError, ValueError):
+                steps.append(int(row["env_steps"]))
+            except (KeyError, TypeError, ValueError):
                 return 0
         if len(rows) < self.written:          # resumed: metrics.csv rewound to the checkpoint's epoch
             self.close()
             self.written = len(rows)
-        new = [(e, r) for e, r in zip(epochs, rows) if e > self.written]
+        new = [(e, s, r) for e, s, r in zip(epochs, steps, rows) if e > self.written]
         if not new:
             return 0
         if self.writer is None:
             from torch.utils.tensorboard import SummaryWriter
-            # purge_step: events of these epochs from an earlier (killed) writer are hidden
-            self.writer = SummaryWriter(str(self.run_dir), purge_step=new[0][0])
-        for epoch, row in new:
+            # purge_step: the events after the last epoch kept, from an earlier (killed) writer, are hidden
+            kept = steps[epochs.index(self.written)] if self.written in epochs else -1
+            self.writer = SummaryWriter(str(self.run_dir), purge_step=kept + 1)
+        for _, step, row in new:
             for column, text in row.items():
                 tag = tag_of(column)
                 if tag is None or text in (None, ""):
@@ -73,7 +79,7 @@ class MetricsToTensorBoard:
                 except ValueError:
                     continue
                 if math.isfinite(value):
-                    self.writer.add_scalar(tag, value, global_step=epoch)
+                    self.writer.add_scalar(tag, value, global_step=step)
         self.writer.flush()
         self.written = new[-1][0]
         (self.run_dir / MARKER).write_text(f"{self.written}\n")
