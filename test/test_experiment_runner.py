@@ -21,8 +21,10 @@ import yaml
 
 from conftest import ChildProcesses
 
+# --allow-dirty: these tests run the code under test, the working tree as is, not a pinned worktree of
+# this repository (test_experiment_pin.py tests the pinning, in a scratch repository)
 TINY = ["--preset", "fast", "--epochs", "1", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=5",
-        "--set", "eval_episodes=2", "--reps", "200"]
+        "--set", "eval_episodes=2", "--reps", "200", "--allow-dirty"]
 CLI = [sys.executable, "-m", "gargaml_learner.cli", "experiment"]
 
 
@@ -136,7 +138,7 @@ def test_killed_sweep_continues_without_repeating_finished_runs(tmp_path, childr
     work, results = tmp_path / "work", tmp_path / "results"
     args = ["goals", "--tasks", "FetchReach", "--algos", "sac_her", "--seeds", "1", "2", "--preset", "fast",
             "--epochs", "3", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=100",
-            "--set", "eval_episodes=2", "--jobs", "1", "--in-process", "--no-report",
+            "--set", "eval_episodes=2", "--jobs", "1", "--in-process", "--no-report", "--allow-dirty",
             "--sweep-dir", str(work), "--results-dir", str(results)]
     runner = children.start([*CLI, *args])
     ckpt = work / "runs" / "sac_her-Reach-s2" / "checkpoints" / "last.pt"

@@ -10,7 +10,9 @@
 A sweep lives in experiments/<name>/ (run directories, logs, manifest) and
 copies each finished run's metrics to results/<name>/ (commit them: --commit).
 Rerunning the same command continues a killed or interrupted sweep; finished
-runs are never repeated. See docs/EXPERIMENTS.md.
+runs are never repeated. A sweep runs the commit it was first started at (a git
+worktree in experiments/<name>/code/); --repin moves it to HEAD. See
+docs/EXPERIMENTS.md.
 """
 from __future__ import annotations
 
@@ -105,6 +107,11 @@ def _sweep_args(p: argparse.ArgumentParser, experiment: str) -> None:
     p.add_argument("--videos", action="store_true",
                    help="at the end, render evaluation episodes of each method and task to results/<name>/videos")
     p.add_argument("--dry-run", action="store_true", help="print the plan (and what is finished) and exit")
+    p.add_argument("--repin", action="store_true",
+                   help="pin the sweep to the current HEAD (its runs finished at the old pin become stale)")
+    p.add_argument("--allow-dirty", action="store_true",
+                   help="run the working tree as is, uncommitted changes under src/ included "
+                        "(recorded as <HEAD>-dirty), instead of the pinned commit's worktree")
 
 
 # ---------------------------------------------------------------------------- commands
@@ -159,6 +166,7 @@ def _error(msg: str) -> int:
 
 def _run_sweep(args, experiment: str, runs) -> int:
     from ..core.config import ConfigError
+    from .pin import settle_pin
     from .runner import Runner, RunnerOptions, log, try_lock
     from .sweep import Sweep, SweepError, utc_now
 
@@ -166,21 +174,23 @@ def _run_sweep(args, experiment: str, runs) -> int:
         return _error(f"--jobs must be >= 1, got {args.jobs}")
     if not args.seeds or any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
         return _error(f"--seeds must be distinct non-negative integers, got {args.seeds}")
-    try:
-        for spec in runs:
-            spec.resolve()
-    except ConfigError as e:
-        return _error(str(e))
     preset_tag = Path(args.preset).stem
     name = args.name or f"{experiment}-{preset_tag}"
     if not name.replace("-", "").replace("_", "").replace(".", "").isalnum():
         return _error(f"--name {name!r}: use letters, digits, '-', '_' and '.' only")
     work = Path(args.sweep_dir or Path("experiments") / name)
     results = Path(args.results_dir or Path("results") / name)
+    try:   # before the plan is resolved: it re-execs this command from the pinned code (its presets)
+        code_commit = settle_pin(name, work, results, repin=args.repin, allow_dirty=args.allow_dirty,
+                                 dry_run=args.dry_run, log=log)
+        for spec in runs:
+            spec.resolve()
+    except (ConfigError, SweepError) as e:
+        return _error(str(e))
     options = {"command": shlex.join(["gargaml", *sys.argv[1:]]) if sys.argv[1:2] == ["experiment"] else None,
                "in_process": bool(args.in_process), "bags": bool(args.bags), "jobs": args.jobs,
                "updated": utc_now()}
-    sweep = Sweep(name, experiment, work, results, runs, options)
+    sweep = Sweep(name, experiment, work, results, runs, options, code_commit=code_commit)
     if args.dry_run:              # nothing written
         try:
             sweep.open(write=False)
@@ -215,17 +225,23 @@ def _run_sweep(args, experiment: str, runs) -> int:
 
 
 def print_plan(sweep) -> None:
-    from .sweep import completed_epochs
-    print(f"sweep {sweep.name} ({sweep.experiment}): work dir {sweep.work_dir}, results {sweep.results_dir}")
+    from .sweep import completed_epochs, short_commit
+    print(f"sweep {sweep.name} ({sweep.experiment}): code {short_commit(sweep.code_commit)}, "
+          f"work dir {sweep.work_dir}, results {sweep.results_dir}")
+    notes = []
     for name, spec in sweep.runs.items():
+        stale = sweep.stale_notes(name)
+        notes += stale
         if sweep.is_finished(name):
             what = "finished"
         elif sweep.has_checkpoint(name):
             what = f"resume at epoch {completed_epochs(sweep.run_dir(name) / 'metrics.csv')}"
         else:
-            what = "new" + (f" (after {spec.init_from})" if spec.init_from else "")
+            what = ("stale, new" if stale else "new") + (f" (after {spec.init_from})" if spec.init_from else "")
         print(f"  {name:<40} {spec.planned_epochs:>4} epochs  {what:<28} gargaml train {' '.join(spec.train_args())}"
               + (f" --init <{spec.init_from}>" if spec.init_from else ""))
+    for note in notes:
+        print(note)
 
 
 def _report(results_dir: Path, reps: int, commit: bool = False, sweep_name: str = "") -> int:
@@ -291,8 +307,9 @@ def cmd_plot(args) -> int:
 
 
 def cmd_status(args) -> int:
+    from ..core.config import ConfigError
     from .spec import RunSpec
-    from .sweep import DEFINITION, MANIFEST, Sweep, completed_epochs, load_yaml
+    from .sweep import DEFINITION, MANIFEST, Sweep, SweepError, completed_epochs, load_yaml, short_commit
     path = Path(args.dir)
     manifest = load_yaml(path / MANIFEST)
     if manifest:
@@ -301,15 +318,30 @@ def cmd_status(args) -> int:
         manifest, work, results = load_yaml(path / DEFINITION), None, path
     else:
         return _error(f"{path}: neither a sweep directory ({MANIFEST}) nor a results folder ({DEFINITION})")
+    from .pin import from_pinned_code
+    pin = manifest.get("code_commit")
+    try:   # stale or not: the plan is resolved with the pinned presets where they are here
+        pinned = from_pinned_code(work or Path("experiments") / manifest.get("name", ""), pin)
+    except SweepError as e:
+        return _error(str(e))
     specs = [RunSpec.from_dict(d) for d in manifest.get("runs", [])]
-    sweep = Sweep(manifest.get("name", path.name), manifest.get("experiment", "?"), work or path, results, specs, {})
+    sweep = Sweep(manifest.get("name", path.name), manifest.get("experiment", "?"), work or path, results, specs, {},
+                  code_commit=pin)
     sweep.state = manifest.get("state") or {}
+    sweep.compare_config = pinned
     counts: dict[str, int] = {}
-    print(f"sweep {sweep.name} ({sweep.experiment}): {len(specs)} runs")
+    print(f"sweep {sweep.name} ({sweep.experiment}): {len(specs)} runs, code {short_commit(pin)}"
+          + ("" if pinned else " (its worktree is not here: configs not compared, only the code)"))
     for spec in specs:
         st = sweep.state.get(spec.name, {})
-        if sweep.is_finished(spec.name):
+        try:
+            finished, stale = sweep.is_finished(spec.name), sweep.is_stale(spec.name)
+        except ConfigError as e:
+            return _error(f"{spec.name}: {e}")
+        if finished:
             status = "finished"
+        elif stale:
+            status = "stale"
         else:
             status = st.get("status", "pending")
         counts[status] = counts.get(status, 0) + 1
@@ -331,9 +363,12 @@ def cmd_video(args) -> int:
             from .spec import RunSpec
             from .sweep import Sweep, load_yaml
             from .video import sweep_videos
+            from .pin import from_pinned_code
             m = load_yaml(src / "manifest.yaml")
+            from_pinned_code(src, m.get("code_commit"))  # the code that wrote the checkpoints
             sweep = Sweep(m["name"], m["experiment"], src, Path(m["results_dir"]),
-                          [RunSpec.from_dict(d) for d in m["runs"]], {})
+                          [RunSpec.from_dict(d) for d in m["runs"]], {}, code_commit=m.get("code_commit"))
+            sweep.state = m.get("state") or {}   # the code each run directory ran
             made = sweep_videos(sweep, Path(args.out) if args.out else sweep.results_dir / "videos",
                                 episodes=args.episodes, seed=args.seed)
         else:
@@ -348,7 +383,8 @@ def cmd_video(args) -> int:
         return 3
     except Exception as e:  # noqa: BLE001 - e.g. a corrupt checkpoint
         from ..core import CheckpointError
-        if isinstance(e, (CheckpointError, FileNotFoundError)):
+        from .sweep import SweepError
+        if isinstance(e, (CheckpointError, FileNotFoundError, SweepError)):
             return _error(str(e))
         raise
     for v in made:

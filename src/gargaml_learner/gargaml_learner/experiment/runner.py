@@ -9,7 +9,11 @@
   committed), the init is run again first.
 - Finished runs are skipped; a run with a checkpoint continues with
   `gargaml train --resume` (after a killed sweep, a crash, a reboot); one without
-  starts again in a clean directory.
+  starts again in a clean directory. Results and checkpoints of another
+  configuration or code version are stale (sweep.py): those runs start again and
+  the old results / run directory are moved to superseded/, not deleted.
+- Every train process runs the sweep's pinned code: the driver runs from the
+  pinned worktree already (pin.py) and the processes inherit its PYTHONPATH.
 - The train processes die with the runner: they get SIGTERM when it dies (Linux
   parent-death signal), stop at a safe point and keep their checkpoint. Each
   holds its run's lock until it has exited, so a rerun started at once waits for
@@ -35,7 +39,7 @@ from pathlib import Path
 from fetch_sim_node.stop_signals import StopSignals
 
 from .spec import RunSpec
-from .sweep import Sweep, completed_epochs, git_commit, load_yaml, utc_now
+from .sweep import Sweep, completed_epochs, git_commit, load_yaml, short_commit, utc_now
 
 DOMAIN_IDS = range(1, 102)   # ROS 2's usable domain ids on Linux with the default port mapping
 
@@ -198,6 +202,9 @@ class Runner:
             return False
         mode = sweep.start_mode(name)
         if mode == "new":
+            moved = sweep.supersede_run_dir(name)   # a checkpoint of another config or code: kept aside
+            if moved:
+                log(f"{name}: moved its run directory of another configuration or code to {moved}")
             # a run that died in its first epoch, or a finished one run again: a clean directory
             import shutil
             for d in (sweep.run_dir(name), sweep.bag_dir(name)):
@@ -211,7 +218,8 @@ class Runner:
         log_file = open(sweep.log_path(name), "ab")
         done_before = completed_epochs(sweep.run_dir(name) / "metrics.csv") if mode == "resume" else 0
         header = (f"=== {utc_now()} {mode} ({'epoch ' + str(done_before) + ' -> ' if mode == 'resume' else ''}"
-                  f"{spec.planned_epochs} epochs) ROS_DOMAIN_ID={domain}: {' '.join(cmd)}\n")
+                  f"{spec.planned_epochs} epochs) code {short_commit(sweep.code_commit)} ROS_DOMAIN_ID={domain}: "
+                  f"{' '.join(cmd)}\n")
         log_file.write(header.encode())
         log_file.flush()
         try:
@@ -224,7 +232,7 @@ class Runner:
             raise
         attempt = {"start": utc_now(), "mode": mode, "from_epoch": done_before, "domain": domain,
                    "pid": proc.pid, "command": cmd[2:]}
-        sweep.record(name, status="running")
+        sweep.record(name, status="running", code_commit=sweep.code_commit)   # what the run dir's code is
         sweep.add_attempt(name, attempt)
         self.running[name] = Job(spec, proc, mode, domain, [run_lock, domain_fd], log_file, time.monotonic(),
                                  attempt)
@@ -246,7 +254,13 @@ class Runner:
         epochs = completed_epochs(sweep.run_dir(name) / "metrics.csv")
         if rc == 0 and epochs >= spec.planned_epochs:
             sweep.record(name, status="done", epochs=epochs)
-            written = sweep.publish(name)
+            old = sweep.supersede_results(name)
+            if old:
+                log(f"{name}: moved its results of another configuration or code to {old}")
+                written = [p for p in sorted(old.iterdir()) if p.is_file()]
+            else:
+                written = []
+            written += sweep.publish(name)
             self.finished_now.append(name)
             rows_note = _final_note(sweep.run_dir(name) / "metrics.csv")
             log(f"done {name} in {wall:.1f} s ({epochs} epochs{rows_note})")
@@ -274,6 +288,9 @@ class Runner:
             f"{len(todo)} to run; {self.jobs} at a time; work dir {sweep.work_dir}, results {sweep.results_dir}")
         for n in finished:
             log(f"skip {n} (finished)")
+        for n in todo:
+            for note in sweep.stale_notes(n):
+                log(note)
         t0 = time.monotonic()
         with StopSignals(second_raises=True) as self._signals:  # a second signal stops at once
             try:

@@ -84,6 +84,12 @@ class RunSpec:
                 kw[key] = value
         return kw
 
+    def config(self) -> dict:
+        """The fully resolved config `gargaml train` gets from these flags (core.Config as a dict;
+        init_checkpoint is left out: the runner adds its path); ConfigError on bad input."""
+        from ..core.config import load_config
+        return load_config(self.preset, self.sets, **self.config_kwargs()).to_dict()
+
     def resolve(self) -> "RunSpec":
         """Fill planned_epochs (and eval-task curves) from the preset; ConfigError on bad input."""
         from ..core.config import load_config
