@@ -75,6 +75,30 @@ def reach_sweep(tmp_path_factory):
 
 
 # ---------------------------------------------------------------------------- experiment 1
+def test_evaluate_recomputes_the_final_table_from_the_committed_policies(reach_sweep, children):
+    """`gargaml experiment evaluate results/<sweep>` restores each run's committed policy.pt (no
+    checkpoint needed) and gives the same success on fresh episodes as the run's own training
+    checkpoint; rerun, it reproduces final_eval.csv and the printed table exactly."""
+    from gargaml_learner.core import Trainer
+    assert reach_sweep["rc"] == 0, reach_sweep["out"]
+    results, work = reach_sweep["results"], reach_sweep["work"]
+    outs = []
+    for _ in range(2):
+        rc, out = _experiment(children, "evaluate", str(results), "--episodes", "4", "--reps", "200")
+        assert rc == 0, out
+        outs.append((out.split("Final success", 1)[1], (results / "final_eval.csv").read_text()))
+    assert outs[0] == outs[1]
+    rows = _rows(results / "final_eval.csv")
+    assert sorted(r["run"] for r in rows) == sorted(f"{a}-Reach-s{s}" for s in (1, 2) for a in ("sac_her", "gargaml"))
+    for r in rows:
+        full = Trainer.resume(work / "runs" / r["run"], write_metrics=False)
+        assert float(r["success"]) == full.evaluate(task="FetchReach", episodes=4, seed=int(r["eval_seed"]))
+        assert int(r["env_steps"]) == full.env_steps and r["episodes"] == "4"
+    assert "| fig2 | Reach | SAC+HER |" in outs[0][0] and "s1 " in outs[0][0] and "s2 " in outs[0][0]
+    rc, out = _experiment(children, "evaluate", str(work / "nothing"))
+    assert rc == 2 and out.strip().startswith("error:") and "Traceback" not in out
+
+
 def test_goals_sweep_produces_runs_table_plots_and_summary(reach_sweep):
     assert reach_sweep["rc"] == 0, reach_sweep["out"]
     results, work = reach_sweep["results"], reach_sweep["work"]
@@ -88,7 +112,12 @@ def test_goals_sweep_produces_runs_table_plots_and_summary(reach_sweep):
         info = json.loads((results / name / "run.json").read_text())
         assert info["epochs"] == 1 and info["process_wall_time_s"] > 0 and info["machine"]["cores"]
         # small files only: no checkpoint or bag in the results folder
-        assert sorted(p.name for p in (results / name).iterdir()) == ["config.yaml", "metrics.csv", "run.json"]
+        assert sorted(p.name for p in (results / name).iterdir()) == ["config.yaml", "metrics.csv", "policy.pt",
+                                                                     "run.json"]
+        assert (results / name / "policy.pt").stat().st_size < 1_000_000
+        # what ran, resolved: not `auto`, and the same update path for both algorithms
+        assert info["execution"] == [{"from_epoch": 0, "precision": "float32", "sac_update": "autograd",
+                                      **({"meta_gradient": "first-order"} if "gargaml" in name else {})}]
         # TensorBoard events next to the run's metrics.csv
         assert list((work / "runs" / name).glob("events.out.tfevents.*")), name
     assert cfg["algorithm"] == "gargaml" and cfg["train_tasks"] == ["FetchReach"]
@@ -220,7 +249,9 @@ def test_tasks_sweep_fine_tunes_from_each_init_and_commits(tmp_path, children):
     tracked = _git(repo, "ls-files").split()
     assert "other.txt" not in tracked and all(t.startswith("results/tasks-tiny/") for t in tracked)
     assert "results/tasks-tiny/finetune-Slide-scratch-s1/metrics.csv" in tracked
-    assert not any(t.endswith(".pt") for t in tracked)
+    # each run's small policy is committed with its metrics; no training checkpoint ever is
+    assert "results/tasks-tiny/finetune-Slide-scratch-s1/policy.pt" in tracked
+    assert all(t.endswith("/policy.pt") for t in tracked if t.endswith(".pt"))
 
     # another session (only the committed results) asks for fine-tuning on Reach too: the
     # GARGAML init is finished but its checkpoint is gone, so it is run again first

@@ -22,7 +22,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from .spec import HELD_OUT_TASK, INITS, TRAIN_TASKS
+from .spec import FRESH_SEEDS, HELD_OUT_TASK, INITS, TRAIN_TASKS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -55,6 +55,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.add_argument("--finetune-set", action="append", default=[], metavar="KEY=VALUE")
     _sweep_args(t, "tasks")
     t.set_defaults(func=cmd_tasks)
+
+    from .evaluate import register as register_evaluate
+    register_evaluate(sub)
 
     pl = sub.add_parser("plot", help="statistics and figures of a sweep from its results folder (or sweep dir)")
     pl.add_argument("dir", help="results/<sweep> (or experiments/<sweep>)")
@@ -90,7 +93,8 @@ def _sweep_args(p: argparse.ArgumentParser, experiment: str) -> None:
     p.add_argument("--sweep-dir", help="working directory (default: experiments/<name>)")
     p.add_argument("--results-dir", help="results folder (default: results/<name>)")
     p.add_argument("--preset", default="budget", help="`gargaml train --preset` of every run")
-    p.add_argument("--seeds", nargs="+", type=int, default=[1, 2, 3, 4, 5])
+    p.add_argument("--seeds", nargs="+", type=int, default=list(FRESH_SEEDS),
+                   help="training seeds (default: 101-105, never used while tuning the presets; 1-5 were)")
     p.add_argument("--epochs", type=int, help="override the preset's epochs for every run")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="`gargaml train --set` passthrough for every run (repeatable)")

@@ -14,6 +14,7 @@ anyone can recompute the tables of docs/results.md from the repository:
 from __future__ import annotations
 
 import csv
+import io
 import statistics
 from collections import defaultdict
 from pathlib import Path
@@ -62,17 +63,52 @@ def summary_table(rows: list[dict], reps: int) -> str:
         ci = stats.iqm_ci(values, reps=reps)
         median = statistics.median(values)
         steps = sorted({r["env_steps"] for r in group})
-        lines.append(f"| {figure} | {short(panel)} | {figure_method_label(figure, method)} | "
-                     f"{steps[0] if len(steps) == 1 else f'{steps[0]}-{steps[-1]}'} | "
-                     f"{', '.join(f's{r['seed']} {r['success']:.2f}' for r in group)} | {median:.2f} | "
-                     f"{ci['iqm']:.2f} [{ci['ci_low']:.2f}, {ci['ci_high']:.2f}] |")
+        span = str(steps[0]) if len(steps) == 1 else f"{steps[0]}-{steps[-1]}"
+        per_seed = ", ".join(f"s{r['seed']} {r['success']:.2f}" for r in group)
+        lines.append(f"| {figure} | {short(panel)} | {figure_method_label(figure, method)} | {span} | {per_seed} | "
+                     f"{median:.2f} | {ci['iqm']:.2f} [{ci['ci_low']:.2f}, {ci['ci_high']:.2f}] |")
     return "\n".join(lines)
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
-    import io
     out = io.StringIO()
     w = csv.DictWriter(out, COLUMNS)
     w.writeheader()
     w.writerows(rows)
     write_atomic(path, out.getvalue())
+
+
+def register(sub) -> None:
+    """`gargaml experiment evaluate` on the experiment command's subparsers."""
+    from ..core.trainer import FRESH_EVAL_SEED
+    e = sub.add_parser("evaluate", help="the final-success table of a sweep from its committed policies, on fresh "
+                                        "test-zone episodes")
+    e.add_argument("dir", help="results/<sweep>")
+    e.add_argument("--episodes", type=int, default=100, help="fresh episodes per run and task")
+    e.add_argument("--seed", type=int, default=FRESH_EVAL_SEED, help="goal seed of the fresh episodes")
+    e.add_argument("--reps", type=int, default=2000, help="bootstrap resamples of the IQM's CI")
+    e.set_defaults(func=cmd_evaluate)
+
+
+def cmd_evaluate(args) -> int:
+    import sys
+    if args.episodes < 1 or args.reps < 1:
+        print("error: --episodes and --reps must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        results = Results(args.dir)
+    except FileNotFoundError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    rows, missing = evaluate_runs(results, args.episodes, args.seed)
+    if missing:
+        print(f"[evaluate] no {POLICY_FILE} for {len(missing)} finished run(s) (they predate committed policies): "
+              f"{', '.join(missing)}")
+    if not rows:
+        print(f"error: no finished run of {results.dir} has a {POLICY_FILE}", file=sys.stderr)
+        return 2
+    write_csv(results.dir / "final_eval.csv", rows)
+    print(f"\nFinal success on {args.episodes} fresh evaluation-split episodes per run and task (goal seed "
+          f"{args.seed}; {results.dir / 'final_eval.csv'}):\n")
+    print(summary_table(rows, args.reps))
+    return 0

@@ -19,6 +19,8 @@ from dataclasses import asdict, dataclass, field
 
 TRAIN_TASKS = ("FetchReach", "FetchPush", "FetchPickAndPlace")
 HELD_OUT_TASK = "FetchSlide"
+# the sweeps' default seeds: the presets were tuned by watching seeds 1-5 (docs/results.md, "Protocol")
+FRESH_SEEDS = (101, 102, 103, 104, 105)
 METHOD_LABELS = {"sac_her": "SAC+HER", "gargaml": "GARGAML", "mtl": "SAC+HER MTL", "scratch": "scratch"}
 
 

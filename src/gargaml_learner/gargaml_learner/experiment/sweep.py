@@ -43,7 +43,7 @@ from .spec import RunSpec
 
 MANIFEST = "manifest.yaml"
 DEFINITION = "sweep.yaml"
-RESULT_FILES = ("metrics.csv", "config.yaml", "run.json")
+RESULT_FILES = ("metrics.csv", "config.yaml", "policy.pt", "run.json")   # policy.pt: the actor and normaliser
 RESULTS, RUN_DIR = "results", "run directory"   # the two places a run's config and code are read from
 SUPERSEDED = "superseded"
 DIRTY = "-dirty"   # a code_commit suffix: the run imported a working tree with uncommitted changes
@@ -340,11 +340,10 @@ class Sweep:
         """Copy a finished run's small files into the results folder; returns the paths written."""
         src, dst = self.run_dir(name), self.result_dir(name)
         dst.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(src / "metrics.csv", dst / "metrics.csv.tmp")
-        os.replace(dst / "metrics.csv.tmp", dst / "metrics.csv")
-        if (src / "config.yaml").is_file():
-            shutil.copyfile(src / "config.yaml", dst / "config.yaml.tmp")
-            os.replace(dst / "config.yaml.tmp", dst / "config.yaml")
+        for f in RESULT_FILES[:-1]:   # run.json is written below
+            if (src / f).is_file() or f == "metrics.csv":
+                shutil.copyfile(src / f, dst / f"{f}.tmp")
+                os.replace(dst / f"{f}.tmp", dst / f)
         rows = read_metrics(src / "metrics.csv")
         attempts = self.state.get(name, {}).get("attempts", [])
         spec = self.runs[name]
@@ -354,6 +353,8 @@ class Sweep:
                 "train_wall_time_s": _float(rows[-1].get("wall_time_s")) if rows else None,
                 "process_wall_time_s": round(sum(a.get("wall_s") or 0.0 for a in attempts), 2),
                 "final_test_success": _float(rows[-1].get("test_success")) if rows else None,
+                # how the updates ran (resolved precision, update path): gargaml train's run.yaml
+                "execution": load_yaml(src / "run.yaml").get("execution"),
                 "finished": utc_now(), "attempts": attempts, "machine": machine_info()}
         write_atomic(dst / "run.json", json.dumps(info, indent=1))
         return [dst / f for f in RESULT_FILES if (dst / f).is_file()]
