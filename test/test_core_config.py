@@ -126,3 +126,31 @@ def test_removed_keys_are_rejected_with_the_reason(tmp_path):
     with pytest.raises(ConfigError, match="'vmap_tasks' was removed"):
         load_config(str(tmp_path / "config.yaml"))
     assert "vmap_tasks" not in Config.valid_keys()
+
+
+@pytest.mark.parametrize("task", ["FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide", "multitask"])
+def test_budget_gives_every_algorithm_the_same_env_steps_and_updates(task):
+    """Arms are compared at equal env steps: on each task (and the multitask pre-training) the budget
+    preset gives SAC+HER, MTL and GARGAML the same training env steps over a run, and SAC+HER and
+    GARGAML the same gradient updates (meta-iterations) per env step."""
+    tasks = ["FetchReach", "FetchPush", "FetchPickAndPlace"] if task == "multitask" else [task]
+    cfgs = {a: load_config("budget", [], algorithm=a, task=tasks[0], train_tasks=tasks)
+            for a in (("mtl", "gargaml") if task == "multitask" else ("sac_her", "mtl", "gargaml"))}
+    steps = {a: c.epochs * c.env_steps_per_epoch for a, c in cfgs.items()}
+    assert len(set(steps.values())) == 1, steps
+    if task != "multitask":
+        s, g = cfgs["sac_her"], cfgs["gargaml"]
+        assert s.cycles * s.gradient_updates * g.env_steps_per_epoch == \
+            g.cycles * g.meta_iterations_per_cycle * s.env_steps_per_epoch
+
+
+@pytest.mark.parametrize("algorithm", ["sac_her", "gargaml"])
+def test_env_steps_per_epoch_is_what_an_epoch_collects(algorithm):
+    from gargaml_learner.core import Trainer
+    cfg = load_config("fast", [f"algorithm={algorithm}", "task=FetchReach", "train_tasks=[FetchReach]", "num_envs=2",
+                               "episodes_per_epoch=6", "cycles=2", "gradient_updates=1", "meta_iterations=1",
+                               "inner_updates=1", "batch_size=8", "meta_batch_size=8", "hidden_sizes=[8]",
+                               "eval_episodes=2", "progress=false", "buffer_size=2000", "max_episode_steps=10"])
+    trainer = Trainer(cfg)
+    trainer.train_epoch()
+    assert trainer.env_steps == cfg.env_steps_per_epoch == (2 * 4 if algorithm == "sac_her" else 2 * 6) * 10

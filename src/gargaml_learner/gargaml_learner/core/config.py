@@ -205,6 +205,19 @@ class Config:
         return max(1, self.episodes_per_epoch // self.cycles)
 
     @property
+    def env_steps_per_epoch(self) -> int:
+        """Training env steps an epoch collects (evaluation excluded): each collection runs whole
+        batches of ``num_envs`` episodes; GARGAML collects every sampled task, each also with its
+        post-adaptation episodes. What the arms of a comparison must match over a run."""
+        def batches(n: int) -> int:
+            return math.ceil(n / self.num_envs) * self.num_envs
+        per_cycle = batches(self.episodes_per_cycle)
+        if self.algorithm == "gargaml":
+            n_tasks = len(self.train_tasks) if self.meta_tasks is None else min(self.meta_tasks, len(self.train_tasks))
+            per_cycle = n_tasks * (per_cycle + batches(self.meta_episodes or self.num_envs))
+        return self.cycles * per_cycle * self.max_episode_steps
+
+    @property
     def tasks(self) -> list[str]:
         """Tasks this run collects data on."""
         return [self.task] if self.algorithm == "sac_her" else list(self.train_tasks)

@@ -46,6 +46,9 @@ per_task:
     batch_size: 256
     precision: float32
     sac_update: autograd       # 10 epochs: not worth the ~20 s of compilation of a first run
+    per_algorithm:
+      gargaml:                 # 4 pre- and 4 post-adaptation episodes a cycle: SAC+HER's 800 env steps and
+        episodes_per_epoch: 8  # 200 updates an epoch (with 8 pre-adaptation ones it collected 1.5x)
   FetchPush:
     epochs: 130                # 260k env steps
     per_algorithm:
@@ -53,12 +56,18 @@ per_task:
         epochs: 65
   FetchPickAndPlace:
     epochs: 200                # 400k env steps
+    per_algorithm:
+      gargaml:                 # post-adaptation episodes double an epoch's env steps: the same 400k
+        epochs: 100
     scripted_envs: 1           # 1 of the 4 training episodes a cycle from the scripted controller: the block
                                # must be lifted before HER has any goal in the air to relabel. The same share
                                # for every algorithm (GARGAML: of its pre-adaptation R_i episodes; its
                                # post-adaptation episodes stay the adapted policy's own)
   FetchSlide:
     epochs: 250                # 500k env steps (seed 1: 0.42 on 100 fresh zone-D episodes; 800k gave 0.41)
+    per_algorithm:
+      gargaml:                 # the same 500k
+        epochs: 125
   multitask:                   # mtl / gargaml on Reach + Push + PickAndPlace: 600k env steps (3 Push budgets of 200k, 2.3 of 260k)
     epochs: 300                # mtl: one task per epoch, 2k env steps an epoch
     per_algorithm:
