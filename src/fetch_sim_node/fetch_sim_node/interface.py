@@ -49,6 +49,44 @@ SIM_PARENT_PID_ENV = "GARGAML_SIM_PARENT_PID"
 WORLD_FRAME = "world"
 GOAL_FRAMES = ("", WORLD_FRAME, "map")
 
+# ------------------------------------------------------------------ one learner per simulator
+# A learner's lockstep client claims the node with its first command; from then on the node
+# serves that session only (docs/ROS_INTERFACE.md, "One learner per simulator"). The session
+# travels in `header.frame_id` of every message the client sends (the messages have no other
+# free string field), as a session frame: "gargaml_session=<id>;node=<client node>[;key=value]".
+SESSION_KEY = "gargaml_session"
+#: GripperCommandArray.op of a session's set_task (the .msg names STEP=0, RESET=1, QUERY=2; this
+#: travels in the same uint8): task and goal split in the session frame, `seed` as for RESET
+OP_SET_TASK = 3
+#: how a refusal's `message` starts when another session owns the node
+OWNED_REFUSAL = "simulator owned by another learner"
+_FRAME_FORBIDDEN = (";", "=")
+
+
+def session_frame(session: str, node: str, **fields: str) -> str:
+    """`header.frame_id` of a session's messages: the session id, the client's fully qualified
+    node name (the node frees itself when that node leaves the ROS graph) and optional fields
+    (OP_SET_TASK: task, goal_split)."""
+    items = {SESSION_KEY: session, "node": node, **fields}
+    for key, value in items.items():
+        if not value or any(c in str(value) for c in _FRAME_FORBIDDEN):
+            raise ValueError(f"session frame field {key}={value!r} must be non-empty, without ';' or '='")
+    return ";".join(f"{k}={v}" for k, v in items.items())
+
+
+def parse_session_frame(frame_id: str) -> dict | None:
+    """The fields of a session frame, or None for any other frame_id (an anonymous sender)."""
+    if not frame_id.startswith(SESSION_KEY + "="):
+        return None
+    fields = {}
+    for item in frame_id.split(";"):
+        key, sep, value = item.partition("=")
+        if not sep or not value:
+            return None
+        fields[key] = value
+    return fields if "node" in fields else None
+
+
 # ------------------------------------------------------------------ the learner
 TRANSITION_TOPIC = "/gargaml/transition"     # Transition: one (s, a, r, s') as the learner saw it
 EPISODE_TOPIC = "/gargaml/episode"           # EpisodeResult: each finished episode

@@ -30,6 +30,7 @@ from gargaml_msgs.srv import Reset, SetTask
 
 from . import interface as iface
 from .host import CommandRejected, SimHost
+from .ownership import NotOwner, Ownership
 from .ros_convert import fill_observation, fill_observation_array
 from .sim import GOAL_SPLITS, REWARD_TYPES, TASKS
 from .offscreen_gl import NO_GL_HINT
@@ -91,6 +92,7 @@ class FetchSimNode(Node):
         self._status_dirty = True
         self._last_status = 0.0
         self._batch_msg = ObservationArray()
+        self.owner = Ownership(log=self._info)     # the one learner session served at a time
         self._create_topics_and_services(n)
         self.renderer = None
         self.image_pub = None
@@ -153,6 +155,9 @@ class FetchSimNode(Node):
         self._throttle[kind] = (now, 0)
         return f"{text} ({suppressed} more like this in the last second)" if suppressed else text
 
+    def _info(self, text: str) -> None:
+        self.get_logger().info(text)
+
     def _internal_error(self, what: str, exc: Exception) -> None:
         """Count and log an unexpected exception of a callback."""
         self.host.counters.callback_errors += 1
@@ -167,11 +172,13 @@ class FetchSimNode(Node):
         header.frame_id = iface.WORLD_FRAME
 
     def publish_observations(self, idx, command_seq: int | None = None, accepted: bool = True,
-                             message: str = "", per_env: bool = True) -> None:
+                             message: str = "", per_env: bool = True, reply_to: str = iface.WORLD_FRAME) -> None:
         """The batch (a lockstep reply when command_seq is given) and, when someone
-        listens, one Observation per addressed instance."""
+        listens, one Observation per addressed instance. `reply_to` (header.frame_id) is the
+        session id of the sender it answers, so each learner tells its replies from others'."""
         batch = self._batch_msg             # reused: publish() serialises at once
         self._stamp(batch.header)
+        batch.header.frame_id = reply_to
         batch.command_seq = int(command_seq or 0)
         batch.accepted = accepted
         batch.message = message
@@ -197,15 +204,45 @@ class FetchSimNode(Node):
         self.held_seq[idx] = seq
         return idx
 
+    # ------------------------------------------------------------ ownership
+    def _alive(self, node_name: str) -> bool:
+        """Whether a client node of that fully qualified name is in the ROS graph."""
+        return node_name in self.get_fully_qualified_node_names()
+
+    def _admit(self, frame_id: str) -> dict | None:
+        """The sender's session fields (None: anonymous); raises NotOwner (nothing changed)
+        unless the sender may change the node now."""
+        fields = self.owner.sender(frame_id)
+        self.owner.admit(frame_id, fields, self._alive)
+        return fields
+
+    def _reply_frame(self, frame_id: str) -> str:
+        """header.frame_id of what answers a message: the sender's session id (world: anonymous)."""
+        fields = self.owner.sender(frame_id)
+        return fields[iface.SESSION_KEY] if fields else iface.WORLD_FRAME
+
+    def _refused_service(self, what: str) -> str | None:
+        """None when an (anonymous) service call may change the node now, else the refusal
+        (counted in commands_rejected and logged)."""
+        try:
+            self._admit("")
+        except NotOwner as exc:
+            self.host.reject()
+            self._status_dirty = True
+            self._warn(f"{what} refused: {exc} ({self.owner.refused} foreign requests refused so far)")
+            return str(exc)
+        return None
+
     # ------------------------------------------------------------ commands
     @_guarded
     def on_command(self, msg: GripperCommand) -> None:
         """One instance's command: lockstep steps it now, realtime holds it."""
         action = (msg.dx, msg.dy, msg.dz, msg.gripper)
         try:
+            self._admit(msg.header.frame_id)
             if self.mode == "lockstep":
                 idx = self.host.step([msg.env_index], action, seq=msg.seq)
-                self.publish_observations(idx, per_env=False)
+                self.publish_observations(idx, per_env=False, reply_to=self._reply_frame(msg.header.frame_id))
                 out = Observation()
                 self._stamp(out.header)
                 self.obs_pub.publish(fill_observation(out, self.host, int(idx[0])))
@@ -219,24 +256,29 @@ class FetchSimNode(Node):
         """Batched lockstep protocol: exactly one ObservationArray reply per message,
         also when the command is rejected or fails (so the client never hangs)."""
         everyone = np.arange(self.host.num_envs)
+        reply_to = self._reply_frame(msg.header.frame_id)
         try:
-            idx = self._apply_batch(msg)
+            idx = self._apply_batch(msg, self._admit(msg.header.frame_id))
         except CommandRejected as exc:
             self._rejected(str(exc))
-            self.publish_observations(everyone, msg.seq, accepted=False, message=str(exc), per_env=False)
+            self.publish_observations(everyone, msg.seq, accepted=False, message=str(exc), per_env=False,
+                                      reply_to=reply_to)
             return
         except Exception as exc:  # noqa: BLE001 - still answer
             self._internal_error("command_batch", exc)
             self.publish_observations(everyone, msg.seq, accepted=False,
-                                      message=f"internal error: {exc!r}", per_env=False)
+                                      message=f"internal error: {exc!r}", per_env=False, reply_to=reply_to)
             return
         if idx is not None:
-            self.publish_observations(idx, msg.seq)
+            self.publish_observations(idx, msg.seq, reply_to=reply_to)
 
-    def _apply_batch(self, msg: GripperCommandArray):
-        """Apply one batch command; the indices to answer with, or None when a realtime
-        tick answers. Each host call checks every field before it changes anything."""
+    def _apply_batch(self, msg: GripperCommandArray, fields: dict | None):
+        """Apply one batch command (`fields`: the sender's session frame); the indices to answer
+        with, or None when a realtime tick answers. Each host call checks every field before it
+        changes anything."""
         op = msg.op
+        if op == iface.OP_SET_TASK:
+            return self._session_set_task(fields, msg.seed)
         if op == GripperCommandArray.STEP:
             if self.mode == "lockstep":
                 return self.host.step(msg.env_indices, msg.actions, seq=msg.seq)
@@ -249,7 +291,27 @@ class FetchSimNode(Node):
         if op == GripperCommandArray.QUERY:
             return self.host.check_indices(msg.env_indices)
         raise CommandRejected(f"unknown op {op} (STEP={GripperCommandArray.STEP}, "
-                              f"RESET={GripperCommandArray.RESET}, QUERY={GripperCommandArray.QUERY})")
+                              f"RESET={GripperCommandArray.RESET}, QUERY={GripperCommandArray.QUERY}, "
+                              f"SET_TASK={iface.OP_SET_TASK})")
+
+    def _session_set_task(self, fields: dict | None, seed: int) -> np.ndarray:
+        """op SET_TASK: a session's set_task, in line with its steps (task and goal split in its frame)."""
+        if not fields or "task" not in fields:
+            raise CommandRejected(f"op SET_TASK ({iface.OP_SET_TASK}) needs a session frame with task= "
+                                  "(and goal_split=) in header.frame_id")
+        try:
+            self._switch_task(fields["task"], fields.get("goal_split", ""), seed)
+        except ValueError as exc:      # unknown task / split: nothing changed
+            raise CommandRejected(str(exc)) from None
+        return np.arange(self.host.num_envs)
+
+    def _switch_task(self, task: str, goal_split: str, seed: int) -> None:
+        """Switch every instance (set_task service or op SET_TASK); ValueError changes nothing."""
+        self.host.set_task(task, goal_split=goal_split or None, seed=seed if seed >= 0 else None)
+        self._sync_task_parameters()
+        self.held[:] = 0.0
+        self._status_dirty = True
+        self.get_logger().info(f"task set: {self.host.task} ({self.host.goal_split})")
 
     @_guarded
     def on_realtime_tick(self) -> None:
@@ -271,11 +333,16 @@ class FetchSimNode(Node):
     def on_goal(self, msg: PointStamped) -> None:
         """A hand-published goal, applied to every instance of the node."""
         xyz = (msg.point.x, msg.point.y, msg.point.z)
-        if msg.header.frame_id not in iface.GOAL_FRAMES:
-            self.host.counters.goals_refused += 1
-            self._status_dirty = True
-            self._warn(f"goal refused: frame_id {msg.header.frame_id!r} is not one of "
-                       f"{', '.join(repr(f) for f in iface.GOAL_FRAMES)} (goals are in the world frame)")
+        frame = msg.header.frame_id
+        # a session frame (the owner's RosSimClient.set_goal) means the world frame
+        if frame not in iface.GOAL_FRAMES and iface.parse_session_frame(frame) is None:
+            self._refuse_goal(f"frame_id {frame!r} is not one of "
+                              f"{', '.join(repr(f) for f in iface.GOAL_FRAMES)} (goals are in the world frame)")
+            return
+        try:
+            self._admit(frame)
+        except NotOwner as exc:
+            self._refuse_goal(str(exc))
             return
         try:
             idx = self.host.set_goal(xyz)
@@ -284,19 +351,25 @@ class FetchSimNode(Node):
             self._warn(f"goal refused: {exc}")
             return
         self.get_logger().info(f"goal set to ({xyz[0]:.3f}, {xyz[1]:.3f}, {xyz[2]:.3f}) on {len(idx)} instance(s)")
-        self.publish_observations(idx)
+        self.publish_observations(idx, reply_to=self._reply_frame(frame))
+
+    def _refuse_goal(self, why: str) -> None:
+        self.host.counters.goals_refused += 1
+        self._status_dirty = True
+        self._warn(f"goal refused: {why}")
 
     # ------------------------------------------------------------ services
     def on_set_task(self, request: SetTask.Request, response: SetTask.Response) -> SetTask.Response:
         try:
-            self.host.set_task(request.task, goal_split=request.goal_split or None,
-                               seed=request.seed if request.seed >= 0 else None)
-            self._sync_task_parameters()
-            response.success = True
-            response.message = f"{self.host.task} ({self.host.goal_split})"
-            self.held[:] = 0.0
-            self.get_logger().info(f"task set: {response.message}")
-            self.publish_observations(np.arange(self.host.num_envs))
+            refusal = self._refused_service("set_task")
+            if refusal:
+                response.success = False
+                response.message = refusal
+            else:
+                self._switch_task(request.task, request.goal_split, request.seed)
+                response.success = True
+                response.message = f"{self.host.task} ({self.host.goal_split})"
+                self.publish_observations(np.arange(self.host.num_envs))
         except ValueError as exc:
             response.success = False
             response.message = str(exc)
@@ -314,6 +387,11 @@ class FetchSimNode(Node):
 
     def on_reset(self, request: Reset.Request, response: Reset.Response) -> Reset.Response:
         try:
+            refusal = self._refused_service("reset")
+            if refusal:
+                response.success = False
+                response.message = refusal
+                return response
             indices = None if request.env_index < 0 else [request.env_index]
             idx = self.host.reset(indices, seed=request.seed if request.seed >= 0 else None)
             if self.mode == "realtime":

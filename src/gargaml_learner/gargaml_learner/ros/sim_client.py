@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import array
 import os
+import secrets
 import signal
 import subprocess
 import sys
@@ -35,7 +36,6 @@ from fetch_sim_node.sim.actions import validate_action
 from fetch_sim_node.sim.errors import (
     GoalOutOfWorkspaceError,
     InvalidActionError,
-    SimError,
     UnknownGoalSplitError,
     UnknownTaskError,
 )
@@ -44,6 +44,12 @@ from fetch_sim_node.sim.reward import goal_reward
 
 _EMPTY_F64 = array.array("d")
 _CLIENTS = [0]     # clients made in this process (unique node names)
+#: the lockstep session of this process's clients (one learner = one process): a client made
+#: again after a simulator failure still owns the simulators its predecessor claimed
+PROCESS_SESSION = f"{os.getpid()}x{secrets.token_hex(6)}"
+#: seconds a connecting client keeps asking a simulator that another session owns: a learner
+#: that just exited may still be in the node's view of the ROS graph for a moment
+OWNER_GRACE_S = 2.0
 
 
 class SimulatorTimeout(TimeoutError):
@@ -54,14 +60,24 @@ class SimulatorError(RuntimeError):
     """A simulator node answered with an error or inconsistent data."""
 
 
+class SimulatorBusy(SimulatorError):
+    """The simulator serves another learner (its lockstep session owns the node)."""
+
+
+class ForeignTrafficError(SimulatorError):
+    """Somebody else changed a simulator this client owns: its data can no longer be trusted."""
+
+
 class _Link:
     """The client's view of one simulator node."""
 
     def __init__(self, ns: str):
         self.ns = ns
         self.pub = None
-        self.set_task_client = None
-        self.reset_client = None
+        self.frame = ""           # header.frame_id of the client's commands: its session frame
+        self.claimed = False      # the node answered our session: foreign traffic is an error now
+        self.foreign = None       # why another client's traffic was seen (raised at the next wait)
+        self.task_split = None    # (task, goal_split) the node must report: the last one we set
         self.expect = -1          # seq awaited
         self.reply = None         # the ObservationArray answering `expect`
         self.meta = None          # the last reply (task, sizes, ...)
@@ -73,9 +89,10 @@ class _Link:
         """The absolute name of the node's topic or service `name`."""
         return iface.sim_topic(self.ns, name)
 
-    def command(self, op: int, seed: int = -1, actions=None):
+    def command(self, op: int, seed: int = -1, actions=None, frame: str | None = None):
         from fetch_sim_node.ros_convert import f64
         msg = self.cmd
+        msg.header.frame_id = frame or self.frame
         msg.op = op
         msg.seed = seed
         msg.actions = f64(actions) if actions is not None else _EMPTY_F64
@@ -95,6 +112,10 @@ class RosSimClient:
         "thread" (a background thread spins; the caller waits on an Event).
     interrupt: optional callable run while waiting for any reply (connecting
         included); it may raise (e.g. KeyboardInterrupt on a stop request).
+    session: the lockstep session id (default: this process's, PROCESS_SESSION). The client
+        claims every node with its first QUERY; a node another session owns refuses it
+        (SimulatorBusy), and traffic of another client on an owned node, or a task the
+        client did not set, raises ForeignTrafficError (docs/ROS_INTERFACE.md).
 
     The nodes may run different tasks (obs sizes too): after `set_group_tasks`
     (the core's TaskGroupedEnv: a group of nodes per task, stepped side by side
@@ -111,13 +132,12 @@ class RosSimClient:
 
     def __init__(self, namespaces: str | Iterable[str] = iface.SIM_NAMESPACE, *, timeout: float = 10.0,
                  connect_timeout: float = 30.0, executor: str = "events", spin: str = "inline",
-                 node_name: str | None = None, interrupt=None):
+                 node_name: str | None = None, interrupt=None, session: str | None = None):
         import rclpy
         from rclpy.context import Context
         from rclpy.signals import SignalHandlerOptions
 
         from gargaml_msgs.msg import GripperCommandArray, ObservationArray
-        from gargaml_msgs.srv import Reset, SetTask
 
         if isinstance(namespaces, str):
             namespaces = [namespaces]
@@ -132,6 +152,7 @@ class RosSimClient:
         #: called while waiting for replies (e.g. a stop request check that raises KeyboardInterrupt)
         self.interrupt = interrupt
         self._spin_mode = spin
+        self.session = session or PROCESS_SESSION
         self._GripperCommandArray = GripperCommandArray
         self._seq = 0
         self._closed = False
@@ -149,14 +170,14 @@ class RosSimClient:
                                            context=self._context)
             self.links = [_Link(ns) for ns in names]
             reliable = iface.RELIABLE_10.to_rclpy()
+            self._frame = iface.session_frame(self.session, self._node.get_fully_qualified_name())
             for link in self.links:
+                link.frame = self._frame
                 link.cmd = GripperCommandArray()
                 link.pub = self._node.create_publisher(GripperCommandArray, link.topic(iface.SIM_COMMAND_BATCH),
                                                        reliable)
                 self._node.create_subscription(ObservationArray, link.topic(iface.SIM_OBSERVATION_BATCH),
                                                self._make_callback(link), reliable)
-                link.set_task_client = self._node.create_client(SetTask, link.topic(iface.SIM_SET_TASK))
-                link.reset_client = self._node.create_client(Reset, link.topic(iface.SIM_RESET))
             self._executor = iface.make_executor(executor, context=self._context)
             self._executor.add_node(self._node)
             self._thread = None
@@ -171,6 +192,13 @@ class RosSimClient:
     # ------------------------------------------------------------ plumbing
     def _make_callback(self, link: _Link):
         def on_reply(msg):
+            if msg.header.frame_id != self.session:    # not an answer to us
+                if link.claimed and link.foreign is None and _changed_the_node(msg):
+                    link.foreign = (f"another client is using simulator {link.ns}: it answered a request that is "
+                                    f"not this learner's (seq {msg.command_seq}, session "
+                                    f"{msg.header.frame_id or 'none'}); this learner's data from it can no "
+                                    "longer be trusted, so it stops (one learner per simulator)")
+                return
             if msg.command_seq == link.expect and link.reply is None:
                 link.reply = msg
                 with self._lock:
@@ -218,12 +246,14 @@ class RosSimClient:
         self._event.clear()
         with self._lock:
             self._pending = len(links)
+        ops = []
         for link in links:
             self._seq += 1
             link.expect = self._seq
             link.reply = None
             msg = make_msg(link)
             msg.seq = self._seq
+            ops.append(msg.op)
             link.pub.publish(msg)
             if self.on_message is not None:
                 self.on_message(link.topic(iface.SIM_COMMAND_BATCH), msg)
@@ -232,16 +262,29 @@ class RosSimClient:
                            f"{self.timeout:g} s from {', '.join(l.ns for l in links if l.reply is None)} "
                            "(is the node running, in lockstep mode, in this ROS_DOMAIN_ID?)",
                    gone=lambda: self._gone(links))
+        self._raise_if_foreign()
         replies = []
-        for link in links:
+        for link, op in zip(links, ops):
             reply = link.reply
             link.meta = reply
             if self.on_message is not None:
                 self.on_message(link.topic(iface.SIM_OBSERVATION_BATCH), reply)
             if not reply.accepted:
-                raise InvalidActionError(f"simulator {link.ns} rejected the command: {reply.message}")
+                raise _rejection(link, reply)
+            if op == iface.OP_SET_TASK:
+                link.task_split = (reply.task, reply.goal_split)
+            elif (reply.task, reply.goal_split) != link.task_split:
+                raise ForeignTrafficError(
+                    f"simulator {link.ns} now runs {reply.task} ({reply.goal_split}), not the "
+                    f"{link.task_split[0]} ({link.task_split[1]}) this learner set: somebody else switched "
+                    "its task; this learner stops (one learner per simulator)")
             replies.append(reply)
         return replies
+
+    def _raise_if_foreign(self) -> None:
+        for link in self.links:
+            if link.foreign:
+                raise ForeignTrafficError(link.foreign)
 
     @staticmethod
     def _gone(links) -> str | None:
@@ -252,33 +295,50 @@ class RosSimClient:
         return None
 
     def _connect(self, timeout: float) -> None:
-        """QUERY every node until it answers (proves both directions are matched)."""
+        """Claim every node: QUERY it until it answers ours (both directions matched). A node
+        another session owns is asked again for OWNER_GRACE_S, then SimulatorBusy."""
         deadline = time.monotonic() + timeout
-        G = self._GripperCommandArray
         for link in self.links:
-            self._seq += 1
-            link.expect = self._seq
-            link.reply = None
-            with self._lock:
-                self._pending = 1
-            self._event.clear()
-            msg = G()
-            msg.seq = self._seq
-            msg.op = G.QUERY
-            while link.reply is None:
-                if time.monotonic() > deadline:
-                    raise SimulatorTimeout(
-                        f"simulator not responding: no node answered on {link.topic(iface.SIM_COMMAND_BATCH)} within "
-                        f"{timeout:g} s (start one with `gargaml sim --namespace {link.ns}` or "
-                        "start_sim_process; same ROS_DOMAIN_ID?)")
-                if link.pub.get_subscription_count() > 0:
-                    link.pub.publish(msg)
-                try:
-                    self._wait(lambda: link.reply is not None, 0.2, "")
-                except SimulatorTimeout:
-                    pass
-            link.meta = link.reply
+            busy_until = None
+            while True:
+                reply = self._query_until_answered(link, deadline, timeout)
+                if reply.accepted:
+                    break
+                if not reply.message.startswith(iface.OWNED_REFUSAL):
+                    raise _rejection(link, reply)
+                now = time.monotonic()
+                busy_until = busy_until or min(deadline, now + OWNER_GRACE_S)
+                if now >= busy_until:
+                    raise SimulatorBusy(f"{link.ns}: {reply.message}")
+                time.sleep(0.1)
+            link.meta = reply
+            link.claimed = True
+            link.task_split = (reply.task, reply.goal_split)
         self._refresh_layout()
+
+    def _query_until_answered(self, link: _Link, deadline: float, timeout: float):
+        """QUERY one node (again every 0.2 s: a message sent before matching is lost) until it answers."""
+        self._seq += 1
+        link.expect = self._seq
+        link.reply = None
+        with self._lock:
+            self._pending = 1
+        self._event.clear()
+        msg = link.command(self._GripperCommandArray.QUERY)
+        msg.seq = self._seq
+        while link.reply is None:
+            if time.monotonic() > deadline:
+                raise SimulatorTimeout(
+                    f"simulator not responding: no node answered on {link.topic(iface.SIM_COMMAND_BATCH)} within "
+                    f"{timeout:g} s (start one with `gargaml sim --namespace {link.ns}` or "
+                    "start_sim_process; same ROS_DOMAIN_ID?)")
+            if link.pub.get_subscription_count() > 0:
+                link.pub.publish(msg)
+            try:
+                self._wait(lambda: link.reply is not None, 0.2, "")
+            except SimulatorTimeout:
+                pass
+        return link.reply
 
     def _refresh_layout(self) -> None:
         offset = 0
@@ -392,41 +452,27 @@ class RosSimClient:
         """Switch every node to `task` (all instances reset); returns the obs dict.
         Unknown task / split: UnknownTaskError / UnknownGoalSplitError listing the valid values."""
         self._groups = None
-        self._call_set_task([(link, task, goal_split, None if seed is None else int(seed) + link.offset)
-                             for link in self.links])
-        return self.query_obs()
+        replies = self._set_tasks([(link, task, goal_split, None if seed is None else int(seed) + link.offset)
+                                   for link in self.links])
+        self._refresh_layout()
+        self._require_one_task()  # after set_task every node must run the task
+        return self._gather(replies)[0]
 
-    def _call_set_task(self, requests) -> None:
-        """Call the set_task service of each (link, task, goal_split, seed), all before awaiting any."""
-        from gargaml_msgs.srv import SetTask
-        futures = []
-        for link, task, goal_split, seed in requests:
-            if not link.set_task_client.service_is_ready():
-                self._wait(link.set_task_client.service_is_ready, self.timeout,
-                           f"simulator not responding: service {link.topic(iface.SIM_SET_TASK)} not available "
-                           f"within {self.timeout:g} s")
-            req = SetTask.Request()
-            req.task = task
-            req.goal_split = goal_split or ""
-            req.seed = -1 if seed is None else int(seed)
-            futures.append((link, link.set_task_client.call_async(req)))
-        self._event.clear()
-        if self._spin_mode == "thread":
-            for _, fut in futures:
-                fut.add_done_callback(lambda _f: self._event.set())
-        self._wait(lambda: all(f.done() for _, f in futures), max(self.timeout, 30.0),
-                   lambda: "simulator not responding: no set_task answer from "
-                           f"{', '.join(l.ns for l, f in futures if not f.done())}")
-        for link, fut in futures:
-            res = fut.result()
-            if not res.success:
-                text = f"simulator {link.ns}: {res.message}"
-                low = res.message.lower()
-                if "task" in low and "unknown" in low:
-                    raise UnknownTaskError(text)
-                if "split" in low:
-                    raise UnknownGoalSplitError(text)
-                raise SimError(text)
+    def _set_tasks(self, requests) -> list:
+        """Switch each (link, task, goal_split, seed) in one lockstep round (op SET_TASK: ordered with
+        the session's steps; the set_task service refuses everybody while a session owns the node)."""
+        wanted = {id(link): (task, goal_split, seed) for link, task, goal_split, seed in requests}
+
+        def make(link):
+            task, goal_split, seed = wanted[id(link)]
+            fields = {"task": task, **({"goal_split": goal_split} if goal_split else {})}
+            try:
+                frame = iface.session_frame(self.session, self._node.get_fully_qualified_name(), **fields)
+            except ValueError:
+                raise UnknownTaskError(f"unknown task {task!r} or goal split {goal_split!r} "
+                                       "(names hold no ';' or '=')") from None
+            return link.command(iface.OP_SET_TASK, -1 if seed is None else int(seed), frame=frame)
+        return self._send([link for link, *_ in requests], make)
 
     def query_obs(self) -> dict:
         q = self.query()
@@ -453,9 +499,7 @@ class RosSimClient:
             requests += [(link, task, goal_split, None if seed is None else int(seed) + link.offset - first)
                          for link in group]
         self._groups = None
-        self._call_set_task(requests)
-        query = self._GripperCommandArray.QUERY
-        self._send(self.links, lambda link: link.command(query))  # each node's task and sizes now
+        self._set_tasks(requests)       # every link: the replies say each node's task and sizes now
         self._refresh_layout()
         for group in groups:
             reason = self._disagreement(group)
@@ -518,7 +562,7 @@ class RosSimClient:
                    "simulator not responding: nothing subscribes to the goal topic")
         for pub in self._goal_pubs:
             msg = PointStamped()
-            msg.header.frame_id = iface.WORLD_FRAME
+            msg.header.frame_id = self._frame   # our session (in the world frame): the owner's goal
             msg.point.x, msg.point.y, msg.point.z = (float(v) for v in g)
             pub.publish(msg)
         # the goal topic is not ordered with the command topic: query until every node shows it
@@ -575,6 +619,24 @@ class RosSimClient:
             self.close()
         except Exception:  # noqa: BLE001
             pass
+
+
+def _changed_the_node(msg) -> bool:
+    """Whether a reply addressed to somebody else shows that it changed the node: an accepted
+    command of another client (or another session's goal); not a refusal, not a realtime tick."""
+    return bool(msg.accepted) and (msg.command_seq != 0 or msg.header.frame_id != iface.WORLD_FRAME)
+
+
+def _rejection(link: _Link, reply) -> Exception:
+    """The exception for a refused command: the node's reason, typed."""
+    text = reply.message
+    if text.startswith(iface.OWNED_REFUSAL):
+        return SimulatorBusy(f"{link.ns}: {text}")
+    if text.startswith("unknown task"):
+        return UnknownTaskError(f"simulator {link.ns}: {text}")
+    if text.startswith("unknown goal split"):
+        return UnknownGoalSplitError(f"simulator {link.ns}: {text}")
+    return InvalidActionError(f"simulator {link.ns} rejected the command: {text}")
 
 
 # ---------------------------------------------------------------- child processes

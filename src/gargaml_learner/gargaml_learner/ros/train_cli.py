@@ -54,8 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="use simulator nodes already running under these namespaces")
     s.add_argument("--num-sims", type=int, default=1, help="simulator processes to start (default 1)")
     s.add_argument("--sim-namespace",
-                   help="namespace of the started simulator (several: NS0, NS1, ...; default /fetch_sim, "
-                        "with --resume the run's own)")
+                   help="namespace of the started simulator (several: NS0, NS1, ...; default: one unique "
+                        "to the run, /fetch_sim_<pid>_<random>; with --resume the run's own)")
     s.add_argument("--in-process", action="store_true",
                    help="no ROS: step the simulator in this process (comparisons, benchmarks)")
     s.add_argument("--sim-timeout", type=float, default=30.0, help="seconds to wait for simulator replies")
@@ -69,7 +69,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 # ---------------------------------------------------------------------------- the command
 def run(args: argparse.Namespace) -> int:
-    """`gargaml train`: exit 0 done, 1 simulator failure / I/O error, 2 user error, 130 interrupted."""
+    """`gargaml train`: exit 0 done, 1 simulator failure / busy simulator / I/O error, 2 user error,
+    130 interrupted."""
     from .sim_client import SimulatorError, SimulatorTimeout
     try:
         return _run(args)
@@ -92,7 +93,7 @@ def _run(args: argparse.Namespace) -> int:
     """Plan once; train; when a simulator dies or stops answering after the first checkpoint,
     start it again (or wait for an attached one) and continue from that checkpoint."""
     from fetch_sim_node.sim import SimError
-    from .sim_client import SimulatorError, SimulatorTimeout
+    from .sim_client import SimulatorBusy, SimulatorError, SimulatorTimeout
     from .sim_processes import SimulatorExited
     from .train_plan import resume_plan
     from .train_session import resume_hint
@@ -102,6 +103,11 @@ def _run(args: argparse.Namespace) -> int:
     while True:
         try:
             return _train(plan)
+        except SimulatorBusy as e:
+            # another learner owns the simulator (one learner per simulator): not healed by a
+            # restart; exit 1, not 2: the command is right, the simulator is taken for now
+            print(f"error: {e}", file=sys.stderr)
+            return 1
         except (SimulatorTimeout, SimulatorExited) as e:
             failures += 1
             checkpoint = (plan.run_dir / "checkpoints" / "last.pt").is_file()

@@ -14,6 +14,7 @@ import dataclasses
 import math
 import os
 import re
+import secrets
 import sys
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -305,12 +306,19 @@ def _read_only_mount(path: Path) -> bool:
 _NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")
 
 
+def run_sim_namespace() -> str:
+    """The default namespace of the simulators a run starts, unique to the run
+    (/fetch_sim_<pid>_<random>): two runs in one ROS domain never share a simulator."""
+    return f"{SIM_NAMESPACE}_{os.getpid()}_{secrets.token_hex(3)}"
+
+
 def sim_namespaces(attach: list[str] | None, namespace: str | None, count: int) -> list[str]:
-    """The simulator namespaces of a run (--attach NS..., or --sim-namespace NS / NS0..NS{count-1})."""
+    """The simulator namespaces of a run (--attach NS..., or --sim-namespace NS / NS0..NS{count-1};
+    without either, a namespace unique to the run)."""
     if attach:
         names = [normalize_namespace(ns) for ns in attach]
     else:
-        base = normalize_namespace(namespace or SIM_NAMESPACE)
+        base = normalize_namespace(namespace) if namespace else run_sim_namespace()
         names = [base] if count == 1 else [f"{base}{k}" for k in range(count)]
     for ns in names:
         if not _NAMESPACE.fullmatch(ns):

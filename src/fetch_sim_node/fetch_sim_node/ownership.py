@@ -1,0 +1,65 @@
+"""Which learner a simulator node serves: one lockstep session at a time (no ROS here).
+
+A learner's client sends a session frame (`interface.session_frame`) in `header.frame_id`
+of everything it sends; its first message claims a free node. While a session owns the
+node, every other sender (another session, or an anonymous one: `ros2 topic pub`,
+`ros2 service call`, `gargaml goal`) is refused with `NotOwner`, whose message starts with
+`interface.OWNED_REFUSAL`. Ownership lapses when the owner's client node is no longer in
+the ROS graph (it exited, or its DDS lease expired after a kill or a freeze, ~20 s): the
+node asks `alive(node_name)` only when somebody else knocks, so serving the owner costs
+one string comparison per command.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+from .host import CommandRejected
+from .interface import OWNED_REFUSAL, SESSION_KEY, parse_session_frame
+
+
+class NotOwner(CommandRejected):
+    """A request from somebody other than the session owning the node (nothing changed)."""
+
+
+class Ownership:
+    """The session a node serves, and the foreign requests it refused."""
+
+    def __init__(self, log: Callable[[str], None] = lambda _text: None):
+        self.session: str | None = None     # the owning session's id
+        self.node: str | None = None        # its client's fully qualified node name
+        self.refused = 0                    # foreign requests refused so far
+        self._log = log
+        self._frame = None                  # the owner's last frame_id (fast path)
+        self._fields: dict | None = None
+
+    def sender(self, frame_id: str) -> dict | None:
+        """The session fields of a frame_id (None: anonymous); the owner's usual frame is cached."""
+        if frame_id == self._frame:
+            return self._fields
+        return parse_session_frame(frame_id)
+
+    def admit(self, frame_id: str, fields: dict | None, alive: Callable[[str], bool]) -> None:
+        """Let the sender (`fields = sender(frame_id)`) change the node now, claiming a free node
+        for a session; raises NotOwner for anybody but the owner while its node is alive."""
+        session = fields[SESSION_KEY] if fields else None
+        if self.session is not None and session != self.session:
+            if alive(self.node):
+                self.refused += 1
+                raise NotOwner(self.refusal(fields))
+            self._log(f"owner session {self.session} ({self.node}) left the ROS graph: simulator free")
+            self.release()
+        if session is not None:
+            if self.session is None:
+                self._log(f"claimed by learner session {session} ({fields['node']})")
+            self.session, self.node = session, fields["node"]
+            if "task" not in fields:        # SET_TASK frames vary; the usual one is cached
+                self._frame, self._fields = frame_id, fields
+
+    def refusal(self, fields: dict | None) -> str:
+        who = f"session {fields[SESSION_KEY]} ({fields['node']})" if fields else "an anonymous sender"
+        return (f"{OWNED_REFUSAL} (session {self.session}, node {self.node}); refused a request from {who}. "
+                "A simulator serves one learner at a time: it is free again when that learner's node "
+                "leaves the ROS graph (at once when it exits, ~20 s after a kill)")
+
+    def release(self) -> None:
+        self.session = self.node = self._frame = self._fields = None
