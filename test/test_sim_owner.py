@@ -193,7 +193,10 @@ def test_third_party_set_task_mid_run_changes_nothing(solo, tmp_path):
             requests = [probe.SetTask.Request(task="FetchPush", goal_split="train", seed=-1),
                         probe.SetTask.Request(task="FetchReach", goal_split="test", seed=-1)]
             while not stop.is_set():
-                res = probe.call(probe.set_task_cli, requests[len(calls) % 2])
+                try:
+                    res = probe.call(probe.set_task_cli, requests[len(calls) % 2], timeout=5.0)
+                except AssertionError:  # no answer: the run has ended and stopped its simulator
+                    continue
                 calls.append((res.success, res.message))
                 time.sleep(0.2)
         finally:
