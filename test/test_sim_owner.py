@@ -101,6 +101,31 @@ def test_node_refuses_foreign_clients_survives_and_frees_itself(children):
     assert sim.poll() is None
 
 
+def test_a_killed_owner_does_not_lock_the_simulator(children):
+    """An owner SIGKILLed (no goodbye) frees the simulator when its DDS lease expires (~20 s)."""
+    import os
+    import signal
+    import sys
+    ns = unique_ns("dead")
+    _start_sim(children, ns, task="FetchReach", num_envs=1, seed=0)
+    code = ("import time; from gargaml_learner.ros.sim_client import RosSimClient; "
+            f"env = RosSimClient({ns!r}, connect_timeout=30); env.reset(); print('owned', flush=True); time.sleep(120)")
+    owner = children.start([sys.executable, "-c", code], env=child_env())
+    assert owner.stdout.readline().strip() == "owned"
+    with pytest.raises(SimulatorBusy):
+        RosSimClient(ns, connect_timeout=30, session="next")
+    os.killpg(owner.pid, signal.SIGKILL)
+    owner.wait()
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            with RosSimClient(ns, connect_timeout=30, session="next") as nxt:
+                nxt.reset()
+            break
+        except SimulatorBusy:
+            assert time.monotonic() < deadline, "the dead owner still holds the simulator after 60 s"
+
+
 def test_learner_stops_on_another_clients_traffic(children):
     """Replies the owner did not ask for (here forged: another client answered on the node's
     reply topic, as a simulator without ownership would) stop the learner with a clear error."""

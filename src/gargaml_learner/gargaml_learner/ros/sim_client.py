@@ -170,7 +170,8 @@ class RosSimClient:
                                            context=self._context)
             self.links = [_Link(ns) for ns in names]
             reliable = iface.RELIABLE_10.to_rclpy()
-            self._frame = iface.session_frame(self.session, self._node.get_fully_qualified_name())
+            self._node_name = self._node.get_fully_qualified_name()   # the node checks it is alive
+            self._frame = iface.session_frame(self.session, self._node_name)
             for link in self.links:
                 link.frame = self._frame
                 link.cmd = GripperCommandArray()
@@ -467,7 +468,7 @@ class RosSimClient:
             task, goal_split, seed = wanted[id(link)]
             fields = {"task": task, **({"goal_split": goal_split} if goal_split else {})}
             try:
-                frame = iface.session_frame(self.session, self._node.get_fully_qualified_name(), **fields)
+                frame = iface.session_frame(self.session, self._node_name, **fields)
             except ValueError:
                 raise UnknownTaskError(f"unknown task {task!r} or goal split {goal_split!r} "
                                        "(names hold no ';' or '=')") from None
