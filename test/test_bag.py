@@ -17,6 +17,7 @@ from gargaml_learner.bag import BagError, BagWriter, open_bag
 from gargaml_learner.bag.definitions import default_registry, find_interface_file
 from fetch_sim_node.interface import TRANSITION_TOPIC, TRANSITION_TYPE
 from gargaml_learner.bag.transitions import Episode, episode_to_transitions, read_transitions
+from yaml_bomb import alias_bomb
 
 STRING = "std_msgs/msg/String"
 
@@ -392,6 +393,26 @@ def test_foreign_types_and_garbage_give_bag_errors(tmp_path):
     (ok / "metadata.yaml").write_text("{{{ not yaml")
     b = open_bag(ok)
     assert b.damaged and b.message_count == 20 and "metadata.yaml" in b.problems[0]
+
+
+@pytest.mark.parametrize("where", ["metadata.yaml", "its QoS string"])
+def test_aliased_metadata_is_refused_not_expanded(tmp_path, where):
+    """An alias bomb as metadata.yaml, or inside its offered_qos_profiles string, is refused by
+    the bounded reader (issue 22, item 4): reported in one short line, the bag recovered from
+    its files."""
+    bag = tmp_path / "bag"
+    write_strings(bag, files=2, per_file=10)[0].close()
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+    if where == "metadata.yaml":
+        (bag / "metadata.yaml").write_text(alias_bomb("rosbag2_bagfile_information"))
+    else:
+        meta["rosbag2_bagfile_information"]["topics_with_message_count"][0]["topic_metadata"][
+            "offered_qos_profiles"] = alias_bomb("profiles")
+        (bag / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    b = open_bag(bag)
+    assert b.damaged and b.message_count == 20
+    problem = b.problems[0]
+    assert "uses the alias" in problem and len(problem) < 400 and problem.count("lol") == 0, problem[:300]
 
 
 def test_read_transitions_rebuilds_episodes_exactly(tmp_path):

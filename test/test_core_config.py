@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import pytest
 import yaml
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 from gargaml_learner.core.config import Config, ConfigError, available_presets, load_config, parse_overrides
+from yaml_bomb import alias_bomb
 
 
 def test_presets_carry_paper_values():
@@ -126,3 +128,71 @@ def test_removed_keys_are_rejected_with_the_reason(tmp_path):
     with pytest.raises(ConfigError, match="'vmap_tasks' was removed"):
         load_config(str(tmp_path / "config.yaml"))
     assert "vmap_tasks" not in Config.valid_keys()
+
+
+# ---------------------------------------------------------------------------- bounded YAML (issue 22, item 4)
+@pytest.mark.parametrize("where", ["preset", "run config", "override"])
+def test_yaml_aliases_are_refused_with_a_short_message(tmp_path, where):
+    """Presets, a run's config.yaml and --set values refuse aliases before expanding them, and
+    the message quotes no expanded value."""
+    from gargaml_learner.core.config import load_run_config
+    text = alias_bomb("train_tasks")
+    (tmp_path / "config.yaml").write_text(text)
+    load = {"preset": lambda: load_config(str(tmp_path / "config.yaml")),
+            "run config": lambda: load_run_config(tmp_path),
+            "override": lambda: load_config("fast", ["train_tasks=" + text])}[where]
+    with pytest.raises(ConfigError, match="uses the alias") as e:
+        load()
+    assert len(str(e.value)) < 500 and str(e.value).count("lol") <= 9  # the raw prefix at most
+
+
+def test_oversized_deep_or_unbuildable_yaml_is_refused(tmp_path):
+    from gargaml_learner.safe_yaml import MAX_BYTES, MAX_DEPTH
+    cases = {"big.yaml": ("epochs: 3\n# " + "x" * MAX_BYTES + "\n", "over the 1 MiB"),
+             "deep.yaml": ("hidden_sizes: " + "[" * (MAX_DEPTH + 1) + "]" * (MAX_DEPTH + 1) + "\n", "nested more than"),
+             "digits.yaml": ("epochs: " + "1" * 5000 + "\n", "cannot be read"),
+             "nul.yaml": ("epochs: 3\x00\n", "is not valid YAML")}
+    for name, (text, needle) in cases.items():
+        (tmp_path / name).write_text(text)
+        with pytest.raises(ConfigError, match=needle) as e:
+            load_config(str(tmp_path / name))
+        assert len(str(e.value)) < 600, name
+
+
+def test_error_messages_quote_a_short_prefix_of_a_huge_value():
+    for override in ("algorithm=" + "a" * 100_000, "task=[" + ", ".join(["x"] * 50_000) + "]",
+                     "epochs=" + "z" * 100_000, "no" * 50_000 + "=1", "reward_type=" + "r" * 100_000):
+        with pytest.raises(ConfigError) as e:
+            load_config("fast", [override])
+        assert len(str(e.value)) < 1500, (override[:20], str(e.value)[:200])
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.recursive(st.one_of(st.integers(-10, 10), st.text("ab", max_size=3)),
+                         lambda inner: st.one_of(st.lists(inner, max_size=4),
+                                                 st.dictionaries(st.text("xyz", min_size=1, max_size=2), inner,
+                                                                 max_size=3)),
+                         max_leaves=30),
+       alias=st.booleans())
+def test_bounded_reader_equals_safe_load_without_aliases_and_refuses_any_alias(data, alias):
+    """Hypothesis: nested YAML without aliases reads as yaml.safe_load does; the same value
+    written twice as an anchor and an alias to it is always refused (never expanded)."""
+    from gargaml_learner.safe_yaml import YamlError, load_yaml_text
+    doc = {"a": data, "b": data}  # the dumper writes a repeated list / dict as &id001 ... *id001
+    if not alias:
+        text = yaml.dump(doc, Dumper=_NoAliasDumper, default_flow_style=None)
+        assert load_yaml_text(text) == yaml.safe_load(text) == doc
+        return
+    text = yaml.safe_dump(doc, default_flow_style=None)
+    if "*" not in text:  # a scalar is never aliased: alias a list of it
+        text = yaml.safe_dump({"a": [data], "b": None}, default_flow_style=None).replace("b: null", "b: *x")
+        text = text.replace("a:", "a: &x", 1)
+    with pytest.raises(YamlError, match="uses the alias"):
+        load_yaml_text(text)
+
+
+class _NoAliasDumper(yaml.SafeDumper):
+    """Writes a repeated value out again instead of aliasing it."""
+
+    def ignore_aliases(self, data):
+        return True

@@ -9,6 +9,7 @@ import yaml
 
 from test_train_support import (TINY, assert_clean_error, file_hashes, metrics_rows, run_gargaml,  # noqa: F401
                                 sim_pids, trained, unique_ns, write_string_bag)
+from yaml_bomb import alias_bomb
 
 pytestmark = pytest.mark.ros
 
@@ -123,6 +124,16 @@ def test_nonsensical_values_are_refused_before_anything_starts(tmp_path, args, n
     assert not (tmp_path / "runs").exists() and not (tmp_path / "bags").exists()
 
 
+def test_alias_bomb_preset_is_refused_at_once(tmp_path):
+    """A "billion laughs" preset took 3 GB in 24 s (and the error printed the expanded value);
+    now it is one short line (issue 22, item 4)."""
+    (tmp_path / "bomb.yaml").write_text(alias_bomb("train_tasks"))
+    res = run_gargaml("train", "--preset", "bomb.yaml", "--epochs", "1", "--run-dir", "runs/b", cwd=tmp_path,
+                      timeout=60)
+    assert_clean_error(res, "bomb.yaml uses the alias *l0", rc=2)
+    assert len(res.out) < 600 and not (tmp_path / "runs").exists()
+
+
 @pytest.mark.parametrize("target", ["run", "bag"])
 def test_existing_run_or_bag_directory_is_refused(tmp_path, existing, target):
     dirs, before = existing
@@ -179,6 +190,9 @@ def test_checkpoint_with_missing_keys_is_refused_before_anything_changes(tmp_pat
     ("run.yaml", b"\x8f\xff\x00random\xfe bytes", "not a text file"),
     ("run.yaml", b"run_id: e2e\nnamespaces: [/a\n", "not valid YAML"),
     ("run.yaml", b"run_id: e2e\nbag_dir: [1, 2]\n", "bag_dir: expected str"),
+    # alias bombs (issue 22, item 4)
+    ("config.yaml", alias_bomb("train_tasks").encode(), "uses the alias *l0"),
+    ("run.yaml", alias_bomb("namespaces").encode(), "uses the alias *l0"),
 ])
 def test_damaged_run_files_are_refused_on_resume(tmp_path, existing, name, content, needle):
     dirs, _ = existing

@@ -8,6 +8,7 @@ from typing import Any
 
 import yaml
 
+from ..safe_yaml import YamlError, read_yaml_file
 from .errors import BagError, one_line
 from .qos import parse_qos_yaml
 
@@ -134,11 +135,13 @@ def read_metadata(directory: Path) -> BagInfo:
     """Parse `directory/metadata.yaml` (versions 4..9); BagError naming the problem."""
     path = Path(directory) / METADATA_FILE
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = read_yaml_file(path)
     except FileNotFoundError:
         raise
-    except (OSError, yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise BagError(f"{path}: not valid YAML: {one_line(exc)}") from None
+    except YamlError as exc:
+        raise BagError(f"{path} {exc}") from None
+    except OSError as exc:
+        raise BagError(f"{path}: cannot read: {one_line(exc)}") from None
     try:
         info = data["rosbag2_bagfile_information"]
         files = []
@@ -174,5 +177,5 @@ def read_metadata(directory: Path) -> BagInfo:
             ros_distro=str(info.get("ros_distro", "")),
             version=int(info.get("version", 0)),
         )
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError, BagError) as exc:  # BagError: its QoS strings
         raise BagError(f"{path}: not a rosbag2 metadata file ({type(exc).__name__}: {one_line(exc)})") from None

@@ -11,6 +11,9 @@ from typing import Any, Iterable
 
 import yaml
 
+from ..safe_yaml import YamlError, load_yaml_text
+from .errors import BagError
+
 INFINITE_NS = 2**63 - 1
 
 _POLICY_NAMES = {
@@ -117,7 +120,10 @@ def parse_qos_yaml(text: str | list | None) -> list[dict[str, Any]]:
     """Parse offered_qos_profiles (a YAML string or an already-parsed list; v8 ints too)."""
     if not text:
         return []
-    items = yaml.safe_load(text) if isinstance(text, str) else text
+    try:
+        items = load_yaml_text(text) if isinstance(text, str) else text
+    except YamlError as e:  # read from a bag file: a bag of someone else's, maybe hostile
+        raise BagError(f"offered_qos_profiles {e}") from None
     if not items:
         return []
     out = []

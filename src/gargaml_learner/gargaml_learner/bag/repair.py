@@ -17,9 +17,9 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
 from mcap.writer import CompressionType, Writer as McapWriter
 
+from ..safe_yaml import load_yaml_text
 from .errors import BagError
 from .mcapfile import iter_records
 from .metadata import METADATA_FILE, BagInfo, FileInfo, TopicMeta, write_metadata
@@ -58,7 +58,7 @@ def _embedded_custom_data(bag) -> dict[str, str]:
         rec = rep.scan.metadata.get("rosbag2") if rep.scan else None
         if rec and rec.get("serialized_metadata"):
             try:
-                data = yaml.safe_load(rec["serialized_metadata"])
+                data = load_yaml_text(rec["serialized_metadata"])
                 cd = data.get("custom_data") or {}
                 return {str(k): str(v) for k, v in cd.items()}
             except Exception:

@@ -18,7 +18,9 @@ from typing import Any, Iterable
 
 import yaml
 
-from fetch_sim_node.sim.reward import check_reward_type
+from fetch_sim_node.sim.reward import REWARD_TYPES, check_reward_type
+
+from ..safe_yaml import YamlError, load_yaml_text, read_yaml_file, short
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 ALGORITHMS = ("sac_her", "mtl", "gargaml")
@@ -113,25 +115,26 @@ class Config:
     # ----------------------------------------------------------------------------------
     def validate(self) -> "Config":
         if self.algorithm not in ALGORITHMS:
-            raise ConfigError(f"unknown algorithm {self.algorithm!r}; valid: {', '.join(ALGORITHMS)}")
+            raise ConfigError(f"unknown algorithm {short(self.algorithm)}; valid: {', '.join(ALGORITHMS)}")
         if self.cycles < 1 or self.episodes_per_epoch < self.cycles:
             raise ConfigError("need cycles >= 1 and episodes_per_epoch >= cycles")
         if self.algorithm in ("mtl", "gargaml") and not self.train_tasks:
             raise ConfigError(f"{self.algorithm} needs a non-empty train_tasks list")
         if self.precision not in PRECISIONS:
-            raise ConfigError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
+            raise ConfigError(f"precision must be one of {', '.join(PRECISIONS)}, got {short(self.precision)}")
         if self.meta_batch_source not in ("meta", "task_and_meta"):
-            raise ConfigError(f"meta_batch_source must be 'meta' or 'task_and_meta', got {self.meta_batch_source!r}")
+            raise ConfigError(f"meta_batch_source must be 'meta' or 'task_and_meta', got {short(self.meta_batch_source)}")
         if self.sac_update not in SAC_UPDATES:
-            raise ConfigError(f"sac_update must be one of {', '.join(SAC_UPDATES)}, got {self.sac_update!r}")
+            raise ConfigError(f"sac_update must be one of {', '.join(SAC_UPDATES)}, got {short(self.sac_update)}")
         try:
             check_reward_type(self.reward_type)
-        except ValueError as e:
-            raise ConfigError(str(e)) from None
+        except (ValueError, TypeError):  # not the simulator's message: it quotes the whole value
+            raise ConfigError(f"reward_type must be one of {', '.join(REWARD_TYPES)}, "
+                              f"got {short(self.reward_type)}") from None
         if self.scripted_envs:
             self._validate_scripted_envs()
         if self.device != "cpu":
-            raise ConfigError(f"device {self.device!r} is not supported: the core runs on the CPU (device: cpu)")
+            raise ConfigError(f"device {short(self.device)} is not supported: the core runs on the CPU (device: cpu)")
         self._validate_numbers()
         return self
 
@@ -139,12 +142,12 @@ class Config:
         k = self.scripted_envs
         if isinstance(k, bool) or not isinstance(k, int) or not 0 <= k < self.num_envs:
             raise ConfigError(f"scripted_envs must be an integer in [0, num_envs - 1 = {self.num_envs - 1}] "
-                              f"(some instances must run the policy), got {k!r}")
+                              f"(some instances must run the policy), got {short(k)}")
 
     def _validate_numbers(self) -> None:
         """Ranges of every numeric value, checked before anything is started or written."""
         def bad(key: str, rule: str) -> ConfigError:
-            return ConfigError(f"{key} must be {rule}, got {getattr(self, key)!r}")
+            return ConfigError(f"{key} must be {rule}, got {short(getattr(self, key))}")
 
         floats = ("actor_lr", "critic_lr", "alpha_lr", "gamma", "tau", "init_alpha", "log_std_min",
                   "log_std_max", "norm_clip", "norm_eps", "clip_obs", "inner_critic_lr", "inner_actor_lr",
@@ -230,12 +233,12 @@ class Config:
         keys = list(keys)
         removed = [k for k in keys if k in REMOVED_KEYS]
         if removed:
-            raise ConfigError("; ".join(f"config key {k!r} was removed: {REMOVED_KEYS[k]}" for k in removed)
+            raise ConfigError("; ".join(f"config key {short(k)} was removed: {REMOVED_KEYS[k]}" for k in removed)
                               + " (delete it from the preset, run config or --set)")
         unknown = sorted(set(keys) - set(cls.valid_keys()))
         if unknown:
             raise ConfigError(f"unknown config key{'s' if len(unknown) > 1 else ''} "
-                              f"{', '.join(repr(k) for k in unknown)}; valid keys: {', '.join(cls.valid_keys())}")
+                              f"{', '.join(short(k) for k in unknown[:10])}; valid keys: {', '.join(cls.valid_keys())}")
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> "Config":
@@ -253,7 +256,7 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
     if not path.suffix:
         path = PRESET_DIR / f"{name_or_path}.yaml"
     if not path.is_file():
-        raise ConfigError(f"no preset {name_or_path!r}; available: {', '.join(available_presets())}")
+        raise ConfigError(f"no preset {short(name_or_path)}; available: {', '.join(available_presets())}")
     values = read_yaml_mapping(path, "preset")
     if values is None:
         values = {}
@@ -262,13 +265,12 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
 
 
 def read_yaml_mapping(path: Path, what: str) -> dict[str, Any] | None:
-    """A YAML file's mapping (None when the file is empty); damaged files raise ConfigError."""
+    """A YAML file's mapping (None when the file is empty); damaged, aliased or oversized
+    files (safe_yaml's limits) raise ConfigError."""
     try:
-        values = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise ConfigError(f"{what} {path} is not a text file (not UTF-8)") from None
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{what} {path} is not valid YAML: {' '.join(str(e).split())[:300]}") from None
+        values = read_yaml_file(path)
+    except YamlError as e:
+        raise ConfigError(f"{what} {path} {e}") from None
     except OSError as e:
         raise ConfigError(f"cannot read {what} {path}: {e.strerror}") from None
     if values is not None and not isinstance(values, dict):
@@ -277,18 +279,18 @@ def read_yaml_mapping(path: Path, what: str) -> dict[str, Any] | None:
 
 
 def parse_overrides(overrides: Iterable[str]) -> dict[str, Any]:
-    """['a=1', 'b=[x, y]'] -> {'a': 1, 'b': ['x', 'y']} (values parsed as YAML)."""
+    """['a=1', 'b=[x, y]'] -> {'a': 1, 'b': ['x', 'y']} (values parsed as YAML, safe_yaml's limits)."""
     out: dict[str, Any] = {}
     for item in overrides:
         if "=" not in item:
-            raise ConfigError(f"override {item!r} is not key=value")
+            raise ConfigError(f"override {short(item)} is not key=value")
         key, _, raw = item.partition("=")
         key = key.strip()
         Config.check_keys([key])
         try:
-            out[key] = yaml.safe_load(raw) if raw.strip() != "" else None
-        except yaml.YAMLError as e:
-            raise ConfigError(f"cannot parse value of {key!r}: {raw!r} ({e})") from None
+            out[key] = load_yaml_text(raw) if raw.strip() != "" else None
+        except YamlError as e:
+            raise ConfigError(f"cannot parse the value of {key!r}: {short(raw)} {e}") from None
     return out
 
 
@@ -319,7 +321,7 @@ def _coerce(values: dict[str, Any]) -> dict[str, Any]:
             elif t.startswith("list") and not isinstance(v, list):
                 out[k] = [v]
         except (TypeError, ValueError):
-            raise ConfigError(f"{k}: expected {t}, got {v!r}") from None
+            raise ConfigError(f"{k}: expected {t}, got {short(v)}") from None
     return out
 
 
@@ -350,7 +352,7 @@ def resolve_sections(values: dict[str, Any], user: dict[str, Any]) -> dict[str, 
     per_task = values.pop("per_task", None) or {}
     for name, section in (("per_algorithm", per_algorithm), ("per_task", per_task)):
         if not isinstance(section, dict) or not all(isinstance(v, dict) for v in section.values()):
-            raise ConfigError(f"preset section {name!r} must map names to mappings of config values")
+            raise ConfigError(f"preset section {short(name)} must map names to mappings of config values")
     merged = {**values, **user}
     algorithm = merged.get("algorithm", Config.algorithm)
     values.update(per_algorithm.get(algorithm, {}))

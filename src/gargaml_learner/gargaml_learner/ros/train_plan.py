@@ -20,9 +20,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from fetch_sim_node.interface import SIM_NAMESPACE, normalize_namespace
+
+from ..safe_yaml import short
 
 RUN_FILE = "run.yaml"  # run_id, bag directory, simulator namespaces of a run (for --resume)
 
@@ -138,7 +138,7 @@ def check_against_simulator(cfg, where: str = "") -> None:
     from fetch_sim_node.sim import MAX_EPISODE_STEPS, TASKS
     for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task, *(cfg.eval_tasks or ())]):
         if task not in TASKS:
-            raise TrainError(f"{where}unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+            raise TrainError(f"{where}unknown task {short(task)}; valid tasks: {', '.join(TASKS)}")
     if cfg.max_episode_steps > MAX_EPISODE_STEPS:
         raise TrainError(f"{where}max_episode_steps {cfg.max_episode_steps} > the simulator's {MAX_EPISODE_STEPS}")
 
