@@ -105,6 +105,9 @@ def test_malformed_preset_sections_are_clear_errors(tmp_path):
     ("seed=-1", "seed"), (f"seed={2 ** 70}", "seed"), ("meta_iterations=0", "meta_iterations"),
     ("random_eps=1.5", "random_eps"), ("log_std_min=3", "log_std_min"), ("n_step=0", "n_step"),
     ("eval_tasks=[1, 2]", "eval_tasks"),
+    # values that were accepted and then hung or exhausted memory (issue 22, item 5)
+    ("n_step=51", "n_step"), ("n_step=1000", "n_step"), ("k_her=17", "k_her"), ("k_her=1000", "k_her"),
+    ("torch_threads=1000", "torch_threads"),
 ])
 def test_nonsensical_hyper_parameters_are_refused_naming_the_key(override, key):
     """Bad values are refused when the config is built (before any simulator or file exists)."""
@@ -128,6 +131,16 @@ def test_removed_keys_are_rejected_with_the_reason(tmp_path):
     with pytest.raises(ConfigError, match="'vmap_tasks' was removed"):
         load_config(str(tmp_path / "config.yaml"))
     assert "vmap_tasks" not in Config.valid_keys()
+
+
+def test_largest_accepted_values_of_the_capped_keys():
+    """The caps sit at the documented edges: n_step = max_episode_steps, k_her = MAX_K_HER."""
+    from gargaml_learner.core.config import MAX_K_HER, MAX_TORCH_THREADS
+    c = load_config("fast", ["max_episode_steps=20", "n_step=20", f"k_her={MAX_K_HER}",
+                             f"torch_threads={MAX_TORCH_THREADS}"])
+    assert (c.n_step, c.k_her, c.torch_threads) == (20, MAX_K_HER, MAX_TORCH_THREADS)
+    with pytest.raises(ConfigError, match=r"^n_step must be an integer in \[1, max_episode_steps = 20\]"):
+        load_config("fast", ["max_episode_steps=20", "n_step=21"])
 
 
 # ---------------------------------------------------------------------------- bounded YAML (issue 22, item 4)

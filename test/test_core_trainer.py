@@ -135,6 +135,28 @@ def test_checkpoint_round_trip_and_errors(tmp_path):
         trainer(tmp_path, "g", "algorithm=mtl").load_checkpoint(path)
 
 
+@pytest.mark.parametrize("version, match", [
+    (1.5, "damaged checkpoint version"), (-1, "damaged checkpoint version"), (0, "damaged checkpoint version"),
+    (True, "damaged checkpoint version"), ("1", "damaged checkpoint version"), (None, "damaged checkpoint version"),
+    (2, "newer than supported"),
+])
+def test_checkpoint_version_must_be_a_supported_integer(tmp_path, version, match):
+    """A damaged version tag is refused, not rounded into a valid one (int(1.5) == 1 was accepted,
+    and so were -1 and a missing tag) (issue 22, item 5)."""
+    from gargaml_learner.core.checkpoint import FORMAT, VERSION, save_checkpoint
+    path = save_checkpoint(tmp_path / "ck.pt", {"trainer": {}})
+    assert load_checkpoint(path)["version"] == VERSION == 1
+    state = torch.load(path, weights_only=True)
+    if version is None:
+        del state["version"]
+    else:
+        state["version"] = version
+    torch.save(state, path)
+    assert state["format"] == FORMAT
+    with pytest.raises(CheckpointError, match=match):
+        load_checkpoint(path)
+
+
 def test_fine_tune_from_init_checkpoint(tmp_path):
     src = trainer(tmp_path, "init", "algorithm=mtl", "epochs=1")
     src.train()

@@ -1,6 +1,7 @@
 """`gargaml train` with bad input: clear errors, no traceback, nothing written over results."""
 from __future__ import annotations
 
+import os
 import re
 import shutil
 
@@ -113,6 +114,15 @@ def test_unknown_task_or_algo_lists_the_valid_ones(tmp_path, existing, args, nee
     (["--sim-timeout", "-1"], ("--sim-timeout must be a positive number",)),
     (["--sim-namespace", "/9bad"], ("'/9bad' is not a valid ROS namespace",)),
     (["--attach", "/a b"], ("'/a b' is not a valid ROS namespace",)),
+    # accepted before, then hung or exploded (issue 22, item 5)
+    (["--set", "torch_threads=1000"], ("torch_threads must be an integer in [1, 256]",)),
+    (["--set", f"torch_threads={os.cpu_count() + 1}"], (f"> this machine's {os.cpu_count()} CPU cores",)),
+    (["--set", "n_step=1000"], ("n_step must be an integer in [1, max_episode_steps = 50]",)),
+    (["--set", "k_her=1000"], ("k_her must be an integer in [0, 16]",)),
+    # contradictory flags, silently accepted before
+    (["--attach", "/a", "--in-process"], ("--attach and --in-process contradict each other",)),
+    (["--attach", "/a", "--num-sims", "2"], ("--attach and --num-sims contradict each other",)),
+    (["--attach", "/a", "--from-bag", "b"], ("--attach with --from-bag uses no simulator",)),
 ])
 def test_nonsensical_values_are_refused_before_anything_starts(tmp_path, args, needles):
     """Refused with rc 2 before a simulator starts or a run/bag file is written (a retry of

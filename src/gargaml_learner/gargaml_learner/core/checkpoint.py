@@ -12,6 +12,8 @@ from typing import Any
 
 import torch
 
+from ..safe_yaml import short
+
 FORMAT = "gargaml-checkpoint"
 POLICY_FORMAT = "gargaml-policy"   # a run's actor and normaliser only (``Trainer.policy_state``)
 VERSION = 1
@@ -47,9 +49,18 @@ def load_checkpoint(path: str | os.PathLike, fmt: str = FORMAT) -> dict[str, Any
     if not isinstance(data, dict) or data.get("format") != fmt:
         what = "policy file" if fmt == POLICY_FORMAT else "checkpoint"
         raise CheckpointError(f"{path} is a torch file but not a GARGAML {what} (no format={fmt!r} tag)")
-    if int(data.get("version", -1)) > VERSION:
-        raise CheckpointError(f"{path} has checkpoint version {data.get('version')}, newer than supported {VERSION}")
+    _check_version(path, data.get("version"))
     return data
+
+
+def _check_version(path: Path, version: Any) -> None:
+    """The version tag must be an integer this program writes or reads (1 .. VERSION); a
+    damaged tag (1.5, -1, a string, none) is refused rather than rounded into a valid one."""
+    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
+        raise CheckpointError(f"{path} has a damaged checkpoint version ({short(version, 40)}; expected an integer "
+                              f"in [1, {VERSION}])")
+    if version > VERSION:
+        raise CheckpointError(f"{path} has checkpoint version {version}, newer than supported {VERSION}")
 
 
 @dataclass

@@ -28,6 +28,11 @@ SAC_UPDATES = ("autograd", "manual", "compiled")  # how SAC.update computes its 
 PRECISIONS = ("float32", "bfloat16", "auto")  # auto: bfloat16 where the CPU has native bf16 matmuls (sac.py)
 # keys of earlier versions: rejected with the reason (a silently ignored key would hide that a
 # saved config no longer means what it says)
+# upper bounds of values that are accepted and then hang or exhaust memory: k_her relabels with a
+# probability k/(1+k) (16: 94 %, beyond that only the cost grows); torch_threads beyond any
+# CPU's cores only adds threads (`gargaml train` also refuses more than this machine's cores)
+MAX_K_HER = 16
+MAX_TORCH_THREADS = 256
 REMOVED_KEYS = {
     "vmap_tasks": "GARGAML's per-task critic loops are always vmapped (a python loop over the tasks "
                   "measured the same speed, so the switch went)",
@@ -76,8 +81,9 @@ class Config:
     log_std_max: float = 2.0
     # --- HER ---
     her: bool = True
-    k_her: int = 4                        # 'future' strategy, relabel prob 1 - 1/(1+k)
-    n_step: int = 1                       # n-step returns from the buffer (1: the paper's one-step TD)
+    k_her: int = 4                        # 'future' strategy, relabel prob 1 - 1/(1+k); at most MAX_K_HER
+    n_step: int = 1                       # n-step returns from the buffer (1: the paper's one-step TD);
+                                          # at most max_episode_steps
     random_eps: float = 0.0               # training episodes: prob. of a uniform random action (HER baselines 0.3)
     scripted_envs: int = 0                # training episodes (every algorithm's; GARGAML's pre-adaptation R_i ones,
                                           # never its post-adaptation ones): the first k env instances act with the
@@ -105,7 +111,7 @@ class Config:
     init_checkpoint: str | None = None    # fine-tuning: start from this checkpoint's networks (None: scratch)
     checkpoint_every: int = 1             # epochs between checkpoints (0: only at the end)
     checkpoint_buffer: bool = True        # include replay buffers in checkpoints (exact resume)
-    torch_threads: int = 1
+    torch_threads: int = 1                # at most MAX_TORCH_THREADS
     device: str = "cpu"
     precision: str = "float32"            # float32 | bfloat16 (mixed: bf16 hidden-layer matmuls in SAC updates)
                                           # | auto (bfloat16 on AMX / AVX512-BF16 CPUs, else float32)
@@ -180,6 +186,11 @@ class Config:
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise bad(key, f"an integer >= {low}")
+        upper = {"n_step": (self.max_episode_steps, "max_episode_steps = "), "k_her": (MAX_K_HER, ""),
+                 "torch_threads": (MAX_TORCH_THREADS, "")}
+        for key, (high, label) in upper.items():
+            if getattr(self, key) > high:
+                raise bad(key, f"an integer in [{minimum[key]}, {label}{high}]")
         for key in ("meta_iterations", "meta_tasks", "meta_episodes"):
             value = getattr(self, key)
             if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):

@@ -52,7 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     s = p.add_argument_group("simulators")
     s.add_argument("--attach", nargs="+", metavar="NS",
                    help="use simulator nodes already running under these namespaces")
-    s.add_argument("--num-sims", type=int, default=1, help="simulator processes to start (default 1)")
+    s.add_argument("--num-sims", type=int, help="simulator processes to start (default 1)")
     s.add_argument("--sim-namespace",
                    help="namespace of the started simulator (several: NS0, NS1, ...; default /fetch_sim, "
                         "with --resume the run's own)")

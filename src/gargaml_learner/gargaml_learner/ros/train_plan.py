@@ -104,7 +104,7 @@ def _new_plan(args: argparse.Namespace) -> TrainPlan:
     if cfg.init_checkpoint:
         _dry_run_restore(cfg, None, f"--init {cfg.init_checkpoint}")
     use_ros = not args.in_process and (not offline or args.eval_sim)
-    namespaces = sim_namespaces(args.attach, args.sim_namespace, args.num_sims)
+    namespaces = sim_namespaces(args.attach, args.sim_namespace, args.num_sims or 1)
     return TrainPlan(cfg, run_dir, run_id, bag_dir, tuple(namespaces), bool(args.attach), use_ros,
                      args.sim_timeout, not args.no_tensorboard, None, tuple(args.from_bag or ()),
                      args.offline_updates)
@@ -128,6 +128,10 @@ def build_config(args: argparse.Namespace):
                 message = f"--{flag.replace('_', '-')}: {message}"
         raise TrainError(message) from None
     check_against_simulator(cfg)
+    cores = os.cpu_count() or 1
+    if cfg.torch_threads > cores:  # a new run only: a resumed one keeps the threads it was started with
+        raise TrainError(f"torch_threads {cfg.torch_threads} > this machine's {cores} CPU cores (more threads "
+                         "than cores only slow the updates down)")
     if cfg.init_checkpoint and not Path(cfg.init_checkpoint).is_file():
         raise TrainError(f"--init {cfg.init_checkpoint}: no such file")
     return cfg
@@ -156,7 +160,7 @@ def resume_plan(args: argparse.Namespace, plan: TrainPlan) -> TrainPlan:
     cleared = {k: None for k in RESUME_FIXED_FLAGS}
     again = argparse.Namespace(**{**vars(args), **cleared, "overrides": [], "resume": str(plan.run_dir),
                                   "epochs": plan.cfg.epochs, "attach": list(plan.namespaces) if plan.attach else None,
-                                  "sim_namespace": None})
+                                  "sim_namespace": None, "num_sims": None})
     return resolve_plan(again)
 
 
@@ -181,7 +185,7 @@ def _resumed_plan(args: argparse.Namespace) -> TrainPlan:
         # the run's own simulator namespaces (re-attached if it was attached)
         namespaces, attach = list(info["namespaces"]), bool(info.get("attached"))
     else:
-        namespaces = sim_namespaces(args.attach, args.sim_namespace, int(info.get("num_sims", args.num_sims)))
+        namespaces = sim_namespaces(args.attach, args.sim_namespace, int(info.get("num_sims") or args.num_sims or 1))
         attach = bool(args.attach)
     use_ros = not args.in_process and (not from_bag or args.eval_sim)
     return TrainPlan(cfg, run_dir, str(info.get("run_id", run_dir.name)), bag_dir, tuple(namespaces), attach,
@@ -268,11 +272,34 @@ def _dry_run_restore(cfg, run_dir: Path | None, what: str) -> int:
                          f"({type(e).__name__}: {detail})") from None
 
 
+# flags that make no sense together: (flag, flag it contradicts, why)
+CONFLICTING_FLAGS = (
+    ("attach", "in_process", "--in-process steps the simulator in this process, --attach uses running nodes"),
+    ("attach", "num_sims", "--num-sims counts the simulators to start; --attach starts none"),
+    ("attach", "sim_namespace", "--sim-namespace names the simulator to start; --attach starts none"),
+    ("in_process", "num_sims", "--in-process starts no simulator process"),
+    ("in_process", "sim_namespace", "--in-process starts no simulator node"),
+)
+
+
 def _check_sim_flags(args: argparse.Namespace) -> None:
+    for flag, other, why in CONFLICTING_FLAGS:
+        if _given(args, flag) and _given(args, other):
+            raise TrainError(f"--{flag.replace('_', '-')} and --{other.replace('_', '-')} contradict each other "
+                             f"({why}); drop one")
+    if args.attach and args.from_bag and not args.eval_sim:
+        raise TrainError("--attach with --from-bag uses no simulator (offline training); add --eval-sim to "
+                         "evaluate on the attached ones, or drop --attach")
     if args.num_sims is not None and args.num_sims < 1:
         raise TrainError(f"--num-sims must be >= 1, got {args.num_sims}")
     if args.sim_timeout is not None and not (math.isfinite(args.sim_timeout) and args.sim_timeout > 0):
         raise TrainError(f"--sim-timeout must be a positive number of seconds, got {args.sim_timeout}")
+
+
+def _given(args: argparse.Namespace, flag: str) -> bool:
+    """Whether the command line sets `flag` (store_true flags are False, others None when not)."""
+    value = getattr(args, flag)
+    return value is not None and value is not False
 
 
 def _check_fresh(path: Path, what: str) -> None:
