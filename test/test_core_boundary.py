@@ -94,7 +94,7 @@ def _loaded_after(imports: str, prefixes: tuple[str, ...]) -> list[str]:
 
 def test_interface_module_imports_only_the_standard_library():
     mods = top_level_imports(INTERFACE)
-    assert mods and all(m.split(".")[0] in ("__future__", "dataclasses") for m in mods), mods
+    assert mods and all(m.split(".")[0] in ("__future__", "dataclasses", "os", "re") for m in mods), mods
 
 
 def test_importing_the_interface_loads_neither_rclpy_nor_mujoco():

@@ -119,3 +119,55 @@ def test_vec_env_rejects_whole_batch(actions):
         venv.step(actions)
     for e, b in zip(venv.envs, before):
         _same_state(b, e.get_state())
+
+
+# ---------------------------------------------------------------------------- `gargaml sim` arguments (issue 22, item 6)
+def _sim_args(**kw):
+    import argparse
+    base = dict(num_envs=1, seed=-1, namespace="/fetch_sim")
+    return argparse.Namespace(**{**base, **kw})
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(seed=st.one_of(st.integers(), st.sampled_from([-2**63 - 1, -2**63, 2**63 - 1, 2**63, 2**66])))
+def test_sim_seed_is_checked_at_the_int64_edges(seed):
+    """The node's `seed` is an int64 ROS parameter: outside that range rclpy failed with
+    "<function ParameterValue.double_value ...> returned a result with an exception set"."""
+    from fetch_sim_node.cli import check_args
+    problem = check_args(_sim_args(seed=seed))
+    if -2**63 <= seed <= 2**63 - 1:
+        assert problem is None
+    else:
+        assert problem.startswith("seed must be an integer in") and len(problem) < 200
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(value=st.one_of(st.integers(-5, 300).map(str), st.text(max_size=6),
+                       st.sampled_from(["", "0", "101", "232", "233", "-1", " 5", "5 ", "0x10", "010", "08", "1e2", "²"])))
+def test_ros_domain_id_is_checked_before_anything_starts(value):
+    """DDS accepts domain ids 0..232 (unset or empty: 0); anything else was a DDS log line and
+    exit 1, or an rcl traceback, after a simulator had started."""
+    from fetch_sim_node.interface import check_ros_domain
+    decimal = value.isascii() and value.isdigit() and (value == "0" or not value.startswith("0"))
+    valid = value == "" or (decimal and int(value) <= 232)
+    if valid:
+        check_ros_domain({"ROS_DOMAIN_ID": value})
+    else:
+        with pytest.raises(ValueError, match=r"ROS_DOMAIN_ID=.* is not a ROS domain id: .*0\.\.232"):
+            check_ros_domain({"ROS_DOMAIN_ID": value})
+    check_ros_domain({})  # unset
+
+
+@pytest.mark.parametrize("args,env,needle", [
+    (["--seed", str(2**66)], {}, "seed must be an integer in"),
+    (["--namespace", "/9bad"], {}, "'/9bad' is not a valid ROS namespace"),
+    ([], {"ROS_DOMAIN_ID": "233"}, "ROS_DOMAIN_ID='233' is not a ROS domain id"),
+])
+def test_sim_command_refuses_bad_arguments_with_one_error_line(args, env, needle):
+    import os
+    import subprocess
+    r = subprocess.run([sys.executable, "-m", "gargaml_learner.cli", "sim", *args], capture_output=True, text=True,
+                       timeout=60, env={**os.environ, **env})
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert r.stderr.strip().startswith("error: ") and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert needle in r.stderr and "Traceback" not in r.stderr + r.stdout

@@ -4,6 +4,8 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -134,6 +136,17 @@ def test_nonsensical_values_are_refused_before_anything_starts(tmp_path, args, n
     assert not (tmp_path / "runs").exists() and not (tmp_path / "bags").exists()
 
 
+def test_invalid_ros_domain_is_refused_before_a_simulator_starts(tmp_path, monkeypatch):
+    """ROS_DOMAIN_ID=233 (DDS allows 0..232): one error line and exit 2 before anything starts;
+    it used to exit 1 with only a DDS message and leave sim0.log, so the corrected command was
+    then refused as "run directory exists"."""
+    monkeypatch.setenv("ROS_DOMAIN_ID", "233")
+    res = run_gargaml("train", "--epochs", "1", "--run-dir", "runs/new", *TINY, cwd=tmp_path)
+    assert_clean_error(res, "ROS_DOMAIN_ID='233' is not a ROS domain id", rc=2)
+    assert "[train] simulators:" not in res.out
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "bags").exists()
+
+
 def test_alias_bomb_preset_is_refused_at_once(tmp_path):
     """A "billion laughs" preset took 3 GB in 24 s (and the error printed the expanded value);
     now it is one short line (issue 22, item 4)."""
@@ -142,6 +155,26 @@ def test_alias_bomb_preset_is_refused_at_once(tmp_path):
                       timeout=60)
     assert_clean_error(res, "bomb.yaml uses the alias *l0", rc=2)
     assert len(res.out) < 600 and not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["goal", "0.1", "0.2", "0.3", "--namespace", "/9bad"], "'/9bad' is not a valid ROS namespace"),
+    (["goal", "0.1", "0.2", "0.3", "--timeout", "inf"], "--timeout must be a positive number"),
+    (["run", "--checkpoint", "x.pt", "--namespace", "a b"], "'/a b' is not a valid ROS namespace"),
+    (["run", "--checkpoint", "x.pt", "--duration", "nan"], "--duration must be a number of seconds >= 0"),
+    (["run", "--checkpoint", "x.pt", "--duration", "-5"], "--duration must be a number of seconds >= 0"),
+    (["run", "--checkpoint", "x.pt", "--episode-steps", "-1"], "--episode-steps must be >= 0"),
+    (["run", "--checkpoint", "x.pt", "--seed", str(2**66)], "seed must be an integer in"),
+])
+def test_goal_and_run_refuse_bad_arguments_with_one_error_line(tmp_path, args, needle):
+    """Refused before any node or simulator starts (a bad namespace was a traceback from rclpy;
+    nan / negative durations ran forever or not at all) (issue 22, items 5 and 6)."""
+    r = subprocess.run([sys.executable, "-m", "gargaml_learner.cli", *args], capture_output=True, text=True,
+                       timeout=60, cwd=tmp_path)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert r.stderr.strip().startswith("error: ") and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert needle in r.stderr and "Traceback" not in r.stdout + r.stderr
+    assert not any(tmp_path.iterdir())
 
 
 @pytest.mark.parametrize("target", ["run", "bag"])

@@ -6,8 +6,9 @@ parameters (docs/ROS_INTERFACE.md). Stops cleanly on Ctrl-C / SIGTERM.
 from __future__ import annotations
 
 import argparse
+import sys
 
-from .interface import EXECUTORS, MODES, SIM_NAMESPACE
+from .interface import EXECUTORS, MODES, SIM_NAMESPACE, check_node_options
 from .sim import GOAL_SPLITS, REWARD_TYPES, TASKS
 
 
@@ -31,8 +32,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.num_envs < 1:
-        print(f"error: --num-envs must be >= 1, got {args.num_envs}")
+    problem = check_args(args)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
         return 2
     from .node import run as run_node
     params = {
@@ -47,3 +49,15 @@ def run(args: argparse.Namespace) -> int:
         "image_rate_hz": float(args.image_rate_hz),
     }
     return run_node(parameter_overrides=params, namespace=args.namespace, executor=args.executor)
+
+
+def check_args(args: argparse.Namespace) -> str | None:
+    """What is wrong with the command line (None: nothing), found before rclpy starts: its own
+    errors for these are a traceback or a message about C function objects."""
+    if args.num_envs < 1:
+        return f"--num-envs must be >= 1, got {args.num_envs}"
+    try:
+        check_node_options(args.namespace, args.seed)
+    except ValueError as e:
+        return str(e)
+    return None

@@ -15,6 +15,8 @@ is described in docs/ROS_INTERFACE.md.
 """
 from __future__ import annotations
 
+import os
+import re
 from dataclasses import dataclass
 
 # ------------------------------------------------------------------ sizes
@@ -24,6 +26,8 @@ ACTION_SIZE = 4
 GOAL_SIZE = 3
 #: the range of the uint64 `seq` of a command (echoed in `command_seq`)
 SEQ_MIN, SEQ_MAX = 0, 2**64 - 1
+#: the range of a seed: the node's `seed` parameter and the services' `seed` fields are int64
+SEED_MIN, SEED_MAX = -2**63, 2**63 - 1
 
 # ------------------------------------------------------------------ the simulator node
 SIM_NODE_NAME = "sim"
@@ -109,15 +113,67 @@ def observation_qos(num_envs: int) -> QosSpec:
 
 
 # ------------------------------------------------------------------ namespaces
+# a ROS 2 namespace: "/" and tokens of letters, digits and "_" that do not start with a digit
+_NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")
+
+
 def normalize_namespace(namespace: str) -> str:
     """'fetch_sim/' -> '/fetch_sim': the absolute form every tool uses."""
     return "/" + namespace.strip("/")
+
+
+def check_namespace(namespace: str) -> str:
+    """The absolute form of `namespace`; ValueError (one line) if ROS would refuse it: checked
+    before any node exists, since rclpy's own error is a traceback from deep inside a publisher."""
+    ns = normalize_namespace(namespace)
+    if not _NAMESPACE.fullmatch(ns):
+        raise ValueError(f"{ns[:80]!r} is not a valid ROS namespace (tokens of letters, digits and '_', "
+                         "not starting with a digit)")
+    return ns
 
 
 def sim_topic(namespace: str, name: str) -> str:
     """Absolute name of a simulator topic or service:
     sim_topic('sim1', SIM_OBSERVATION) == '/sim1/observation'."""
     return normalize_namespace(namespace).rstrip("/") + "/" + name
+
+
+# ------------------------------------------------------------------ the DDS domain
+#: the largest ROS_DOMAIN_ID: DDS computes its UDP ports from it, and they overflow above
+ROS_DOMAIN_ID_MAX = 232
+
+
+def check_ros_domain(environ: dict[str, str] | None = None) -> None:
+    """ValueError (one line) if $ROS_DOMAIN_ID is set to something DDS cannot use.
+
+    Checked before anything starts: rcl / the DDS layer would fail later, with a traceback
+    or only a DDS log line, after a simulator was started and its log written."""
+    value = (os.environ if environ is None else environ).get("ROS_DOMAIN_ID", "")
+    if value == "":  # unset or empty: ROS's default domain 0
+        return
+    # decimal without leading zeros: rcl reads "010" as octal 8 and refuses "08"
+    if not re.fullmatch(r"0|[1-9][0-9]{0,2}", value) or int(value) > ROS_DOMAIN_ID_MAX:
+        raise ValueError(f"ROS_DOMAIN_ID={value[:20]!r} is not a ROS domain id: it must be an integer in "
+                         f"0..{ROS_DOMAIN_ID_MAX} (0..101 on Linux leave the ephemeral ports free)")
+
+
+def check_seed(seed: int) -> int:
+    """`seed`; ValueError (one line) outside the int64 range of the node's `seed` parameter
+    (rclpy's own error says "<function ParameterValue.double_value ...> returned a result ...")."""
+    if not SEED_MIN <= seed <= SEED_MAX:
+        raise ValueError(f"seed must be an integer in [{SEED_MIN}, {SEED_MAX}] (an int64 ROS parameter), "
+                         f"got {str(seed)[:30]}")
+    return seed
+
+
+def check_node_options(namespace: str, seed: int | None = None) -> str:
+    """The absolute form of `namespace`; ValueError (one line) if a node could not start with
+    it, with `seed` (when given) or in $ROS_DOMAIN_ID. Checked before rclpy starts."""
+    ns = check_namespace(namespace)
+    if seed is not None:
+        check_seed(seed)
+    check_ros_domain()
+    return ns
 
 
 # ------------------------------------------------------------------ executors

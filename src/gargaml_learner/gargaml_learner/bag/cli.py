@@ -14,7 +14,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from fetch_sim_node.interface import CLOCK_TOPIC, RELIABLE_10
+from fetch_sim_node.interface import CLOCK_TOPIC, RELIABLE_10, check_ros_domain
 from fetch_sim_node.stop_signals import StopSignals
 
 from .errors import BagError
@@ -251,6 +251,10 @@ def cmd_record(args) -> int:
     bad = [t for t in args.topics if not t.startswith("/")]
     if bad:
         return _error(f"topic names must be absolute: {', '.join(bad)}")
+    try:
+        check_ros_domain()  # before the bag directory is made
+    except ValueError as exc:
+        return _error(str(exc))
     output = Path(args.output or datetime.now().strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
     try:
         writer = BagWriter(output, overwrite=args.overwrite,
@@ -359,6 +363,10 @@ def cmd_play(args) -> int:
     from .qos import to_rclpy_qos
     from .reader import open_bag
 
+    try:
+        check_ros_domain()
+    except ValueError as exc:
+        return _error(str(exc))
     try:
         bag = open_bag(args.bag)
     except BagError as exc:

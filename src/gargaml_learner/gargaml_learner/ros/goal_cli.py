@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 
 import fetch_sim_node.interface as iface
@@ -30,6 +31,14 @@ def run(args: argparse.Namespace) -> int:
     if not all(math.isfinite(v) for v in goal):
         print(f"error: goal {goal} is not finite")
         return 2
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        print(f"error: --timeout must be a positive number of seconds, got {args.timeout}", file=sys.stderr)
+        return 2
+    try:  # before rclpy: its error for a bad namespace is a traceback from create_subscription
+        ns = iface.check_node_options(args.namespace)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
 
     import rclpy
     from geometry_msgs.msg import PointStamped
@@ -37,7 +46,6 @@ def run(args: argparse.Namespace) -> int:
 
     rclpy.init()
     node = rclpy.create_node("gargaml_goal")
-    ns = iface.normalize_namespace(args.namespace)
     seen: list[Observation] = []
     node.create_subscription(Observation, iface.sim_topic(ns, iface.SIM_OBSERVATION), seen.append,
                              iface.RELIABLE_10.to_rclpy())

@@ -70,9 +70,26 @@ def load_policy(checkpoint: str):
     return cfg.evaluation_task, policy
 
 
+def check_args(args: argparse.Namespace) -> str | None:
+    """What is wrong with the command line (None: nothing), found before a simulator starts."""
+    if not (math.isfinite(args.duration) and args.duration >= 0):
+        return f"--duration must be a number of seconds >= 0 (0: until Ctrl-C), got {args.duration}"
+    if args.episode_steps < 0:
+        return f"--episode-steps must be >= 0 (0: never reset), got {args.episode_steps}"
+    try:
+        iface.check_node_options(args.namespace, args.seed)
+    except ValueError as e:
+        return str(e)
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
     from ..core import CheckpointError
 
+    problem = check_args(args)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 2
     try:
         default_task, policy = load_policy(args.checkpoint)
     except (CheckpointError, FileNotFoundError) as e:

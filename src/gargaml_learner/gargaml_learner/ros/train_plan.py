@@ -13,14 +13,13 @@ import argparse
 import dataclasses
 import math
 import os
-import re
 import sys
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from fetch_sim_node.interface import SIM_NAMESPACE, normalize_namespace
+from fetch_sim_node.interface import SIM_NAMESPACE, check_namespace, check_ros_domain, normalize_namespace
 
 from ..safe_yaml import short
 
@@ -88,6 +87,11 @@ def resolve_plan(args: argparse.Namespace) -> TrainPlan:
     _check_writable(plan.run_dir, "run directory")
     if plan.bag_dir is not None:
         _check_writable(plan.bag_dir, "bag directory")
+    if plan.use_ros or plan.bag_dir is not None:  # DDS: the simulators, or the learner node of the bag
+        try:
+            check_ros_domain()
+        except ValueError as e:
+            raise TrainError(str(e)) from None
     return plan
 
 
@@ -328,22 +332,17 @@ def _read_only_mount(path: Path) -> bool:
         return False
 
 
-# a ROS 2 namespace: "/" and tokens of letters, digits and "_" that do not start with a digit
-_NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")
-
-
 def sim_namespaces(attach: list[str] | None, namespace: str | None, count: int) -> list[str]:
     """The simulator namespaces of a run (--attach NS..., or --sim-namespace NS / NS0..NS{count-1})."""
     if attach:
-        names = [normalize_namespace(ns) for ns in attach]
+        names = list(attach)
     else:
         base = normalize_namespace(namespace or SIM_NAMESPACE)
         names = [base] if count == 1 else [f"{base}{k}" for k in range(count)]
-    for ns in names:
-        if not _NAMESPACE.fullmatch(ns):
-            raise TrainError(f"{ns!r} is not a valid ROS namespace (tokens of letters, digits and '_', "
-                             "not starting with a digit)")
-    return names
+    try:
+        return [check_namespace(ns) for ns in names]
+    except ValueError as e:
+        raise TrainError(str(e)) from None
 
 
 def read_offline_episodes(bags, cfg):
