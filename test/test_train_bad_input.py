@@ -8,27 +8,14 @@ import subprocess
 import sys
 
 import pytest
-import yaml
 
-from test_train_support import (TINY, assert_clean_error, file_hashes, metrics_rows, run_gargaml,  # noqa: F401
-                                sim_pids, trained, unique_ns, write_string_bag)
+from test_train_support import (TINY, assert_clean_error, existing, file_hashes, metrics_rows,  # noqa: F401
+                                run_gargaml, sim_pids, trained, unique_ns, write_string_bag)
 from yaml_bomb import alias_bomb
 
 pytestmark = pytest.mark.ros
 
 VALID_TASKS = ("FetchReach", "FetchPush", "FetchSlide", "FetchPickAndPlace")
-
-
-@pytest.fixture
-def existing(trained, tmp_path):
-    """A copy of the shared run (runs/e2e + bags/e2e) in tmp_path, and the hashes of its files."""
-    shutil.copytree(trained.run_dir, tmp_path / "runs" / "e2e")
-    shutil.copytree(trained.bag_dir, tmp_path / "bags" / "e2e")
-    info = yaml.safe_load((tmp_path / "runs" / "e2e" / "run.yaml").read_text())
-    info["bag_dir"] = str((tmp_path / "bags" / "e2e").resolve())  # point the copy at its own bag
-    (tmp_path / "runs" / "e2e" / "run.yaml").write_text(yaml.safe_dump(info, sort_keys=False))
-    dirs = (tmp_path / "runs", tmp_path / "bags")
-    return dirs, file_hashes(*dirs)
 
 
 def _truncate(path, fraction=0.5):

@@ -232,3 +232,17 @@ def trained(tmp_path_factory) -> TrainedRun:
     _TRAINED.append(TrainedRun(cwd=cwd, run_dir=cwd / "runs" / "e2e", bag_dir=cwd / "bags" / "e2e",
                                namespace=ns, epochs=epochs, result=res, leftover_sims=leftover))
     return _TRAINED[0]
+
+
+@pytest.fixture
+def existing(trained, tmp_path):
+    """A copy of the shared run (runs/e2e + bags/e2e) in tmp_path, and the hashes of its files."""
+    import shutil
+    import yaml
+    shutil.copytree(trained.run_dir, tmp_path / "runs" / "e2e")
+    shutil.copytree(trained.bag_dir, tmp_path / "bags" / "e2e")
+    info = yaml.safe_load((tmp_path / "runs" / "e2e" / "run.yaml").read_text())
+    info["bag_dir"] = str((tmp_path / "bags" / "e2e").resolve())  # point the copy at its own bag
+    (tmp_path / "runs" / "e2e" / "run.yaml").write_text(yaml.safe_dump(info, sort_keys=False))
+    dirs = (tmp_path / "runs", tmp_path / "bags")
+    return dirs, file_hashes(*dirs)

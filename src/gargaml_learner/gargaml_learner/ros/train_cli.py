@@ -89,15 +89,21 @@ MAX_SIM_RESTARTS = 3  # simulator failures a run heals from (restart or re-attac
 
 
 def _run(args: argparse.Namespace) -> int:
-    """Plan once; train; when a simulator dies or stops answering after the first checkpoint,
-    start it again (or wait for an attached one) and continue from that checkpoint."""
+    """Plan once (under the run's directory locks, kept until the process ends), then train."""
+    with ExitStack() as locks:  # the run and bag directory locks, held through every restart
+        plan = resolve_plan(args, locks)  # every check; nothing but the locked directories written
+        return _train_with_restarts(args, plan)
+
+
+def _train_with_restarts(args: argparse.Namespace, plan) -> int:
+    """Train; when a simulator dies or stops answering after the first checkpoint, start it
+    again (or wait for an attached one) and continue from that checkpoint."""
     from fetch_sim_node.sim import SimError
     from .sim_client import SimulatorError, SimulatorTimeout
     from .sim_processes import SimulatorExited
     from .train_plan import resume_plan
     from .train_session import resume_hint
 
-    plan = resolve_plan(args)  # every check; nothing is started or written before it returns
     failures = 0
     while True:
         try:

@@ -6,6 +6,13 @@ checkpoint a resumed or fine-tuned run starts from (read and restored into a
 scratch trainer, so a damaged one is refused here), and the offline episodes of
 `--from-bag`. Every user error is a :class:`TrainError` raised from here, so a
 refused command leaves no simulator, log, bag or run directory behind.
+
+`resolve_plan(args, locks)` also takes the run's directory locks (ros/run_lock.py)
+onto `locks`, the ExitStack the caller holds until the process ends: one process
+per run directory and per bag directory. A resumed run locks its run directory
+before reading anything in it (what it reads cannot change under it); a new run
+locks both directories after every check passed (creating them only then) and
+checks again that they are still empty.
 """
 from __future__ import annotations
 
@@ -14,6 +21,7 @@ import dataclasses
 import math
 import os
 import sys
+from contextlib import ExitStack
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -22,6 +30,7 @@ from typing import Any
 from fetch_sim_node.interface import SIM_NAMESPACE, check_namespace, check_ros_domain, normalize_namespace
 
 from ..safe_yaml import short
+from .run_lock import DirectoryInUse, lock_holder, locked_directory
 
 RUN_FILE = "run.yaml"  # run_id, bag directory, simulator namespaces of a run (for --resume)
 
@@ -75,11 +84,14 @@ class TrainPlan:
                 "from_bag": [str(Path(b).resolve()) for b in self.from_bag] or None, "ros": self.use_ros}
 
 
-def resolve_plan(args: argparse.Namespace) -> TrainPlan:
-    """The whole run, checked; raises TrainError (and has written nothing) on any user error."""
+def resolve_plan(args: argparse.Namespace, locks: ExitStack | None = None) -> TrainPlan:
+    """The whole run, checked; raises TrainError (and has written nothing) on any user error.
+
+    With `locks`, the run and bag directories are locked on it (made if missing, once every
+    check passed); another process holding either is a TrainError naming its pid."""
     _check_sim_flags(args)
     if args.resume:
-        plan = _resumed_plan(args)
+        plan = _resumed_plan(args, locks)
     else:
         plan = _new_plan(args)
     if plan.offline:
@@ -92,6 +104,8 @@ def resolve_plan(args: argparse.Namespace) -> TrainPlan:
             check_ros_domain()
         except ValueError as e:
             raise TrainError(str(e)) from None
+    if locks is not None:
+        _lock_directories(locks, plan)
     return plan
 
 
@@ -168,8 +182,10 @@ def resume_plan(args: argparse.Namespace, plan: TrainPlan) -> TrainPlan:
     return resolve_plan(again)
 
 
-def _resumed_plan(args: argparse.Namespace) -> TrainPlan:
+def _resumed_plan(args: argparse.Namespace, locks: ExitStack | None) -> TrainPlan:
     run_dir = Path(args.resume)
+    if locks is not None and run_dir.is_dir():  # first: a run still training changes what is read below
+        _lock(locks, run_dir, "run directory")
     given = [f"--{k.replace('_', '-')}" for k in RESUME_FIXED_FLAGS if getattr(args, k)]
     if given or args.overrides:
         raise TrainError(f"--resume continues the saved config exactly; drop "
@@ -307,6 +323,7 @@ def _given(args: argparse.Namespace, flag: str) -> bool:
 
 
 def _check_fresh(path: Path, what: str) -> None:
+    _check_not_in_use(path, what)
     if path.exists() and (not path.is_dir() or any(path.iterdir())):
         raise TrainError(f"{what} {path} exists and is not empty: not writing over earlier results "
                          "(use --resume to continue that run, or another directory)")
@@ -332,6 +349,49 @@ def _read_only_mount(path: Path) -> bool:
         return False
 
 
+# ---------------------------------------------------------------------------- locks
+def _lock_directories(locks: ExitStack, plan: TrainPlan) -> None:
+    """Lock the run's directories (a resumed run's run directory is locked already); a new
+    run's are checked again under the lock, since another run may have filled them after
+    the first check."""
+    if not plan.resuming:
+        _lock(locks, plan.run_dir, "run directory")
+    if plan.bag_dir is not None and not _same_directory(plan.bag_dir, plan.run_dir):
+        _lock(locks, plan.bag_dir, "bag directory")
+    if not plan.resuming:
+        _check_fresh(plan.run_dir, "run directory")
+        if plan.bag_dir is not None:
+            _check_fresh(plan.bag_dir, "bag directory")
+
+
+def _lock(locks: ExitStack, path: Path, what: str) -> None:
+    try:
+        locks.enter_context(locked_directory(path))
+    except DirectoryInUse as e:
+        raise TrainError(_in_use_message(path, what, e)) from None
+
+
+def _in_use_message(path: Path, what: str, error: DirectoryInUse) -> str:
+    return (f"{what} {path} {error} (one process at a time per run and bag directory); "
+            "wait for it to end, or stop it")
+
+
+def _same_directory(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def _check_not_in_use(path: Path, what: str) -> None:
+    """Refuse a directory another process holds locked, before the slower or less clear checks
+    (a new run on the directory of a running one would otherwise read "not empty")."""
+    pid = lock_holder(path) if path.is_dir() else None
+    if pid is not None and pid != os.getpid():
+        raise TrainError(_in_use_message(path, what, DirectoryInUse(path, pid)))
+
+
+# ---------------------------------------------------------------------------- simulators and offline data
 def sim_namespaces(attach: list[str] | None, namespace: str | None, count: int) -> list[str]:
     """The simulator namespaces of a run (--attach NS..., or --sim-namespace NS / NS0..NS{count-1})."""
     if attach:
