@@ -1,30 +1,21 @@
 """`gargaml train` with bad input: clear errors, no traceback, nothing written over results."""
 from __future__ import annotations
 
+import os
 import re
 import shutil
+import subprocess
+import sys
 
 import pytest
-import yaml
 
-from test_train_support import (TINY, assert_clean_error, file_hashes, metrics_rows, run_gargaml,  # noqa: F401
-                                sim_pids, trained, unique_ns, write_string_bag)
+from test_train_support import (TINY, assert_clean_error, existing, file_hashes, metrics_rows,  # noqa: F401
+                                run_gargaml, sim_pids, trained, unique_ns, write_string_bag)
+from yaml_bomb import alias_bomb
 
 pytestmark = pytest.mark.ros
 
 VALID_TASKS = ("FetchReach", "FetchPush", "FetchSlide", "FetchPickAndPlace")
-
-
-@pytest.fixture
-def existing(trained, tmp_path):
-    """A copy of the shared run (runs/e2e + bags/e2e) in tmp_path, and the hashes of its files."""
-    shutil.copytree(trained.run_dir, tmp_path / "runs" / "e2e")
-    shutil.copytree(trained.bag_dir, tmp_path / "bags" / "e2e")
-    info = yaml.safe_load((tmp_path / "runs" / "e2e" / "run.yaml").read_text())
-    info["bag_dir"] = str((tmp_path / "bags" / "e2e").resolve())  # point the copy at its own bag
-    (tmp_path / "runs" / "e2e" / "run.yaml").write_text(yaml.safe_dump(info, sort_keys=False))
-    dirs = (tmp_path / "runs", tmp_path / "bags")
-    return dirs, file_hashes(*dirs)
 
 
 def _truncate(path, fraction=0.5):
@@ -112,6 +103,15 @@ def test_unknown_task_or_algo_lists_the_valid_ones(tmp_path, existing, args, nee
     (["--sim-timeout", "-1"], ("--sim-timeout must be a positive number",)),
     (["--sim-namespace", "/9bad"], ("'/9bad' is not a valid ROS namespace",)),
     (["--attach", "/a b"], ("'/a b' is not a valid ROS namespace",)),
+    # accepted before, then hung or exploded (issue 22, item 5)
+    (["--set", "torch_threads=1000"], ("torch_threads must be an integer in [1, 256]",)),
+    (["--set", f"torch_threads={os.cpu_count() + 1}"], (f"> this machine's {os.cpu_count()} CPU cores",)),
+    (["--set", "n_step=1000"], ("n_step must be an integer in [1, max_episode_steps = 50]",)),
+    (["--set", "k_her=1000"], ("k_her must be an integer in [0, 16]",)),
+    # contradictory flags, silently accepted before
+    (["--attach", "/a", "--in-process"], ("--attach and --in-process contradict each other",)),
+    (["--attach", "/a", "--num-sims", "2"], ("--attach and --num-sims contradict each other",)),
+    (["--attach", "/a", "--from-bag", "b"], ("--attach with --from-bag uses no simulator",)),
 ])
 def test_nonsensical_values_are_refused_before_anything_starts(tmp_path, args, needles):
     """Refused with rc 2 before a simulator starts or a run/bag file is written (a retry of
@@ -121,6 +121,47 @@ def test_nonsensical_values_are_refused_before_anything_starts(tmp_path, args, n
     assert_clean_error(res, *needles, rc=2)
     assert "[train] simulators:" not in res.out
     assert not (tmp_path / "runs").exists() and not (tmp_path / "bags").exists()
+
+
+def test_invalid_ros_domain_is_refused_before_a_simulator_starts(tmp_path, monkeypatch):
+    """ROS_DOMAIN_ID=233 (DDS allows 0..232): one error line and exit 2 before anything starts;
+    it used to exit 1 with only a DDS message and leave sim0.log, so the corrected command was
+    then refused as "run directory exists"."""
+    monkeypatch.setenv("ROS_DOMAIN_ID", "233")
+    res = run_gargaml("train", "--epochs", "1", "--run-dir", "runs/new", *TINY, cwd=tmp_path)
+    assert_clean_error(res, "ROS_DOMAIN_ID='233' is not a ROS domain id", rc=2)
+    assert "[train] simulators:" not in res.out
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "bags").exists()
+
+
+def test_alias_bomb_preset_is_refused_at_once(tmp_path):
+    """A "billion laughs" preset took 3 GB in 24 s (and the error printed the expanded value);
+    now it is one short line (issue 22, item 4)."""
+    (tmp_path / "bomb.yaml").write_text(alias_bomb("train_tasks"))
+    res = run_gargaml("train", "--preset", "bomb.yaml", "--epochs", "1", "--run-dir", "runs/b", cwd=tmp_path,
+                      timeout=60)
+    assert_clean_error(res, "bomb.yaml uses the alias *l0", rc=2)
+    assert len(res.out) < 600 and not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["goal", "0.1", "0.2", "0.3", "--namespace", "/9bad"], "'/9bad' is not a valid ROS namespace"),
+    (["goal", "0.1", "0.2", "0.3", "--timeout", "inf"], "--timeout must be a positive number"),
+    (["run", "--checkpoint", "x.pt", "--namespace", "a b"], "'/a b' is not a valid ROS namespace"),
+    (["run", "--checkpoint", "x.pt", "--duration", "nan"], "--duration must be a number of seconds >= 0"),
+    (["run", "--checkpoint", "x.pt", "--duration", "-5"], "--duration must be a number of seconds >= 0"),
+    (["run", "--checkpoint", "x.pt", "--episode-steps", "-1"], "--episode-steps must be >= 0"),
+    (["run", "--checkpoint", "x.pt", "--seed", str(2**66)], "seed must be an integer in"),
+])
+def test_goal_and_run_refuse_bad_arguments_with_one_error_line(tmp_path, args, needle):
+    """Refused before any node or simulator starts (a bad namespace was a traceback from rclpy;
+    nan / negative durations ran forever or not at all) (issue 22, items 5 and 6)."""
+    r = subprocess.run([sys.executable, "-m", "gargaml_learner.cli", *args], capture_output=True, text=True,
+                       timeout=60, cwd=tmp_path)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert r.stderr.strip().startswith("error: ") and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert needle in r.stderr and "Traceback" not in r.stdout + r.stderr
+    assert not any(tmp_path.iterdir())
 
 
 @pytest.mark.parametrize("target", ["run", "bag"])
@@ -179,6 +220,9 @@ def test_checkpoint_with_missing_keys_is_refused_before_anything_changes(tmp_pat
     ("run.yaml", b"\x8f\xff\x00random\xfe bytes", "not a text file"),
     ("run.yaml", b"run_id: e2e\nnamespaces: [/a\n", "not valid YAML"),
     ("run.yaml", b"run_id: e2e\nbag_dir: [1, 2]\n", "bag_dir: expected str"),
+    # alias bombs (issue 22, item 4)
+    ("config.yaml", alias_bomb("train_tasks").encode(), "uses the alias *l0"),
+    ("run.yaml", alias_bomb("namespaces").encode(), "uses the alias *l0"),
 ])
 def test_damaged_run_files_are_refused_on_resume(tmp_path, existing, name, content, needle):
     dirs, _ = existing

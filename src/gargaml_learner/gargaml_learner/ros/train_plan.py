@@ -6,6 +6,13 @@ checkpoint a resumed or fine-tuned run starts from (read and restored into a
 scratch trainer, so a damaged one is refused here), and the offline episodes of
 `--from-bag`. Every user error is a :class:`TrainError` raised from here, so a
 refused command leaves no simulator, log, bag or run directory behind.
+
+`resolve_plan(args, locks)` also takes the run's directory locks (ros/run_lock.py)
+onto `locks`, the ExitStack the caller holds until the process ends: one process
+per run directory and per bag directory. A resumed run locks its run directory
+before reading anything in it (what it reads cannot change under it); a new run
+locks both directories after every check passed (creating them only then) and
+checks again that they are still empty.
 """
 from __future__ import annotations
 
@@ -13,17 +20,18 @@ import argparse
 import dataclasses
 import math
 import os
-import re
 import secrets
 import sys
+from contextlib import ExitStack
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-import yaml
+from fetch_sim_node.interface import SIM_NAMESPACE, check_namespace, check_ros_domain, normalize_namespace
 
-from fetch_sim_node.interface import SIM_NAMESPACE, normalize_namespace
+from ..safe_yaml import short
+from .run_lock import DirectoryInUse, lock_holder, locked_directory
 
 RUN_FILE = "run.yaml"  # run_id, bag directory, simulator namespaces of a run (for --resume)
 
@@ -77,11 +85,14 @@ class TrainPlan:
                 "from_bag": [str(Path(b).resolve()) for b in self.from_bag] or None, "ros": self.use_ros}
 
 
-def resolve_plan(args: argparse.Namespace) -> TrainPlan:
-    """The whole run, checked; raises TrainError (and has written nothing) on any user error."""
+def resolve_plan(args: argparse.Namespace, locks: ExitStack | None = None) -> TrainPlan:
+    """The whole run, checked; raises TrainError (and has written nothing) on any user error.
+
+    With `locks`, the run and bag directories are locked on it (made if missing, once every
+    check passed); another process holding either is a TrainError naming its pid."""
     _check_sim_flags(args)
     if args.resume:
-        plan = _resumed_plan(args)
+        plan = _resumed_plan(args, locks)
     else:
         plan = _new_plan(args)
     if plan.offline:
@@ -89,6 +100,13 @@ def resolve_plan(args: argparse.Namespace) -> TrainPlan:
     _check_writable(plan.run_dir, "run directory")
     if plan.bag_dir is not None:
         _check_writable(plan.bag_dir, "bag directory")
+    if plan.use_ros or plan.bag_dir is not None:  # DDS: the simulators, or the learner node of the bag
+        try:
+            check_ros_domain()
+        except ValueError as e:
+            raise TrainError(str(e)) from None
+    if locks is not None:
+        _lock_directories(locks, plan)
     return plan
 
 
@@ -105,7 +123,7 @@ def _new_plan(args: argparse.Namespace) -> TrainPlan:
     if cfg.init_checkpoint:
         _dry_run_restore(cfg, None, f"--init {cfg.init_checkpoint}")
     use_ros = not args.in_process and (not offline or args.eval_sim)
-    namespaces = sim_namespaces(args.attach, args.sim_namespace, args.num_sims)
+    namespaces = sim_namespaces(args.attach, args.sim_namespace, args.num_sims or 1)
     return TrainPlan(cfg, run_dir, run_id, bag_dir, tuple(namespaces), bool(args.attach), use_ros,
                      args.sim_timeout, not args.no_tensorboard, None, tuple(args.from_bag or ()),
                      args.offline_updates)
@@ -129,6 +147,10 @@ def build_config(args: argparse.Namespace):
                 message = f"--{flag.replace('_', '-')}: {message}"
         raise TrainError(message) from None
     check_against_simulator(cfg)
+    cores = os.cpu_count() or 1
+    if cfg.torch_threads > cores:  # a new run only: a resumed one keeps the threads it was started with
+        raise TrainError(f"torch_threads {cfg.torch_threads} > this machine's {cores} CPU cores (more threads "
+                         "than cores only slow the updates down)")
     if cfg.init_checkpoint and not Path(cfg.init_checkpoint).is_file():
         raise TrainError(f"--init {cfg.init_checkpoint}: no such file")
     return cfg
@@ -139,7 +161,7 @@ def check_against_simulator(cfg, where: str = "") -> None:
     from fetch_sim_node.sim import MAX_EPISODE_STEPS, TASKS
     for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task, *(cfg.eval_tasks or ())]):
         if task not in TASKS:
-            raise TrainError(f"{where}unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+            raise TrainError(f"{where}unknown task {short(task)}; valid tasks: {', '.join(TASKS)}")
     if cfg.max_episode_steps > MAX_EPISODE_STEPS:
         raise TrainError(f"{where}max_episode_steps {cfg.max_episode_steps} > the simulator's {MAX_EPISODE_STEPS}")
 
@@ -157,12 +179,14 @@ def resume_plan(args: argparse.Namespace, plan: TrainPlan) -> TrainPlan:
     cleared = {k: None for k in RESUME_FIXED_FLAGS}
     again = argparse.Namespace(**{**vars(args), **cleared, "overrides": [], "resume": str(plan.run_dir),
                                   "epochs": plan.cfg.epochs, "attach": list(plan.namespaces) if plan.attach else None,
-                                  "sim_namespace": None})
+                                  "sim_namespace": None, "num_sims": None})
     return resolve_plan(again)
 
 
-def _resumed_plan(args: argparse.Namespace) -> TrainPlan:
+def _resumed_plan(args: argparse.Namespace, locks: ExitStack | None) -> TrainPlan:
     run_dir = Path(args.resume)
+    if locks is not None and run_dir.is_dir():  # first: a run still training changes what is read below
+        _lock(locks, run_dir, "run directory")
     given = [f"--{k.replace('_', '-')}" for k in RESUME_FIXED_FLAGS if getattr(args, k)]
     if given or args.overrides:
         raise TrainError(f"--resume continues the saved config exactly; drop "
@@ -182,7 +206,7 @@ def _resumed_plan(args: argparse.Namespace) -> TrainPlan:
         # the run's own simulator namespaces (re-attached if it was attached)
         namespaces, attach = list(info["namespaces"]), bool(info.get("attached"))
     else:
-        namespaces = sim_namespaces(args.attach, args.sim_namespace, int(info.get("num_sims", args.num_sims)))
+        namespaces = sim_namespaces(args.attach, args.sim_namespace, int(info.get("num_sims") or args.num_sims or 1))
         attach = bool(args.attach)
     use_ros = not args.in_process and (not from_bag or args.eval_sim)
     return TrainPlan(cfg, run_dir, str(info.get("run_id", run_dir.name)), bag_dir, tuple(namespaces), attach,
@@ -269,14 +293,38 @@ def _dry_run_restore(cfg, run_dir: Path | None, what: str) -> int:
                          f"({type(e).__name__}: {detail})") from None
 
 
+# flags that make no sense together: (flag, flag it contradicts, why)
+CONFLICTING_FLAGS = (
+    ("attach", "in_process", "--in-process steps the simulator in this process, --attach uses running nodes"),
+    ("attach", "num_sims", "--num-sims counts the simulators to start; --attach starts none"),
+    ("attach", "sim_namespace", "--sim-namespace names the simulator to start; --attach starts none"),
+    ("in_process", "num_sims", "--in-process starts no simulator process"),
+    ("in_process", "sim_namespace", "--in-process starts no simulator node"),
+)
+
+
 def _check_sim_flags(args: argparse.Namespace) -> None:
+    for flag, other, why in CONFLICTING_FLAGS:
+        if _given(args, flag) and _given(args, other):
+            raise TrainError(f"--{flag.replace('_', '-')} and --{other.replace('_', '-')} contradict each other "
+                             f"({why}); drop one")
+    if args.attach and args.from_bag and not args.eval_sim:
+        raise TrainError("--attach with --from-bag uses no simulator (offline training); add --eval-sim to "
+                         "evaluate on the attached ones, or drop --attach")
     if args.num_sims is not None and args.num_sims < 1:
         raise TrainError(f"--num-sims must be >= 1, got {args.num_sims}")
     if args.sim_timeout is not None and not (math.isfinite(args.sim_timeout) and args.sim_timeout > 0):
         raise TrainError(f"--sim-timeout must be a positive number of seconds, got {args.sim_timeout}")
 
 
+def _given(args: argparse.Namespace, flag: str) -> bool:
+    """Whether the command line sets `flag` (store_true flags are False, others None when not)."""
+    value = getattr(args, flag)
+    return value is not None and value is not False
+
+
 def _check_fresh(path: Path, what: str) -> None:
+    _check_not_in_use(path, what)
     if path.exists() and (not path.is_dir() or any(path.iterdir())):
         raise TrainError(f"{what} {path} exists and is not empty: not writing over earlier results "
                          "(use --resume to continue that run, or another directory)")
@@ -302,8 +350,19 @@ def _read_only_mount(path: Path) -> bool:
         return False
 
 
-# a ROS 2 namespace: "/" and tokens of letters, digits and "_" that do not start with a digit
-_NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")
+# ---------------------------------------------------------------------------- locks
+def _lock_directories(locks: ExitStack, plan: TrainPlan) -> None:
+    """Lock the run's directories (a resumed run's run directory is locked already); a new
+    run's are checked again under the lock, since another run may have filled them after
+    the first check."""
+    if not plan.resuming:
+        _lock(locks, plan.run_dir, "run directory")
+    if plan.bag_dir is not None and not _same_directory(plan.bag_dir, plan.run_dir):
+        _lock(locks, plan.bag_dir, "bag directory")
+    if not plan.resuming:
+        _check_fresh(plan.run_dir, "run directory")
+        if plan.bag_dir is not None:
+            _check_fresh(plan.bag_dir, "bag directory")
 
 
 def run_sim_namespace() -> str:
@@ -312,19 +371,46 @@ def run_sim_namespace() -> str:
     return f"{SIM_NAMESPACE}_{os.getpid()}_{secrets.token_hex(3)}"
 
 
+def _lock(locks: ExitStack, path: Path, what: str) -> None:
+    try:
+        locks.enter_context(locked_directory(path))
+    except DirectoryInUse as e:
+        raise TrainError(_in_use_message(path, what, e)) from None
+
+
+def _in_use_message(path: Path, what: str, error: DirectoryInUse) -> str:
+    return (f"{what} {path} {error} (one process at a time per run and bag directory); "
+            "wait for it to end, or stop it")
+
+
+def _same_directory(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def _check_not_in_use(path: Path, what: str) -> None:
+    """Refuse a directory another process holds locked, before the slower or less clear checks
+    (a new run on the directory of a running one would otherwise read "not empty")."""
+    pid = lock_holder(path) if path.is_dir() else None
+    if pid is not None and pid != os.getpid():
+        raise TrainError(_in_use_message(path, what, DirectoryInUse(path, pid)))
+
+
+# ---------------------------------------------------------------------------- simulators and offline data
 def sim_namespaces(attach: list[str] | None, namespace: str | None, count: int) -> list[str]:
     """The simulator namespaces of a run (--attach NS..., or --sim-namespace NS / NS0..NS{count-1};
     without either, a namespace unique to the run)."""
     if attach:
-        names = [normalize_namespace(ns) for ns in attach]
+        names = list(attach)
     else:
         base = normalize_namespace(namespace) if namespace else run_sim_namespace()
         names = [base] if count == 1 else [f"{base}{k}" for k in range(count)]
-    for ns in names:
-        if not _NAMESPACE.fullmatch(ns):
-            raise TrainError(f"{ns!r} is not a valid ROS namespace (tokens of letters, digits and '_', "
-                             "not starting with a digit)")
-    return names
+    try:
+        return [check_namespace(ns) for ns in names]
+    except ValueError as e:
+        raise TrainError(str(e)) from None
 
 
 def read_offline_episodes(bags, cfg):
