@@ -308,3 +308,17 @@ def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path, suffix):
     assert len(np.unique(frames[0].reshape(-1, frames.shape[-1]), axis=0)) > 20     # a real picture
     assert not np.array_equal(frames[0], frames[len(frames) // 2])                   # the arm moves
     assert "FetchReach, 1 episodes" in text
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["goals", "--tasks", "FetchReach", "--reps", "0", "--dry-run"], "--reps must be >= 1"),
+    (["goals", "--tasks", "FetchReach", "--name", "x" * 300, "--dry-run"], "--name is 300 characters long"),
+    (["plot", "results/goals-fair", "--reps", "0"], "--reps must be >= 1"),
+    (["evaluate", "results/goals-fair", "--episodes", "0"], "--episodes and --reps must be >= 1")])
+def test_bad_sweep_arguments_are_one_error_line(children, tmp_path, args, needle):
+    """Refused before anything is trained or written: exit 2, one short `error:` line."""
+    rc, out = _experiment(children, *args, "--sweep-dir", str(tmp_path / "w"), "--results-dir",
+                          str(tmp_path / "r")) if args[0] == "goals" else _experiment(children, *args)
+    lines = out.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], out
+    assert len(lines[0]) < 200 and not (tmp_path / "w").exists() and not (tmp_path / "r").exists()

@@ -22,7 +22,10 @@ import shlex
 import sys
 from pathlib import Path
 
+from ..safe_yaml import short
 from .spec import FRESH_SEEDS, HELD_OUT_TASK, INITS, TRAIN_TASKS
+
+MAX_NAME = 100  # a sweep name names directories (255 bytes a component) and, with a run's, a ROS namespace
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -176,12 +179,17 @@ def _run_sweep(args, experiment: str, runs) -> int:
 
     if args.jobs < 1:
         return _error(f"--jobs must be >= 1, got {args.jobs}")
+    if args.reps < 1:
+        return _error(f"--reps must be >= 1 (bootstrap resamples), got {args.reps}")
     if not args.seeds or any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
         return _error(f"--seeds must be distinct non-negative integers, got {args.seeds}")
     preset_tag = Path(args.preset).stem
     name = args.name or f"{experiment}-{preset_tag}"
     if not name.replace("-", "").replace("_", "").replace(".", "").isalnum():
-        return _error(f"--name {name!r}: use letters, digits, '-', '_' and '.' only")
+        return _error(f"--name {short(name)}: use letters, digits, '-', '_' and '.' only")
+    if len(name) > MAX_NAME:
+        return _error(f"--name is {len(name)} characters long; at most {MAX_NAME} (it names directories and "
+                      "ROS namespaces)")
     work = Path(args.sweep_dir or Path("experiments") / name)
     results = Path(args.results_dir or Path("results") / name)
     try:   # before the plan is resolved: it re-execs this command from the pinned code (its presets)
@@ -300,6 +308,8 @@ def _results_dir_of(path: Path) -> Path:
 
 def cmd_plot(args) -> int:
     from .runner import log
+    if args.reps < 1:
+        return _error(f"--reps must be >= 1 (bootstrap resamples), got {args.reps}")
     results = _results_dir_of(Path(args.dir))
     from .report import make_report
     try:

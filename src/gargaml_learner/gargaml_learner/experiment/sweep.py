@@ -39,6 +39,7 @@ from pathlib import Path
 
 import yaml
 
+from ..safe_yaml import YamlError, read_yaml_file
 from .spec import RunSpec
 
 MANIFEST = "manifest.yaml"
@@ -361,9 +362,11 @@ class Sweep:
 
 
 def load_yaml(path: Path) -> dict:
+    """A YAML file's mapping through the bounded reader (no aliases, 1 MiB at most); {} when
+    it is missing, damaged or not a mapping."""
     try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError):
+        doc = read_yaml_file(path)
+    except (OSError, YamlError):
         return {}
     return doc if isinstance(doc, dict) else {}
 
