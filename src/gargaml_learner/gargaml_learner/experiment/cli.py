@@ -87,6 +87,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tb.set_defaults(func=cmd_tensorboard)
 
 
+LOCAL_RAY = "local"   # `--ray` without an address: a local Ray cluster on this machine
+
+
 def _sweep_args(p: argparse.ArgumentParser, experiment: str) -> None:
     # (no fetch_sim_node.sim import here: it imports mujoco, which fixes MUJOCO_GL for `video`)
     p.add_argument("--name", help=f"sweep name (default: {experiment}-<preset>)")
@@ -100,7 +103,15 @@ def _sweep_args(p: argparse.ArgumentParser, experiment: str) -> None:
                    help="`gargaml train --set` passthrough for every run (repeatable)")
     p.add_argument("--train-split", default="train", help="goal zone of training episodes (train = A-C)")
     p.add_argument("--eval-split", default="test", help="goal zone of evaluation episodes (test = D)")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at once")
+    p.add_argument("--jobs", type=int, help="runs at once (default: the core count; with --ray, as many as "
+                                            "the cluster has room for)")
+    p.add_argument("--ray", nargs="?", const=LOCAL_RAY, metavar="ADDRESS",
+                   help="run the sweep on a Ray cluster: auto, HOST:PORT, ray://HOST:PORT, or no address for a "
+                        "local cluster on this machine; each run is a Ray task of 2 CPUs; the sweep directory must "
+                        "be on storage every node mounts at the same path (docs/EXPERIMENTS.md, On a cluster)")
+    p.add_argument("--ray-retries", type=int, default=3, metavar="N",
+                   help="with --ray: retries of a run whose node or train process dies (it resumes from its "
+                        "last checkpoint)")
     p.add_argument("--in-process", action="store_true", help="runs step the simulator in-process (no ROS)")
     p.add_argument("--bags", action="store_true", help="record each run's bag (experiments/<name>/bags/<run>)")
     p.add_argument("--commit", action="store_true", help="git add + commit each finished run's metrics")
@@ -170,12 +181,29 @@ def _error(msg: str) -> int:
 
 def _run_sweep(args, experiment: str, runs) -> int:
     from ..core.config import ConfigError
-    from .pin import settle_pin
-    from .runner import Runner, RunnerOptions, log, try_lock
+    from .pin import CODE_ENV, settle_pin
+    from .runner import log
     from .sweep import Sweep, SweepError, utc_now
 
-    if args.jobs < 1:
+    if args.jobs is not None and args.jobs < 1:
         return _error(f"--jobs must be >= 1, got {args.jobs}")
+    if args.ray_retries < 0:
+        return _error(f"--ray-retries must be >= 0, got {args.ray_retries}")
+    ray_engine, ray_address = None, None
+    if args.ray is not None:      # before anything is written, and before the re-exec from the pinned code
+        ray_address = None if args.ray == LOCAL_RAY else args.ray
+        try:
+            from . import ray_engine
+        except ImportError as e:
+            if (getattr(e, "name", None) or "").split(".")[0] != "ray":
+                raise
+            return _error("--ray needs Ray, which is not installed here: scripts/setup.sh installs the version "
+                          "pinned in requirements.txt (or pip install 'ray==2.40.0')")
+        if not args.dry_run and not os.environ.get(CODE_ENV):
+            try:
+                ray_engine.probe(ray_address)
+            except ray_engine.RayUnavailable as e:
+                return _error(str(e))
     if not args.seeds or any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
         return _error(f"--seeds must be distinct non-negative integers, got {args.seeds}")
     preset_tag = Path(args.preset).stem
@@ -192,8 +220,11 @@ def _run_sweep(args, experiment: str, runs) -> int:
     except (ConfigError, SweepError) as e:
         return _error(str(e))
     options = {"command": shlex.join(["gargaml", *sys.argv[1:]]) if sys.argv[1:2] == ["experiment"] else None,
-               "in_process": bool(args.in_process), "bags": bool(args.bags), "jobs": args.jobs,
+               "in_process": bool(args.in_process), "bags": bool(args.bags),
+               "jobs": args.jobs or (os.cpu_count() if args.ray is None else None),
                "updated": utc_now()}
+    if args.ray is not None:
+        options["engine"] = f"ray {args.ray}"
     sweep = Sweep(name, experiment, work, results, runs, options, code_commit=code_commit)
     if args.dry_run:              # nothing written
         try:
@@ -202,6 +233,21 @@ def _run_sweep(args, experiment: str, runs) -> int:
             return _error(str(e))
         print_plan(sweep)
         return 0
+    if ray_engine is not None:    # the pinned code's driver: connect (a local cluster starts here)
+        try:
+            ray_engine.connect(ray_address, ray_engine.runtime_env())
+        except ray_engine.RayUnavailable as e:
+            return _error(str(e))
+        try:
+            return _locked_sweep(args, sweep, name, work, ray_engine)
+        finally:
+            ray_engine.disconnect()
+    return _locked_sweep(args, sweep, name, work, None)
+
+
+def _locked_sweep(args, sweep, name: str, work: Path, ray_engine) -> int:
+    from .runner import Runner, RunnerOptions, log, try_lock
+    from .sweep import SweepError
     lock = try_lock(work / "locks" / "sweep.lock")
     if lock is None:
         holder = (work / "locks" / "sweep.lock").read_text().strip()
@@ -212,9 +258,10 @@ def _run_sweep(args, experiment: str, runs) -> int:
             sweep.open()
         except SweepError as e:
             return _error(str(e))
-        runner = Runner(sweep, RunnerOptions(jobs=args.jobs, in_process=args.in_process, bags=args.bags,
-                                             commit=args.commit, tensorboard=not args.no_tensorboard,
-                                             sim_timeout=args.sim_timeout))
+        opts = RunnerOptions(jobs=args.jobs or 0, in_process=args.in_process, bags=args.bags, commit=args.commit,
+                             tensorboard=not args.no_tensorboard, sim_timeout=args.sim_timeout)
+        runner = (Runner(sweep, opts) if ray_engine is None
+                  else ray_engine.RayRunner(sweep, opts, retries=args.ray_retries))
         rc = runner.run()
         if rc == 130:
             return rc

@@ -28,6 +28,7 @@ from __future__ import annotations
 import fcntl
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -191,6 +192,21 @@ class Runner:
             cmd += ["--no-tensorboard"]  # `gargaml train` writes the events next to metrics.csv
         return cmd + ["--no-progress"]
 
+    def prepare(self, name: str) -> str:
+        """With the run's lock held: how it starts ('new' or 'resume'); for 'new', a clean run
+        directory (one of another configuration or code moved to superseded/ first)."""
+        sweep = self.sweep
+        mode = sweep.start_mode(name)
+        if mode == "new":
+            moved = sweep.supersede_run_dir(name)   # a checkpoint of another config or code: kept aside
+            if moved:
+                log(f"{name}: moved its run directory of another configuration or code to {moved}")
+            # a run that died in its first epoch, or a finished one run again: a clean directory
+            for d in (sweep.run_dir(name), sweep.bag_dir(name)):
+                if d.exists():
+                    shutil.rmtree(d)
+        return mode
+
     def start(self, name: str) -> bool:
         """Start one run; False if an earlier process of it still holds its lock."""
         sweep, spec = self.sweep, self.sweep.runs[name]
@@ -200,20 +216,10 @@ class Runner:
                 log(f"{name}: a process of an earlier sweep still holds it ({sweep.lock_path(name)}); waiting")
                 self.waiting_reported.add(name)
             return False
-        mode = sweep.start_mode(name)
-        if mode == "new":
-            moved = sweep.supersede_run_dir(name)   # a checkpoint of another config or code: kept aside
-            if moved:
-                log(f"{name}: moved its run directory of another configuration or code to {moved}")
-            # a run that died in its first epoch, or a finished one run again: a clean directory
-            import shutil
-            for d in (sweep.run_dir(name), sweep.bag_dir(name)):
-                if d.exists():
-                    shutil.rmtree(d)
+        mode = self.prepare(name)
         domain, domain_fd = self.domains.acquire()
         cmd = self.command(spec, mode)
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                   OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", PYTHONUNBUFFERED="1", **self.opt.extra_env)
+        env = run_env(domain, self.opt.extra_env)
         sweep.log_path(name).parent.mkdir(parents=True, exist_ok=True)
         log_file = open(sweep.log_path(name), "ab")
         done_before = completed_epochs(sweep.run_dir(name) / "metrics.csv") if mode == "resume" else 0
@@ -244,13 +250,17 @@ class Runner:
 
     # ------------------------------------------------------------------ finishing
     def reap(self, name: str, job: Job, rc: int) -> None:
-        sweep, spec = self.sweep, job.spec
         wall = time.monotonic() - job.started
         job.attempt.update(end=utc_now(), exit=rc, wall_s=round(wall, 2))
         job.log_file.close()
         for fd in job.fds:
             os.close(fd)
         del self.running[name]
+        self.settle(name, rc, wall)
+
+    def settle(self, name: str, rc: int, wall: float) -> None:
+        """A run's process has ended with `rc`: publish (and commit) it if finished, else record why not."""
+        sweep, spec = self.sweep, self.sweep.runs[name]
         epochs = completed_epochs(sweep.run_dir(name) / "metrics.csv")
         if rc == 0 and epochs >= spec.planned_epochs:
             sweep.record(name, status="done", epochs=epochs)
@@ -285,7 +295,7 @@ class Runner:
         todo = self.needed()
         finished = [n for n in sweep.runs if n not in todo]
         log(f"sweep {sweep.name} ({sweep.experiment}): {len(sweep.runs)} runs, {len(finished)} finished, "
-            f"{len(todo)} to run; {self.jobs} at a time; work dir {sweep.work_dir}, results {sweep.results_dir}")
+            f"{len(todo)} to run; {self.concurrency()}; work dir {sweep.work_dir}, results {sweep.results_dir}")
         for n in finished:
             log(f"skip {n} (finished)")
         for n in todo:
@@ -311,11 +321,8 @@ class Runner:
     def _step(self, todo: list[str]) -> list[str]:
         """Reap finished runs, skip those whose init failed, start what may start; the runs still to do."""
         sweep = self.sweep
-        for name, job in list(self.running.items()):
-            rc = job.proc.poll()
-            if rc is not None:
-                self.reap(name, job, rc)
-                todo = [n for n in todo if n != name] if name not in self.failed else todo
+        for name in self.collect():
+            todo = [n for n in todo if n != name] if name not in self.failed else todo
         todo = [n for n in todo if n not in self.failed]
         blocked = [n for n in todo if sweep.runs[n].init_from in self.failed]
         for n in blocked:
@@ -334,6 +341,19 @@ class Runner:
             time.sleep(self.opt.poll_s)
         return todo
 
+    def concurrency(self) -> str:
+        return f"{self.jobs} at a time"
+
+    def collect(self) -> list[str]:
+        """Reap the runs whose process has ended; their names."""
+        done = []
+        for name, job in list(self.running.items()):
+            rc = job.proc.poll()
+            if rc is not None:
+                self.reap(name, job, rc)
+                done.append(name)
+        return done
+
     def _stop_running(self) -> None:
         if not self.running:
             return
@@ -348,6 +368,13 @@ class Runner:
     @property
     def stop_requested(self) -> bool:
         return self._stopping or (self._signals is not None and self._signals.requested)
+
+
+def run_env(domain: int, extra: dict | None = None, base: dict | None = None) -> dict:
+    """The environment of a train process: its own ROS domain, DDS on this host only, one thread."""
+    return dict(os.environ if base is None else base, ROS_DOMAIN_ID=str(domain),
+                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1",
+                PYTHONUNBUFFERED="1", **(extra or {}))
 
 
 def sim_namespace(sweep_name: str, run_name: str) -> str:
