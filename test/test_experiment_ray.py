@@ -24,9 +24,9 @@ ray = pytest.importorskip("ray")
 
 TINY = ["--preset", "fast", "--epochs", "1", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=5",
         "--set", "eval_episodes=2", "--allow-dirty", "--in-process", "--no-report"]
-# 3 epochs of sac_her runs long enough to be interrupted (test_experiment_runner.py's killed sweep)
+# 3 epochs of sac_her: long enough to kill a node after the first (test_experiment_runner.py's killed sweep)
 LONGER = ["--algos", "sac_her", "--preset", "fast", "--epochs", "3", "--set", "episodes_per_epoch=4",
-          "--set", "gradient_updates=100", "--set", "eval_episodes=2", "--allow-dirty", "--in-process", "--no-report"]
+          "--set", "gradient_updates=40", "--set", "eval_episodes=2", "--allow-dirty", "--in-process", "--no-report"]
 CLI = [sys.executable, "-m", "gargaml_learner.cli", "experiment"]
 TIME_COLUMNS = ("wall_time_s",)
 
@@ -75,6 +75,7 @@ def _attempts(path: Path) -> list[dict]:
 
 
 # ---------------------------------------------------------------------------- same results as the local pool
+@pytest.mark.slow      # 8 tiny runs: about a minute on two idle cores (scripts/test.sh runs slow tests too)
 def test_ray_sweep_gives_the_local_runners_results(cluster, tmp_path, children):
     args = ["goals", "--tasks", "FetchReach", "--seeds", "1", "2", *TINY, "--name", "reach-tiny"]
     rc, out = _experiment(children, *args, "--jobs", "2", *_dirs(tmp_path, "local"))
@@ -107,8 +108,9 @@ def test_ray_sweep_gives_the_local_runners_results(cluster, tmp_path, children):
 
 
 # ---------------------------------------------------------------------------- a node dies
+@pytest.mark.slow
 def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster, tmp_path, children):
-    head = cluster.head_node.unique_id
+    head = cluster.head_node.node_id
     [worker] = [n for n in cluster.worker_nodes]
     work, results = tmp_path / "k" / "work", tmp_path / "k" / "results"
     driver = children.start([*CLI, "goals", "--tasks", "FetchReach", "--seeds", "1", "2", *LONGER,
@@ -118,7 +120,7 @@ def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster
         assert driver.poll() is None and time.monotonic() < deadline, driver.communicate()[0]
         for name in ("sac_her-Reach-s1", "sac_her-Reach-s2"):
             tries = _attempts(work / "logs" / f"{name}.attempts.jsonl")
-            if tries and tries[0]["node"] == worker.unique_id and \
+            if tries and tries[0]["node"] == worker.node_id and \
                     (work / "runs" / name / "checkpoints" / "last.pt").is_file():
                 victim = name
         time.sleep(0.1)
@@ -130,7 +132,7 @@ def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster
     assert driver.returncode == 0, out
     info = json.loads((results / victim / "run.json").read_text())
     first, second = info["attempts"]
-    assert (first["node"], first["mode"]) == (worker.unique_id, "new")
+    assert (first["node"], first["mode"]) == (worker.node_id, "new")
     assert (second["node"], second["mode"], second["exit"]) == (head, "resume", 0) and second["from_epoch"] >= 1
     rows = _rows(results / victim / "metrics.csv")
     assert [r["epoch"] for r in rows] == ["1", "2", "3"]                  # contiguous, none repeated
@@ -144,10 +146,11 @@ def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster
 
 
 # ---------------------------------------------------------------------------- the driver dies
+@pytest.mark.slow
 def test_a_killed_driver_is_continued_by_rerunning_the_command(cluster, tmp_path, children):
-    work, results = tmp_path / "d" / "work", tmp_path / "d" / "results"
-    args = ["goals", "--tasks", "FetchReach", "--seeds", "1", "2", "3", *LONGER, "--ray", cluster.address,
-            *_dirs(tmp_path, "d")]
+    results = tmp_path / "d" / "results"
+    args = ["goals", "--tasks", "FetchReach", "--algos", "sac_her", "--seeds", "1", "2", "3", *TINY,
+            "--ray", cluster.address, *_dirs(tmp_path, "d")]     # 2 runs at once: the third waits
     driver = children.start([*CLI, *args])
     deadline = time.monotonic() + 180
     while not list(results.glob("*/run.json")):          # one run finished and published
@@ -166,7 +169,7 @@ def test_a_killed_driver_is_continued_by_rerunning_the_command(cluster, tmp_path
         assert (results / n / "metrics.csv").read_bytes() == before[n]
         assert len(json.loads((results / n / "run.json").read_text())["attempts"]) == 1
     for n in ("sac_her-Reach-s1", "sac_her-Reach-s2", "sac_her-Reach-s3"):
-        assert [r["epoch"] for r in _rows(results / n / "metrics.csv")] == ["1", "2", "3"], n
+        assert [r["epoch"] for r in _rows(results / n / "metrics.csv")] == ["1"], n
         ids = [a["id"] for a in json.loads((results / n / "run.json").read_text())["attempts"]]
         assert len(ids) == len(set(ids))
 

@@ -254,6 +254,16 @@ class RayJob:
     ref: object
     started: float
     mode: str
+    job: dict
+    resubmitted: int = 0
+
+
+def _node_lost_errors() -> tuple:
+    """The errors of a task whose node went away. Ray retries most of them itself (max_retries);
+    one that reaches the driver is submitted again, within the same retry budget: a worker that
+    saw its raylet die fails its task with LocalRayletDiedError, which Ray does not retry."""
+    names = ("LocalRayletDiedError", "NodeDiedError", "WorkerCrashedError", "RaySystemError")
+    return tuple(getattr(ray.exceptions, n) for n in names if hasattr(ray.exceptions, n))
 
 
 class RayRunner(Runner):
@@ -289,15 +299,17 @@ class RayRunner(Runner):
                "new_cmd": self.command(spec, "new"), "resume_cmd": self.command(spec, "resume"),
                "extra_env": dict(self.opt.extra_env), "stop_timeout": self.opt.stop_timeout}
         self.attempts_path(name).parent.mkdir(parents=True, exist_ok=True)
-        ref = run_task.options(max_retries=self.retries, retry_exceptions=[RunKilled],
-                               name=f"{sweep.name}/{name}").remote(job)
         sweep.record(name, status="running", code_commit=sweep.code_commit)
-        self.running[name] = RayJob(ref, time.monotonic(), mode)
+        self.running[name] = RayJob(self.submit(job), time.monotonic(), mode, job)
         self.started_runs += 1
         done = completed_epochs(sweep.run_dir(name) / "metrics.csv") if mode == "resume" else 0
         log(f"start {name} ({'resume at epoch ' + str(done) if mode == 'resume' else 'new'}, "
             f"{spec.planned_epochs} epochs, a Ray task of {RUN_CPUS} CPUs)")
         return True
+
+    def submit(self, job: dict):
+        return run_task.options(max_retries=self.retries, retry_exceptions=[RunKilled],
+                                name=f"{self.sweep.name}/{job['name']}").remote(job)
 
     def attempts_path(self, name: str) -> Path:
         return self.sweep.log_path(name).resolve().with_suffix(".attempts.jsonl")
@@ -335,6 +347,16 @@ class RayRunner(Runner):
                 rc = ray.get(ref)["rc"]
             except ray.exceptions.TaskCancelledError:
                 rc = 130
+            except _node_lost_errors() as e:
+                if job.resubmitted < self.retries and not self.stop_requested:
+                    job.resubmitted += 1
+                    log(f"{name}: its node went away ({type(e).__name__}); submitting it again "
+                        f"({job.resubmitted}/{self.retries}): it resumes from its last checkpoint")
+                    job.ref = self.submit(job.job)
+                    self.running[name] = job
+                    continue
+                log(f"{name}: its Ray task failed after {self.retries} retries: {type(e).__name__}")
+                rc = -1
             except ray.exceptions.RayTaskError as e:
                 cause = e.cause if getattr(e, "cause", None) is not None else e
                 log(f"{name}: its Ray task failed: {type(cause).__name__}: {cause}")
