@@ -11,7 +11,9 @@ A sweep lives in experiments/<name>/ (run directories, logs, manifest) and
 copies each finished run's metrics to results/<name>/ (commit them: --commit).
 Rerunning the same command continues a killed or interrupted sweep; finished
 runs are never repeated. A sweep runs the commit it was first started at (a git
-worktree in experiments/<name>/code/); --repin moves it to HEAD. See
+worktree in experiments/<name>/code/); --repin moves it to HEAD. With
+--ray [ADDRESS] the runs are Ray tasks on a cluster instead of local processes
+(ray_engine.py; the sweep directory on storage the nodes share). See
 docs/EXPERIMENTS.md.
 """
 from __future__ import annotations
