@@ -1,5 +1,10 @@
 """`gargaml experiment ... --ray`: the sweep's runs as Ray tasks, on a 2-node Ray cluster on this machine.
 
+The cluster tests run in a network namespace of their own with only a loopback interface
+(`test_ray_cases_in_their_own_network_namespace` runs this file again under `unshare -n`):
+Ray replaces 127.0.0.1 by the host's own address wherever one exists, and the tests must talk
+to loopback only; in the namespace the loopback is the only address, so every node binds to it.
+
 `ray.cluster_utils.Cluster` starts a head and a worker node (2 CPUs each) in this
 process; the sweep's driver is a child process (`gargaml experiment --ray
 ADDRESS`) that connects to it. Runs are tiny in-process FetchReach runs, as in
@@ -22,6 +27,26 @@ import yaml
 
 ray = pytest.importorskip("ray")
 
+NETNS_MARK = "GARGAML_RAY_NETNS"   # set in the namespace: the cluster cases run there, not outside
+in_own_netns = pytest.mark.skipif(os.environ.get(NETNS_MARK) != "1",
+                                  reason="runs in its own network namespace (test_ray_cases_in_their_own_network_namespace)")
+
+
+@pytest.mark.timeout(1500)   # the cases' own time (about 5 minutes on 2 loaded cores)
+@pytest.mark.skipif(os.environ.get(NETNS_MARK) == "1", reason="the wrapper itself")
+def test_ray_cases_in_their_own_network_namespace():
+    """This file's cluster cases, in a new network namespace with its loopback up (root, unshare)."""
+    import shutil
+    if shutil.which("unshare") is None or shutil.which("ip") is None:
+        pytest.skip("no unshare / ip (util-linux, iproute2) to make a network namespace")
+    probe = subprocess.run(["unshare", "-n", "true"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        pytest.skip(f"cannot make a network namespace here: {probe.stderr.strip()}")
+    proc = subprocess.run(["unshare", "-n", "sh", "-c", 'ip link set lo up && exec "$0" -m pytest -q -p no:cacheprovider '
+                           '-o addopts="" "$1"', sys.executable, __file__],
+                          env={**os.environ, NETNS_MARK: "1"}, capture_output=True, text=True, timeout=1500)
+    assert proc.returncode == 0 and " passed" in proc.stdout, proc.stdout[-6000:] + proc.stderr[-3000:]
+
 TINY = ["--preset", "fast", "--epochs", "1", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=5",
         "--set", "eval_episodes=2", "--allow-dirty", "--in-process", "--no-report"]
 # 3 epochs of sac_her: long enough to kill a node after the first (test_experiment_runner.py's killed sweep)
@@ -33,8 +58,8 @@ TIME_COLUMNS = ("wall_time_s",)
 
 @pytest.fixture(scope="module")
 def cluster():
-    """A Ray cluster of a head and one worker node, 2 CPUs each, on this machine (its own address:
-    Ray turns 127.0.0.1 into the node's address, so nodes bound to loopback only are not reachable)."""
+    """A Ray cluster of a head and one worker node, 2 CPUs each, on this machine (in the test's own
+    network namespace: on its loopback)."""
     from ray.cluster_utils import Cluster
     # fast node-death detection, so that a killed node's run is retried within seconds
     system = {"health_check_period_ms": 500, "health_check_failure_threshold": 3, "health_check_timeout_ms": 500}
@@ -76,6 +101,7 @@ def _attempts(path: Path) -> list[dict]:
 
 # ---------------------------------------------------------------------------- same results as the local pool
 @pytest.mark.slow      # 8 tiny runs: about a minute on two idle cores (scripts/test.sh runs slow tests too)
+@in_own_netns
 def test_ray_sweep_gives_the_local_runners_results(cluster, tmp_path, children):
     args = ["goals", "--tasks", "FetchReach", "--seeds", "1", "2", *TINY, "--name", "reach-tiny"]
     rc, out = _experiment(children, *args, "--jobs", "2", *_dirs(tmp_path, "local"))
@@ -109,6 +135,7 @@ def test_ray_sweep_gives_the_local_runners_results(cluster, tmp_path, children):
 
 # ---------------------------------------------------------------------------- a node dies
 @pytest.mark.slow
+@in_own_netns
 def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster, tmp_path, children):
     head = cluster.head_node.node_id
     [worker] = [n for n in cluster.worker_nodes]
@@ -147,6 +174,7 @@ def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster
 
 # ---------------------------------------------------------------------------- the driver dies
 @pytest.mark.slow
+@in_own_netns
 def test_a_killed_driver_is_continued_by_rerunning_the_command(cluster, tmp_path, children):
     results = tmp_path / "d" / "results"
     args = ["goals", "--tasks", "FetchReach", "--algos", "sac_her", "--seeds", "1", "2", "3", *TINY,
@@ -181,6 +209,7 @@ def _one_error(rc: int, out: str, *words: str) -> None:
     assert all(w in lines[0] for w in words), out
 
 
+@in_own_netns
 def test_errors_bad_address_no_ray_too_few_cpus_change_nothing(tmp_path, children):
     from ray.cluster_utils import Cluster
     args = ["goals", "--tasks", "FetchReach", "--seeds", "1", *TINY, *_dirs(tmp_path, "e")]
