@@ -282,11 +282,8 @@ class RayRunner(Runner):
 
     def start(self, name: str) -> bool:
         sweep, spec = self.sweep, self.sweep.runs[name]
-        run_lock = try_lock(sweep.lock_path(name))
+        run_lock = self.claim(name)
         if run_lock is None:
-            if name not in self.waiting_reported:
-                log(f"{name}: a process of an earlier sweep still holds it ({sweep.lock_path(name)}); waiting")
-                self.waiting_reported.add(name)
             return False
         try:
             mode = self.prepare(name)

@@ -207,14 +207,19 @@ class Runner:
                     shutil.rmtree(d)
         return mode
 
+    def claim(self, name: str):
+        """The run's lock fd, or None (said once) while an earlier process of it still holds it."""
+        run_lock = try_lock(self.sweep.lock_path(name))
+        if run_lock is None and name not in self.waiting_reported:
+            log(f"{name}: a process of an earlier sweep still holds it ({self.sweep.lock_path(name)}); waiting")
+            self.waiting_reported.add(name)
+        return run_lock
+
     def start(self, name: str) -> bool:
         """Start one run; False if an earlier process of it still holds its lock."""
         sweep, spec = self.sweep, self.sweep.runs[name]
-        run_lock = try_lock(sweep.lock_path(name))
+        run_lock = self.claim(name)
         if run_lock is None:
-            if name not in self.waiting_reported:
-                log(f"{name}: a process of an earlier sweep still holds it ({sweep.lock_path(name)}); waiting")
-                self.waiting_reported.add(name)
             return False
         mode = self.prepare(name)
         domain, domain_fd = self.domains.acquire()
