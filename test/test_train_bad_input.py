@@ -76,8 +76,9 @@ def test_corrupt_resume_checkpoint_leaves_run_untouched(tmp_path, existing):
 
 
 @pytest.mark.parametrize("args,needles", [
-    (["--task", "FetchNope"], ("unknown task 'FetchNope'", *VALID_TASKS)),
-    (["--algo", "mtl", "--tasks", "FetchReach", "FetchNope"], ("unknown task 'FetchNope'", *VALID_TASKS)),
+    (["--task", "FetchNope"], ("invalid choice: 'FetchNope'", *VALID_TASKS)),
+    (["--algo", "mtl", "--tasks", "FetchReach", "FetchNope"], ("invalid choice: 'FetchNope'", *VALID_TASKS)),
+    (["--set", "task=FetchNope"], ("unknown task 'FetchNope'", *VALID_TASKS)),  # the config's, not a flag's
     (["--algo", "ppo"], ("invalid choice: 'ppo'", "sac_her", "mtl", "gargaml")),
 ])
 def test_unknown_task_or_algo_lists_the_valid_ones(tmp_path, existing, args, needles):

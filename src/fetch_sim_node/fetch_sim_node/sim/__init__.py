@@ -20,7 +20,7 @@ _EXPORTS = {
     "UnknownGoalSplitError": "errors", "GoalOutOfWorkspaceError": "errors",
     "REWARD_TYPES": "reward", "DISTANCE_THRESHOLD": "reward", "check_reward_type": "reward",
     "goal_distance": "reward", "goal_reward": "reward", "goal_success": "reward",
-    "TASKS": "tasks", "SPECS": "tasks", "MAX_EPISODE_STEPS": "tasks",
+    "TASKS": "tasks", "SPECS": "tasks", "MAX_EPISODE_STEPS": "tasks", "check_task": "tasks",
     "GOAL_SPLITS": "zones", "ZONES": "zones", "zone_of": "zones",
 }
 

@@ -80,8 +80,12 @@ _SETUPS: dict[str, ModelSetup] = {}
 
 
 def check_task(task: str) -> str:
-    if task not in SPECS:
-        raise UnknownTaskError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+    """`task`, if it is one of TASKS; else UnknownTaskError listing them (a long name cut to 80 characters).
+    The one check of a task name, for the simulator and the learner alike."""
+    if not isinstance(task, str) or task not in SPECS:
+        name = repr(task[:81]) if isinstance(task, str) else repr(task)
+        name = name if len(name) <= 80 else name[:80] + "..."
+        raise UnknownTaskError(f"unknown task {name}; valid tasks: {', '.join(TASKS)}")
     return task
 
 

@@ -24,6 +24,7 @@ from ..safe_yaml import YamlError, load_yaml_text, read_yaml_file, short
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 ALGORITHMS = ("sac_her", "mtl", "gargaml")
+MULTITASK_ALGORITHMS = ("mtl", "gargaml")  # train on `train_tasks` (one or several); sac_her on its one `task`
 SAC_UPDATES = ("autograd", "manual", "compiled")  # how SAC.update computes its gradients (sac.py, sac_manual.py)
 PRECISIONS = ("float32", "bfloat16", "auto")  # auto: bfloat16 where the CPU has native bf16 matmuls (sac.py)
 # keys of earlier versions: rejected with the reason (a silently ignored key would hide that a
@@ -124,7 +125,7 @@ class Config:
             raise ConfigError(f"unknown algorithm {short(self.algorithm)}; valid: {', '.join(ALGORITHMS)}")
         if self.cycles < 1 or self.episodes_per_epoch < self.cycles:
             raise ConfigError("need cycles >= 1 and episodes_per_epoch >= cycles")
-        if self.algorithm in ("mtl", "gargaml") and not self.train_tasks:
+        if self.algorithm in MULTITASK_ALGORITHMS and not self.train_tasks:
             raise ConfigError(f"{self.algorithm} needs a non-empty train_tasks list")
         if self.precision not in PRECISIONS:
             raise ConfigError(f"precision must be one of {', '.join(PRECISIONS)}, got {short(self.precision)}")
@@ -234,7 +235,7 @@ class Config:
     @property
     def tasks(self) -> list[str]:
         """Tasks this run collects data on."""
-        return [self.task] if self.algorithm == "sac_her" else list(self.train_tasks)
+        return training_tasks(self.algorithm, self.task, self.train_tasks)
 
     @property
     def evaluation_task(self) -> str:
@@ -268,6 +269,23 @@ class Config:
     def from_dict(cls, values: dict[str, Any]) -> "Config":
         cls.check_keys(values)
         return cls(**values).validate()
+
+
+def training_tasks(algorithm: str, task: str, train_tasks) -> list:
+    """The tasks a run of `algorithm` trains on: mtl / gargaml their `train_tasks`, sac_her its `task`.
+    The one place that says which of the config's task fields an algorithm reads."""
+    return list(train_tasks) if algorithm in MULTITASK_ALGORITHMS else [task]
+
+
+def resolved_algorithm(preset: str | None, overrides: Iterable[str] = (), algorithm: str | None = None) -> str:
+    """The algorithm `load_config(preset, overrides, algorithm=...)` will run, by the same precedence
+    (keyword, then ``--set``, then the preset), without resolving the rest of the config."""
+    if algorithm is not None:
+        return algorithm
+    user = parse_overrides(overrides)
+    if "algorithm" in user:
+        return user["algorithm"]
+    return (load_preset(preset) if preset else {}).get("algorithm", Config.algorithm)
 
 
 def available_presets() -> list[str]:
@@ -381,11 +399,9 @@ def resolve_sections(values: dict[str, Any], user: dict[str, Any]) -> dict[str, 
     algorithm = merged.get("algorithm", Config.algorithm)
     values.update(per_algorithm.get(algorithm, {}))
     merged = {**values, **user}
-    if algorithm == "sac_her":
-        tasks = [merged.get("task", Config.task)]
-    else:
-        tasks = merged.get("train_tasks") or Config().train_tasks
-        tasks = [tasks] if isinstance(tasks, str) else list(tasks)
+    train_tasks = merged.get("train_tasks") or Config().train_tasks
+    train_tasks = [train_tasks] if isinstance(train_tasks, str) else train_tasks
+    tasks = training_tasks(algorithm, merged.get("task", Config.task), train_tasks)
     key = str(tasks[0]) if len(tasks) == 1 else "multitask"
     task_values = dict(per_task.get(key, {}))
     nested = task_values.pop("per_algorithm", None) or {}  # e.g. multitask epochs per algorithm

@@ -162,9 +162,13 @@ def cmd_tasks(args) -> int:
 
 
 def _check_tasks(tasks) -> str | None:
-    from fetch_sim_node.sim import TASKS
-    bad = [t for t in tasks if t not in TASKS]
-    return f"unknown task(s) {', '.join(bad)}; valid tasks: {', '.join(TASKS)}" if bad else None
+    from fetch_sim_node.sim import UnknownTaskError, check_task
+    try:
+        for task in tasks:
+            check_task(task)
+    except UnknownTaskError as e:
+        return str(e)
+    return None
 
 
 def _check_splits(*splits) -> str | None:

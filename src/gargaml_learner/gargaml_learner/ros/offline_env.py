@@ -19,10 +19,8 @@ class OfflineEnv:
         self.set_task(task)
 
     def set_task(self, task, goal_split=None, seed=None):
-        from fetch_sim_node.sim import SPECS, TASKS
-        if task not in TASKS:
-            raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
-        self.task = task
+        from fetch_sim_node.sim import SPECS, check_task
+        self.task = check_task(task)  # UnknownTaskError, a ValueError, as the simulator's set_task raises
         self.observation_size = 25 if SPECS[task].has_object else 10
 
     def reset(self, seed=None):

@@ -18,7 +18,7 @@ from .train_plan import TrainError, resolve_plan
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     from ..core.config import ALGORITHMS, available_presets
-    from fetch_sim_node.sim import GOAL_SPLITS
+    from fetch_sim_node.sim import GOAL_SPLITS, TASKS
 
     p = subparsers.add_parser(
         "train", help="train sac_her / mtl / gargaml against the simulator over ROS",
@@ -28,10 +28,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     g.add_argument("--preset", default="fast",
                    help=f"hyper-parameter preset, one of {', '.join(available_presets())} or a YAML path "
                         "(default: fast)")
-    g.add_argument("--task", help="task of sac_her, or the fine-tuning task")
-    g.add_argument("--tasks", nargs="+", metavar="TASK", help="training tasks of mtl / gargaml")
+    g.add_argument("--task", choices=TASKS, metavar="TASK",
+                   help=f"train and evaluate on this one task, any algorithm (mtl / gargaml: single-task); "
+                        f"one of {', '.join(TASKS)}")
+    g.add_argument("--tasks", nargs="+", choices=TASKS, metavar="TASK",
+                   help="the training tasks of mtl / gargaml (evaluated on the first, or --eval-task)")
     g.add_argument("--train-split", choices=GOAL_SPLITS, help="goal zone of training episodes")
-    g.add_argument("--eval-task", help="held-out evaluation task (default: the (first) training task)")
+    g.add_argument("--eval-task", choices=TASKS, metavar="TASK",
+                   help="held-out evaluation task (default: the (first) training task)")
     g.add_argument("--eval-split", choices=GOAL_SPLITS, help="goal zone of evaluation episodes")
     g.add_argument("--epochs", type=int)
     g.add_argument("--seed", type=int)

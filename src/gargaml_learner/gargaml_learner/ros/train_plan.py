@@ -30,15 +30,16 @@ from typing import Any
 
 from fetch_sim_node.interface import SIM_NAMESPACE, check_namespace, check_ros_domain, normalize_namespace
 
-from ..safe_yaml import short
 from .run_lock import DirectoryInUse, lock_holder, locked_directory
 
 RUN_FILE = "run.yaml"  # run_id, bag directory, simulator namespaces of a run (for --resume)
 
-# command-line flag -> config key
-FLAG_KEYS = (("algo", "algorithm"), ("task", "task"), ("tasks", "train_tasks"), ("train_split", "train_goal_split"),
-             ("eval_task", "eval_task"), ("eval_split", "eval_goal_split"), ("epochs", "epochs"), ("seed", "seed"),
-             ("num_envs", "num_envs"), ("init", "init_checkpoint"))
+# command-line flag -> config key (--task and --tasks: task_flag_values, by the algorithm)
+FLAG_KEYS = (("algo", "algorithm"), ("train_split", "train_goal_split"), ("eval_task", "eval_task"),
+             ("eval_split", "eval_goal_split"), ("epochs", "epochs"), ("seed", "seed"), ("num_envs", "num_envs"),
+             ("init", "init_checkpoint"))
+# config keys the task flags set, for naming the flag in a ConfigError
+TASK_FLAG_KEYS = (("task", "task"), ("tasks", "train_tasks"))
 # flags a resumed run may not change (it continues the saved config exactly)
 RESUME_FIXED_FLAGS = ("algo", "task", "tasks", "train_split", "eval_task", "eval_split", "seed", "num_envs",
                       "init", "run_dir", "from_bag")
@@ -133,7 +134,14 @@ def build_config(args: argparse.Namespace):
     """The run's Config from preset + flags + --set overrides, validated."""
     from ..core.config import ConfigError, load_config
 
-    kwargs = {key: getattr(args, flag) for flag, key in FLAG_KEYS if getattr(args, flag) is not None}
+    from ..core.config import resolved_algorithm
+    try:
+        algorithm = resolved_algorithm(args.preset, args.overrides, args.algo)
+    except ConfigError as e:
+        raise TrainError(str(e)) from None
+    kwargs = task_flag_values(algorithm, args.task, args.tasks)
+    # after the task flags: --eval-task names another evaluation task than --task's
+    kwargs.update({key: getattr(args, flag) for flag, key in FLAG_KEYS if getattr(args, flag) is not None})
     if args.no_progress:
         kwargs["progress"] = False
     if args.from_bag and not args.eval_sim:
@@ -142,8 +150,8 @@ def build_config(args: argparse.Namespace):
         cfg = load_config(args.preset, args.overrides, **kwargs)
     except ConfigError as e:
         message = str(e)
-        for flag, key in FLAG_KEYS:  # name the flag the user typed, not only the config key
-            if key in kwargs and message.startswith(f"{key} "):
+        for flag, key in FLAG_KEYS + TASK_FLAG_KEYS:  # name the flag the user typed, not only the config key
+            if getattr(args, flag) is not None and key in kwargs and message.startswith(f"{key} "):
                 message = f"--{flag.replace('_', '-')}: {message}"
         raise TrainError(message) from None
     check_against_simulator(cfg)
@@ -156,12 +164,39 @@ def build_config(args: argparse.Namespace):
     return cfg
 
 
+def task_flag_values(algorithm: str, task: str | None, tasks: list[str] | None) -> dict:
+    """The config values of `--task` / `--tasks` for `algorithm`.
+
+    `--task X` trains and evaluates on X alone, whatever the algorithm: sac_her's `task`, or
+    single-task mtl / gargaml (train_tasks [X], eval_task X: how experiment 1 runs them).
+    `--tasks A B ...` are the training tasks of mtl / gargaml; sac_her trains on one task, so
+    it is refused there (it used to be ignored), as is giving both flags."""
+    from ..core.config import ALGORITHMS, MULTITASK_ALGORITHMS
+    if task is not None and tasks is not None:
+        raise TrainError(f"--task and --tasks contradict each other (--task {task}: train and evaluate on "
+                         f"{task} alone; --tasks: the training tasks); drop one (--eval-task names the evaluation "
+                         "task)")
+    if algorithm not in ALGORITHMS:  # refused by the config, with the valid algorithms
+        return {}
+    if algorithm in MULTITASK_ALGORITHMS:
+        if task is not None:
+            return {"train_tasks": [task], "eval_task": task}
+        return {} if tasks is None else {"train_tasks": list(tasks)}
+    if tasks is not None:
+        hint = f"--task {tasks[0]}" if len(tasks) == 1 else f"--task TASK, or --algo {' / '.join(MULTITASK_ALGORITHMS)}"
+        raise TrainError(f"--tasks is for {' / '.join(MULTITASK_ALGORITHMS)} (training tasks); {algorithm} trains "
+                         f"on one task: use {hint}")
+    return {} if task is None else {"task": task}
+
+
 def check_against_simulator(cfg, where: str = "") -> None:
     """What only the simulator knows: task names and the episode length it supports."""
-    from fetch_sim_node.sim import MAX_EPISODE_STEPS, TASKS
+    from fetch_sim_node.sim import MAX_EPISODE_STEPS, UnknownTaskError, check_task
     for task in dict.fromkeys([*cfg.tasks, cfg.evaluation_task, *(cfg.eval_tasks or ())]):
-        if task not in TASKS:
-            raise TrainError(f"{where}unknown task {short(task)}; valid tasks: {', '.join(TASKS)}")
+        try:
+            check_task(task)
+        except UnknownTaskError as e:
+            raise TrainError(f"{where}{e}") from None
     if cfg.max_episode_steps > MAX_EPISODE_STEPS:
         raise TrainError(f"{where}max_episode_steps {cfg.max_episode_steps} > the simulator's {MAX_EPISODE_STEPS}")
 

@@ -1,6 +1,6 @@
 # Learn the Fetch tasks on 2 CPU cores (not a paper setting; see docs/LEARNER.md "budget").
 #   gargaml train --algo sac_her --task FetchPush --preset budget --seed 1
-#   gargaml train --algo gargaml --tasks FetchPush --preset budget --seed 1      (experiment 1)
+#   gargaml train --algo gargaml --task FetchPush --preset budget --seed 1       (experiment 1)
 #   gargaml train --algo mtl --tasks FetchReach FetchPush FetchPickAndPlace --preset budget
 # Levers over paper_sac_her, each measured in docs/LEARNER.md: -1/0 rewards (an optimistic
 # zero-initialised critic), 3-step returns, 30% uniform random actions while training,
