@@ -521,3 +521,21 @@ def test_inner_step_off_makes_the_meta_gradient_the_plain_td_gradient(update):
         torch.testing.assert_close(grads[k], plain[k])
     with pytest.raises(ConfigError, match="inner_critic_lr must be >= 0"):
         load_config(None, ["algorithm=gargaml", "inner_critic_lr=-0.001"])
+
+
+def test_meta_iteration_transfers_the_mean_of_the_adapted_actors():
+    """Appendix F: after a meta-iteration the initial actor phi is the mean of the task copies
+    phi_i it adapted (no meta-gradient on the actor: a first-order MAML step on phi, or keeping
+    phi, leaves it elsewhere)."""
+    algo = make_gargaml("inner_updates=3", "batch_size=16", "meta_batch_size=8", "inner_actor_lr=0.01")
+    tasks = ["PointReach", "PointSlow"]
+    for task, code in zip(tasks, (0.5, -0.5)):
+        fill_tagged(algo.buffer_for(task), 1.0, code)
+        fill_tagged(algo.meta_buffer_for(task), -1.0, code)
+    phi0 = copy.deepcopy(algo.sac.actor.state_dict())
+    algo.meta_iteration(tasks)
+    copies = [algo.actor_copies[t][0].state_dict() for t in tasks]  # phi_i as the inner loop left them
+    for k, v in algo.sac.actor.state_dict().items():
+        assert not torch.equal(copies[0][k], copies[1][k]) or k.endswith("bias")  # the tasks adapted apart
+        torch.testing.assert_close(v, (copies[0][k] + copies[1][k]) / 2, rtol=0, atol=1e-7)
+    assert any(not torch.equal(v, phi0[k]) for k, v in algo.sac.actor.state_dict().items())

@@ -209,3 +209,52 @@ def test_auto_precision_follows_the_cpu(monkeypatch, native):
             assert resolve_precision("bfloat16") == "bfloat16"
     with pytest.raises(ValueError, match="precision must be one of"):
         resolve_precision("bf16")
+
+
+def test_actor_loss_is_mean_of_alpha_log_prob_minus_min_q():
+    """L_pi = mean_b [alpha log pi(a|s) - min_j Q_j(s, a)] at the actor's sampled a, by value."""
+    from gargaml_learner.core.sac import actor_loss
+    x, action, q, logp, _ = stub_td_problem()
+    actor, critic = StubActor(action, logp), StubTwinQ(q)
+    loss, returned_logp = actor_loss(actor, critic, {}, x, torch.tensor(0.3))
+    expected = sum(0.3 * lp - min(q1, q2) for q1, q2, lp in zip(q[0].tolist(), q[1].tolist(), logp.tolist())) / 4
+    assert float(loss) == pytest.approx(expected, rel=1e-6)
+    assert returned_logp is logp
+    assert critic.seen[0][0] is x and critic.seen[0][1] is action  # Q at the sampled action
+
+
+class QuadraticTwinQ(torch.nn.Module):
+    """Q_j(s, a) = -|a - target|^2 + j: highest at `target` (no parameters: functional_call({}) works)."""
+
+    def __init__(self, target):
+        super().__init__()
+        self.target = target
+
+    def forward(self, x, a):
+        q = -((a - self.target) ** 2).sum(-1)
+        return torch.stack([q, q + 1.0])
+
+
+def test_minimising_the_actor_loss_moves_the_policy_towards_higher_q():
+    """The sign: gradient steps on actor_loss (alpha 0) bring the deterministic action to the
+    critic's argmax; a loss of min Q - alpha log pi would push it away, to the bounds."""
+    from gargaml_learner.core.networks import SquashedGaussianActor
+    from gargaml_learner.core.sac import actor_loss
+    torch.manual_seed(0)
+    actor = SquashedGaussianActor(OBS + G, A, (32, 32))
+    target = torch.tensor([0.5, -0.3, 0.2, -0.6])
+    critic = QuadraticTwinQ(target)
+    x = torch.randn(64, OBS + G, generator=torch.Generator().manual_seed(1))
+    opt = torch.optim.Adam(actor.parameters(), lr=3e-3)
+
+    def distance() -> float:
+        with torch.no_grad():
+            return float(((actor.act(x, deterministic=True) - target) ** 2).sum(-1).mean())
+    before = distance()
+    for _ in range(200):
+        loss, _ = actor_loss(actor, critic, {}, x, torch.tensor(0.0))
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    after = distance()
+    assert after < 0.05 < before, (before, after)
