@@ -115,9 +115,28 @@ def test_nonsensical_hyper_parameters_are_refused_naming_the_key(override, key):
         load_config("fast", [override])
 
 
-def test_every_preset_passes_validation():
-    for name in available_presets():
-        load_config(name)
+@pytest.mark.parametrize("name", available_presets())
+def test_every_preset_validates_and_sets_what_it_says(name):
+    """Each preset loads, and every value it gives for its own algorithm and task (top level,
+    then its per_algorithm / per_task sections) is the config's value."""
+    from gargaml_learner.core.config import load_preset, resolve_sections
+    cfg = load_config(name)
+    values = resolve_sections(load_preset(name), {})
+    assert values, name
+    for key, value in values.items():
+        assert getattr(cfg, key) == value, (name, key)
+    if name.startswith("paper_"):  # paper_<algorithm>
+        assert cfg.algorithm == name.removeprefix("paper_")
+
+
+def test_preset_sections_apply_to_the_run_they_name():
+    """budget: per_task.FetchPush.per_algorithm.gargaml halves Push's epochs for gargaml only;
+    several train tasks take the multitask section."""
+    assert load_config("budget", ["algorithm=sac_her", "task=FetchPush"]).epochs == 130
+    assert load_config("budget", ["algorithm=gargaml", "train_tasks=[FetchPush]"]).epochs == 65
+    multi = load_config("budget", ["algorithm=gargaml", "train_tasks=[FetchReach, FetchPush]"])
+    assert multi.epochs == 50 and multi.eval_tasks == ["FetchReach", "FetchPush", "FetchPickAndPlace"]
+    assert load_config("budget", ["algorithm=mtl", "train_tasks=[FetchReach, FetchPush]"]).epochs == 300
 
 
 def test_removed_keys_are_rejected_with_the_reason(tmp_path):

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import csv
-import math
 import time
 
 import pytest
@@ -42,12 +41,19 @@ def test_multitask_algorithms_run_end_to_end_and_fine_tune(tmp_path, algorithm):
     trainer = Trainer(cfg, run_dir=tmp_path / algorithm)
     assert trainer.obs_dim == 25  # Reach's 10-dim observations are zero-padded to Push's 25
     rows = trainer.train()
-    assert len(rows) == 2 and all(math.isfinite(r["critic_loss"]) for r in rows)
-    if algorithm == "gargaml":
-        assert trainer.algo.buffer_for("FetchReach").size > 0 and trainer.algo.meta_buffer_for("FetchPush").size > 0
-        assert math.isfinite(rows[-1]["meta_loss"])
-    else:
-        assert set(trainer.algo.buffers["main"].task_names) <= {"FetchReach", "FetchPush"}
+    assert [r["epoch"] for r in rows] == [1, 2]
+    # each epoch collects its planned env steps, evaluates on the held-out task, and updates
+    assert [r["env_steps"] for r in rows] == [cfg.env_steps_per_epoch, 2 * cfg.env_steps_per_epoch]
+    assert all(0.0 <= r["test_success"] <= 1.0 and r["critic_loss"] > 0 for r in rows)
+    assert rows[1]["grad_updates"] > rows[0]["grad_updates"] > 0
+    if algorithm == "gargaml":  # every train task each epoch, each with its post-adaptation episodes
+        assert all(r["task"] == "FetchReach+FetchPush" for r in rows)
+        for task in ("FetchReach", "FetchPush"):
+            assert trainer.algo.buffer_for(task).size > 0 and trainer.algo.meta_buffer_for(task).size > 0
+        assert all(r["meta_loss"] > 0 and r["meta_grad_norm"] > 0 for r in rows)
+    else:  # one drawn train task per epoch, all into the one shared buffer
+        assert {r["task"] for r in rows} <= {"FetchReach", "FetchPush"}
+        assert set(trainer.algo.buffers["main"].task_names) == {r["task"] for r in rows}
     # fine-tune SAC+HER on the held-out task from this initialisation
     ckpt = tmp_path / algorithm / "checkpoints" / "last.pt"
     ft_cfg = load_config("paper_sac_her", [*TINY, "task=FetchSlide", "eval_goal_split=all",

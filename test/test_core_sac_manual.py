@@ -72,8 +72,12 @@ def cosine(a, b):
 
 
 def test_manual_bfloat16_gradients_agree_with_float32():
+    assert_bfloat16_update_agrees_with_float32("manual")
+
+
+def assert_bfloat16_update_agrees_with_float32(update):
     """bf16 matmuls, float32 losses: every parameter's gradient points the way float32's does."""
-    ref, man = make_sac("autograd", hidden=(256, 256)), make_sac("manual", "bfloat16", hidden=(256, 256))
+    ref, man = make_sac("autograd", hidden=(256, 256)), make_sac(update, "bfloat16", hidden=(256, 256))
     b = batches(1)[0]
     torch.manual_seed(7)
     s_ref = ref.update(b)
@@ -130,9 +134,6 @@ def test_sac_update_is_a_checked_config_value():
 @pytest.mark.slow
 def test_compiled_update_equals_autograd_in_float32():
     """torch.compile of the same two gradient functions (inductor reorders float sums: looser
-    tolerance than eager); the compiled bf16 path runs and keeps its gradients float32."""
+    tolerance than eager); the compiled bf16 path agrees with float32 as the manual one does."""
     assert_updates_equal(make_sac("autograd"), make_sac("compiled"), batches(3), rtol=1e-4, atol=1e-5)
-    b16 = make_sac("compiled", "bfloat16")
-    stats = b16.update(batches(1)[0])
-    assert all(torch.isfinite(v) for v in stats.values())
-    assert all(p.grad.dtype == torch.float32 for p in b16.critic.parameters())
+    assert_bfloat16_update_agrees_with_float32("compiled")

@@ -165,7 +165,17 @@ def test_fine_tune_from_init_checkpoint(tmp_path):
     for k, v in src.algo.sac.critic.state_dict().items():
         assert torch.equal(v, ft.algo.sac.critic.state_dict()[k])
     assert ft.algo.buffers["main"].size == 0 and ft.algo.grad_updates == 0
-    ft.train()
+    for k, v in src.algo.sac.actor.state_dict().items():
+        assert torch.equal(v, ft.algo.sac.actor.state_dict()[k])
+    x = torch.randn(5, ft.obs_dim), torch.randn(5, 3)  # the init's normaliser statistics too
+    assert torch.equal(ft.algo.normalizer.inputs(*x), src.algo.normalizer.inputs(*x))
+    actor0 = {k: v.clone() for k, v in ft.algo.sac.actor.state_dict().items()}
+    rows = ft.train()
+    # it trained the fine-tuning task from there: one epoch of PointSlow, the actor moved on
+    assert [r["task"] for r in rows] == ["PointSlow"] and rows[0]["epoch"] == 1
+    assert ft.algo.grad_updates == ft.cfg.cycles * ft.cfg.gradient_updates
+    assert set(ft.algo.buffers["main"].task_names) == {"PointSlow"}
+    assert any(not torch.equal(v, actor0[k]) for k, v in ft.algo.sac.actor.state_dict().items())
 
 
 def test_fill_buffer_from_transitions_and_offline_epoch(tmp_path):

@@ -58,10 +58,11 @@ def envs():
 @SETTINGS
 @given(action=junk, warm=st.integers(0, 3))
 def test_rejected_actions_leave_state_untouched(envs, action, warm):
-    env, _ = envs
-    env.reset(seed=1)
-    for _ in range(warm):
-        env.step([0.3, -0.2, 0.1, 0.5])
+    env, twin = envs  # twin: the same episode, never sent the bad action
+    for e in envs:
+        e.reset(seed=1)
+        for _ in range(warm):
+            e.step([0.3, -0.2, 0.1, 0.5])
     before = env.get_state()
     if _is_valid(action):
         env.step(action)
@@ -69,9 +70,13 @@ def test_rejected_actions_leave_state_untouched(envs, action, warm):
     with pytest.raises(InvalidActionError):
         env.step(action)
     _same_state(before, env.get_state())
-    # and the env still works
-    _, r, s = env.step(np.zeros(4))
-    assert np.isfinite(r)
+    # and the env goes on as if the bad action had never come: the twin's next step, exactly
+    obs, r, s = env.step([0.2, 0.1, -0.3, 0.4])
+    obs_twin, r_twin, s_twin = twin.step([0.2, 0.1, -0.3, 0.4])
+    assert (r, s) == (r_twin, s_twin)
+    for key in obs_twin:
+        np.testing.assert_array_equal(obs[key], obs_twin[key])
+    _same_state(twin.get_state(), env.get_state())
 
 
 @SETTINGS
