@@ -1,9 +1,11 @@
 """The import boundaries: nothing under gargaml_learner/core imports rclpy or ROS message
-packages; the ROS interface module (fetch_sim_node.interface) loads neither rclpy nor
-MuJoCo; the learner's ROS side never loads MuJoCo (the simulator's physics)."""
+packages; the learner's packages import only their own layer and lower ones (no edge from
+ros/ to experiment/) and experiment/ has no import cycle; the ROS interface module
+(fetch_sim_node.interface) loads neither rclpy nor MuJoCo; the learner's ROS side never
+loads MuJoCo (the simulator's physics)."""
 from __future__ import annotations
 
-from import_scan import imported_modules, top_level_imports
+from import_scan import imported_modules, package_imports, top_level_imports
 import subprocess
 import sys
 from pathlib import Path
@@ -71,6 +73,52 @@ def test_core_modules_import_each_other_without_cycles():
     assert import_cycles(graph) == []
     # the check itself finds the cycle that used to be there
     assert import_cycles({"algorithms": {"gargaml"}, "gargaml": {"trainer"}, "trainer": {"algorithms"}})
+
+
+LEARNER = CORE.parent
+# the learner's layers, lowest first: a module may import its own layer's and lower ones only.
+# Layer 0: the package's top-level utility modules (safe_yaml, metrics_csv, tensorboard).
+LAYERS = {"core": 1, "bag": 2, "ros": 3, "experiment": 4, "cli": 5}
+
+
+def learner_import_graph() -> dict[str, set[str]]:
+    """gargaml_learner module -> the gargaml_learner modules it imports (anywhere in the file:
+    a deferred import is an edge too)."""
+    graph = {}
+    for f in sorted(LEARNER.rglob("*.py")):
+        parts = f.relative_to(LEARNER.parent).with_suffix("").parts
+        module = ".".join(parts[:-1] if f.name == "__init__.py" else parts)
+        graph[module] = {m for m in package_imports(f, module) if m.split(".")[0] == "gargaml_learner"} - {module}
+    return graph
+
+
+def layer(module: str) -> int:
+    parts = module.split(".")
+    return LAYERS.get(parts[1], 0) if len(parts) > 1 else 0
+
+
+def upward_edges(graph: dict[str, set[str]]) -> list[str]:
+    return [f"{m} -> {d}" for m, deps in graph.items() for d in sorted(deps) if layer(d) > layer(m)]
+
+
+def test_no_learner_module_imports_a_higher_layer():
+    """e.g. ros/train_session importing experiment/ (its TensorBoard writer), as it did: the
+    writer now sits below both."""
+    graph = learner_import_graph()
+    assert {"gargaml_learner.ros.train_session", "gargaml_learner.experiment.plots",
+            "gargaml_learner.tensorboard"} <= set(graph)
+    assert "gargaml_learner.tensorboard" in graph["gargaml_learner.ros.train_session"]  # the scan sees lazy imports
+    assert upward_edges(graph) == []
+    assert upward_edges({"gargaml_learner.ros.train_session": {"gargaml_learner.experiment.tensorboard"}})
+
+
+def test_experiment_modules_import_each_other_without_cycles():
+    """plots and report imported each other; the figure names they share live in spec.py."""
+    prefix = "gargaml_learner.experiment."
+    graph = {m: {d for d in deps if d.startswith(prefix)} for m, deps in learner_import_graph().items()
+             if m.startswith(prefix)}
+    assert prefix + "report" in graph[prefix + "evaluate"]  # edges are found
+    assert import_cycles(graph) == []
 
 
 import fetch_sim_node.interface as interface  # noqa: E402

@@ -372,7 +372,7 @@ def _scalars(run_dir: Path, tag: str) -> dict[int, float]:
 
 def test_tensorboard_events_follow_metrics_csv_and_resume(tmp_path):
     pytest.importorskip("tensorboard")
-    from gargaml_learner.experiment.tensorboard import MetricsToTensorBoard
+    from gargaml_learner.tensorboard import MetricsToTensorBoard
     header = "epoch,task,env_steps,test_success,critic_loss,test_success_FetchPush,meta_loss\n"
     (tmp_path / "metrics.csv").write_text(header + "1,FetchReach,400,0.25,0.5,0.0,\n2,FetchReach,800,0.5,0.4,0.1,\n")
     tb = MetricsToTensorBoard(tmp_path)

@@ -7,8 +7,8 @@
     report.py       a results folder -> curves / stats / improvement tables and summary.md
     plots.py        matplotlib figures (Figure 2, Figure 3, pre-training; IQM intervals)
     video.py        evaluation episodes rendered offscreen to GIF
-    tensorboard.py  metrics.csv -> TensorBoard scalars next to it
     cli.py          `gargaml experiment goals | tasks | plot | status | video | tensorboard`
 
-stats, report and plots import neither ROS nor torch.
+stats, report and plots import neither ROS nor torch. The TensorBoard writer and the metrics.csv
+reader are one level down (../tensorboard.py, ../metrics_csv.py): `gargaml train` uses them too.
 """

@@ -462,7 +462,7 @@ def cmd_video(args) -> int:
 
 def cmd_tensorboard(args) -> int:
     from .runner import log
-    from .tensorboard import write_run
+    from ..tensorboard import write_run
     rc = 0
     for d in args.run_dirs:
         if not (Path(d) / "metrics.csv").is_file():

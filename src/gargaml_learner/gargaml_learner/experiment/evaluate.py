@@ -20,8 +20,8 @@ from collections import defaultdict
 from pathlib import Path
 
 from . import stats
-from .report import Results, figure_method_label
-from .spec import short
+from .report import Results
+from .spec import figure_method_label, short
 from .sweep import write_atomic
 
 POLICY_FILE = "policy.pt"

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .report import COLOURS, FIGURES, figure_method_label
-from .spec import short
+from .spec import FIGURES, figure_method_label, short
+
+COLOURS = {"gargaml": "tab:red", "mtl": "tab:blue", "sac_her": "tab:green", "scratch": "tab:gray"}
 
 
 def _pyplot():

@@ -27,24 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from . import stats
-from .spec import RunSpec, method_label, short
-from .sweep import DEFINITION, completed_epochs, load_yaml, read_metrics
+from ..metrics_csv import read_metrics
+from .spec import FIGURES, RunSpec, figure_method_label, short
+from .sweep import DEFINITION, completed_epochs, load_yaml
 
-FIGURES = {
-    "fig2": "Figure 2 (experiment 1): one task, many goals; test-zone (D) success during training",
-    "fig3": "Figure 3 (experiment 2): SAC+HER fine-tuning from each initialisation; test-zone (D) success",
-    "fig3_pretrain": "Experiment 2 pre-training (GARGAML meta-training, SAC+HER MTL): each training task's "
-                     "test-zone success",
-}
 TASK_ORDER = ("FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide")
 METHOD_ORDER = ("gargaml", "mtl", "sac_her", "scratch")
-COLOURS = {"gargaml": "tab:red", "mtl": "tab:blue", "sac_her": "tab:green", "scratch": "tab:gray"}
-
-
-def figure_method_label(figure: str, method: str) -> str:
-    if figure == "fig3":
-        return "scratch" if method == "scratch" else f"from {method_label(method)}"
-    return method_label(method)
 
 
 def _order(values, order):

@@ -398,7 +398,7 @@ def _tail(path: Path, lines: int = 15) -> str:
 
 
 def _final_note(metrics: Path) -> str:
-    from .sweep import read_metrics
+    from ..metrics_csv import read_metrics
     rows = read_metrics(metrics)
     if not rows:
         return ""

@@ -182,3 +182,18 @@ def _for_algo(value, algo: str, default=None):
 
 def method_label(method: str) -> str:
     return METHOD_LABELS.get(method, method)
+
+
+# the figures a sweep's curves go to (Curve.figure), with their titles
+FIGURES = {
+    "fig2": "Figure 2 (experiment 1): one task, many goals; test-zone (D) success during training",
+    "fig3": "Figure 3 (experiment 2): SAC+HER fine-tuning from each initialisation; test-zone (D) success",
+    "fig3_pretrain": "Experiment 2 pre-training (GARGAML meta-training, SAC+HER MTL): each training task's "
+                     "test-zone success",
+}
+
+
+def figure_method_label(figure: str, method: str) -> str:
+    if figure == "fig3":
+        return "scratch" if method == "scratch" else f"from {method_label(method)}"
+    return method_label(method)

@@ -26,7 +26,6 @@ old ones moved to superseded/ (never deleted).
 """
 from __future__ import annotations
 
-import csv
 import json
 import os
 import platform
@@ -39,6 +38,7 @@ from pathlib import Path
 
 import yaml
 
+from ..metrics_csv import read_metrics
 from ..safe_yaml import YamlError, read_yaml_file
 from .spec import RunSpec
 
@@ -71,15 +71,6 @@ def write_atomic(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)
-
-
-def read_metrics(path: Path) -> list[dict]:
-    """metrics.csv rows as dicts of strings ([] if missing or unreadable)."""
-    try:
-        with open(path, newline="") as f:
-            return [row for row in csv.DictReader(f) if row.get("epoch")]
-    except (OSError, csv.Error, UnicodeDecodeError):
-        return []
 
 
 def completed_epochs(path: Path) -> int:

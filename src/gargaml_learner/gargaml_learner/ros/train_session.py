@@ -116,7 +116,7 @@ class TensorBoardEpochs:
     """
 
     def __init__(self, stack: ExitStack, run_dir: Path) -> None:
-        from ..experiment.tensorboard import MetricsToTensorBoard
+        from ..tensorboard import MetricsToTensorBoard
         self.events = MetricsToTensorBoard(run_dir)
         stack.callback(self.events.close)
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .sweep import read_metrics
+from .metrics_csv import read_metrics
 
 MARKER = ".tensorboard_epochs"
 TAGS = {"train_success": "success/train", "test_success": "success/test",
