@@ -32,7 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help=f"train and evaluate on this one task, any algorithm (mtl / gargaml: single-task); "
                         f"one of {', '.join(TASKS)}")
     g.add_argument("--tasks", nargs="+", choices=TASKS, metavar="TASK",
-                   help="the training tasks of mtl / gargaml (evaluated on the first, or --eval-task)")
+                   help="the training tasks of mtl / gargaml (evaluated on --eval-task, else the preset's eval_task, "
+                        "else the first)")
     g.add_argument("--train-split", choices=GOAL_SPLITS, help="goal zone of training episodes")
     g.add_argument("--eval-task", choices=TASKS, metavar="TASK",
                    help="held-out evaluation task (default: the (first) training task)")
