@@ -4,6 +4,16 @@
 std_msgs/Header header
 uint32 env_index
 string task                      # FetchReach | FetchPush | FetchSlide | FetchPickAndPlace
+# Frames and units: positions in metres in the world frame (header.frame_id
+# "world"; +x from the robot's base towards the table, +z up); velocities are
+# per step (metres per 0.04 s step, radians per step for rotations).
+# observation layout (index: field):
+#   Reach (10):  0-2 grip_pos, 3-4 gripper_state (finger positions), 5-7 grip_velp,
+#                8-9 gripper_vel
+#   object tasks (25): 0-2 grip_pos, 3-5 object_pos, 6-8 object_rel_pos
+#                (object - gripper), 9-10 gripper_state, 11-13 object_rot (euler xyz,
+#                rad), 14-16 object_velp (relative to the gripper), 17-19 object_velr,
+#                20-22 grip_velp, 23-24 gripper_vel
 float32[] observation            # 10 (Reach) or 25 (object tasks)
 float32[3] achieved_goal         # gripper (Reach) or object position, metres, world frame
 float32[3] desired_goal          # goal position, metres, world frame

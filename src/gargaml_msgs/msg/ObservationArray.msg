@@ -1,7 +1,8 @@
 # Batched observations of several environment instances of one simulator node:
 # the lockstep reply to a GripperCommandArray (also published by the realtime
 # timer). Arrays are row-major, one row per entry of env_index. float64 so the
-# values are bit-identical to the in-process simulator.
+# values are bit-identical to the in-process simulator. Layout, frames and units
+# of each row: as in Observation.msg.
 std_msgs/Header header
 uint64 command_seq               # seq of the GripperCommandArray answered (0: unsolicited)
 bool accepted                    # false: the command was rejected (nothing changed); see message
