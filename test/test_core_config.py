@@ -47,6 +47,15 @@ def test_unknown_keys_and_bad_values_are_clear_errors():
         Config.from_dict({"gama": 0.9})
 
 
+def test_a_misspelt_key_gets_the_key_it_resembles():
+    with pytest.raises(ConfigError) as e:
+        load_config("fast", ["tua=0.05"])
+    assert "'tua' (did you mean tau?)" in str(e.value) and "valid keys" not in str(e.value)
+    with pytest.raises(ConfigError) as e:  # one key with no look-alike: the full list again
+        Config.from_dict({"gama": 0.9, "zzzz": 1})
+    assert "'gama' (did you mean gamma?)" in str(e.value) and "valid keys: " in str(e.value)
+
+
 def test_saved_config_round_trips(tmp_path):
     c = load_config("paper_gargaml", ["second_order=true", "epochs=7"])
     c.save(tmp_path / "config.yaml")

@@ -10,6 +10,7 @@ file works too. Override values are parsed with YAML typing (``1e-3`` -> float,
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import os
 from dataclasses import dataclass, field
@@ -259,10 +260,14 @@ class Config:
         if removed:
             raise ConfigError("; ".join(f"config key {short(k)} was removed: {REMOVED_KEYS[k]}" for k in removed)
                               + " (delete it from the preset, run config or --set)")
-        unknown = sorted(set(keys) - set(cls.valid_keys()))
+        valid = cls.valid_keys()
+        unknown = sorted(set(keys) - set(valid))
         if unknown:
-            raise ConfigError(f"unknown config key{'s' if len(unknown) > 1 else ''} "
-                              f"{', '.join(short(k) for k in unknown[:10])}; valid keys: {', '.join(cls.valid_keys())}")
+            guesses = {k: difflib.get_close_matches(str(k), valid, n=1) for k in unknown[:10]}
+            named = ", ".join(short(k) + (f" (did you mean {g[0]}?)" if g else "") for k, g in guesses.items())
+            # with a guess for every key the list of all valid keys only buries it
+            rest = "" if all(guesses.values()) else f"; valid keys: {', '.join(valid)}"
+            raise ConfigError(f"unknown config key{'s' if len(unknown) > 1 else ''} {named}{rest}")
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> "Config":

@@ -358,7 +358,8 @@ class Trainer:
         bar = None
         if self.progress:
             from tqdm import tqdm
-            bar = tqdm(total=end, initial=self.epoch, desc=self.cfg.algorithm, unit="epoch")
+            bar = tqdm(total=end, initial=self.epoch, desc=self.cfg.algorithm, unit="epoch",
+                       disable=None)  # None: off when stderr is not a terminal
         try:
             while self.epoch < end:
                 row = self.train_epoch()

@@ -23,11 +23,20 @@ def epoch_line(row: dict, epochs: int, elapsed_s: float) -> str:
             f"({elapsed_s:.1f} s)")
 
 
+def _is_terminal(stream) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):  # no isatty, or closed
+        return False
+
+
 class ProgressReporter:
     """A tqdm bar over episodes (live success and env steps/s) and one line per epoch."""
 
-    def __init__(self, cfg, enabled: bool) -> None:
-        self.cfg, self.enabled = cfg, enabled
+    def __init__(self, cfg, enabled: bool, stream=None) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        # a bar in a log file is carriage returns and fragments glued to the epoch lines
+        self.cfg, self.enabled = cfg, enabled and _is_terminal(self.stream)
         self.bar = None
         self._t0 = self._epoch_t0 = time.perf_counter()
         self._steps0 = 0
@@ -43,7 +52,7 @@ class ProgressReporter:
             tasks_per_cycle = max(1, len(self.cfg.tasks)) if self.cfg.algorithm == "gargaml" else 1
             per_epoch = self.cfg.episodes_per_cycle * self.cfg.cycles * tasks_per_cycle
             self.bar = tqdm(total=per_epoch * self.cfg.epochs, initial=per_epoch * trainer.epoch,
-                            desc=self.cfg.algorithm, unit="ep", dynamic_ncols=True, file=sys.stderr)
+                            desc=self.cfg.algorithm, unit="ep", dynamic_ncols=True, file=self.stream)
 
     def on_episode_end(self, episodes) -> None:
         if episodes.phase == "eval":
