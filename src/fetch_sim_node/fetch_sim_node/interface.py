@@ -95,6 +95,10 @@ def parse_session_frame(frame_id: str) -> dict | None:
 TRANSITION_TOPIC = "/gargaml/transition"     # Transition: one (s, a, r, s') as the learner saw it
 EPISODE_TOPIC = "/gargaml/episode"           # EpisodeResult: each finished episode
 STATUS_TOPIC = "/gargaml/status"             # TrainingStatus: a run's status (latched)
+# a learner publishes its live episode and status topics under its namespace (`gargaml train
+# --namespace`, default LEARNER_NAMESPACE: EPISODE_TOPIC, STATUS_TOPIC); a bag records them
+# under the names above whatever the namespace, so every bag reads alike
+LEARNER_NAMESPACE = "/gargaml"
 #: published by `gargaml bag play --clock`
 CLOCK_TOPIC = "/clock"
 
@@ -168,6 +172,12 @@ def check_namespace(namespace: str) -> str:
         raise ValueError(f"{ns[:80]!r} is not a valid ROS namespace (tokens of letters, digits and '_', "
                          "not starting with a digit)")
     return ns
+
+
+def learner_topic(namespace: str, topic: str) -> str:
+    """A learner's live name of EPISODE_TOPIC / STATUS_TOPIC:
+    learner_topic('/lab/run1', STATUS_TOPIC) == '/lab/run1/status'."""
+    return normalize_namespace(namespace).rstrip("/") + "/" + topic.rsplit("/", 1)[1]
 
 
 def sim_topic(namespace: str, name: str) -> str:

@@ -13,15 +13,16 @@ docs/BAGS.md) and nothing is duplicated or lost.
 """
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 from fetch_sim_node.interface import (COMMAND_ARRAY_TYPE, EPISODE_TOPIC, EPISODE_TYPE, LATCHED_1,
-                                      OBSERVATION_ARRAY_TYPE, RELIABLE_10, RELIABLE_100, SIM_COMMAND_BATCH,
-                                      SIM_OBSERVATION_BATCH, STATUS_TOPIC, STATUS_TYPE, TRANSITION_TOPIC,
-                                      TRANSITION_TYPE, sim_topic)
+                                      LEARNER_NAMESPACE, OBSERVATION_ARRAY_TYPE, RELIABLE_10, RELIABLE_100,
+                                      SIM_COMMAND_BATCH, SIM_OBSERVATION_BATCH, STATUS_TOPIC, STATUS_TYPE,
+                                      TRANSITION_TOPIC, TRANSITION_TYPE, learner_topic, sim_topic)
 
 # the QoS LearnerNode offers its topics with; the bag records the same (so `bag play`
 # republishes /gargaml/status latched, as the live node does). Transitions go to the
@@ -78,12 +79,12 @@ class ExperienceBag:
 class LearnerNode:
     """Publishes a run's episodes and status, and records its experience.
 
-    Wraps an rclpy node (topics /gargaml/episode, /gargaml/status) and an
-    optional `ExperienceBag`. Its `on_*` methods are the Trainer's callbacks.
+    Wraps an rclpy node (topics <namespace>/episode and <namespace>/status, by default
+    /gargaml/...) and an optional `ExperienceBag`. Its `on_*` methods are the Trainer's callbacks.
     """
 
     def __init__(self, run_id: str, algo: str, epochs: int, bag: ExperienceBag | None = None,
-                 node_name: str = "gargaml_learner") -> None:
+                 node_name: str = "gargaml_learner", namespace: str = LEARNER_NAMESPACE) -> None:
         import rclpy
         from rclpy.serialization import serialize_message
 
@@ -96,15 +97,18 @@ class LearnerNode:
             from rclpy.signals import SignalHandlerOptions
             rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self._rclpy = rclpy
-        self.node = rclpy.create_node(node_name)
+        self.node = rclpy.create_node(node_name, namespace=namespace)
+        self.status_topic = learner_topic(namespace, STATUS_TOPIC)
+        self._collision_checked = False
         self.run_id, self.algo, self.epochs = run_id, algo, epochs
         self.bag = bag
         self._serialize = serialize_message
         from ..bag.transitions import encode_transition_cdr
         self._encode_transition = encode_transition_cdr
         self._EpisodeResult, self._TrainingStatus = EpisodeResult, TrainingStatus
-        self.episode_pub = self.node.create_publisher(EpisodeResult, EPISODE_TOPIC, EPISODE_QOS.to_rclpy())
-        self.status_pub = self.node.create_publisher(TrainingStatus, STATUS_TOPIC, STATUS_QOS.to_rclpy())
+        self.episode_pub = self.node.create_publisher(EpisodeResult, learner_topic(namespace, EPISODE_TOPIC),
+                                                      EPISODE_QOS.to_rclpy())
+        self.status_pub = self.node.create_publisher(TrainingStatus, self.status_topic, STATUS_QOS.to_rclpy())
         self.epoch = 0
         self.env_steps = 0
         self.grad_updates = 0
@@ -198,7 +202,22 @@ class LearnerNode:
         elapsed = time.perf_counter() - self._t0
         msg.env_steps_per_s = float((self.env_steps - self._steps0) / elapsed) if elapsed > 0 else 0.0
         self.status_pub.publish(msg)
+        if state != "starting":  # by the first epoch's end, discovery has seen any other learner
+            self.warn_if_shared()
         return msg
+
+    def warn_if_shared(self) -> bool:
+        """Once: say so on stderr when another publisher shares this learner's status topic
+        (two runs on one namespace and domain mix their live topics; bags and runs stay apart)."""
+        if self._collision_checked:
+            return False
+        self._collision_checked = True
+        others = self.node.count_publishers(self.status_topic) - 1
+        if others > 0:
+            print(f"warning: {others} other publisher(s) on {self.status_topic}: another learner runs on this "
+                  "namespace and ROS domain, so the live episode/status topics mix two runs (its bag and run "
+                  "directory stay separate); give each run its own --namespace", file=sys.stderr, flush=True)
+        return others > 0
 
     def start(self, trainer) -> None:
         """Align counters with a (possibly resumed) trainer before training starts."""

@@ -16,8 +16,18 @@ from contextlib import ExitStack
 from .train_plan import TrainError, resolve_plan
 
 
+def namespace_arg(text: str) -> str:
+    """argparse type of --namespace: the absolute namespace, or one `error:` line (exit 2)."""
+    from fetch_sim_node.interface import check_namespace
+    try:
+        return check_namespace(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     from ..core.config import ALGORITHMS, available_presets
+    from fetch_sim_node.interface import LEARNER_NAMESPACE
     from fetch_sim_node.sim import GOAL_SPLITS
 
     p = subparsers.add_parser(
@@ -59,6 +69,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     s.add_argument("--in-process", action="store_true",
                    help="no ROS: step the simulator in this process (comparisons, benchmarks)")
     s.add_argument("--sim-timeout", type=float, default=30.0, help="seconds to wait for simulator replies")
+    p.add_argument("--namespace", type=namespace_arg, metavar="NS",
+                   help=f"namespace of this learner's live topics NS/episode and NS/status (default: "
+                        f"{LEARNER_NAMESPACE}; give two runs in one ROS domain different ones)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per epoch)")
     p.add_argument("--no-tensorboard", action="store_true",
                    help="no TensorBoard events (default: per-epoch scalars next to metrics.csv, "

@@ -28,7 +28,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from fetch_sim_node.interface import SIM_NAMESPACE, check_namespace, check_ros_domain, normalize_namespace
+from fetch_sim_node.interface import (LEARNER_NAMESPACE, SIM_NAMESPACE, check_namespace, check_ros_domain,
+                                      normalize_namespace)
 
 from ..safe_yaml import short
 from .run_lock import DirectoryInUse, lock_holder, locked_directory
@@ -65,6 +66,7 @@ class TrainPlan:
     from_bag: tuple[str, ...] = ()  # offline run: the bags it trains from
     offline_updates: int | None = None
     offline_episodes: Any = None    # the complete training episodes read from `from_bag`
+    learner_namespace: str = LEARNER_NAMESPACE  # the live episode/status topics (--namespace)
 
     @property
     def resuming(self) -> bool:
@@ -95,6 +97,7 @@ def resolve_plan(args: argparse.Namespace, locks: ExitStack | None = None) -> Tr
         plan = _resumed_plan(args, locks)
     else:
         plan = _new_plan(args)
+    plan = dataclasses.replace(plan, learner_namespace=getattr(args, "namespace", None) or LEARNER_NAMESPACE)
     if plan.offline:
         plan = dataclasses.replace(plan, offline_episodes=read_offline_episodes(plan.from_bag, plan.cfg))
     _check_writable(plan.run_dir, "run directory")

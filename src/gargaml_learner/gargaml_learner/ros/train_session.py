@@ -87,7 +87,8 @@ def open_recorder(stack: ExitStack, plan: TrainPlan, env) -> Recorder:
         stack.callback(rec.bag.close)
     if plan.use_ros or rec.bag is not None:
         from .learner_node import LearnerNode
-        rec.node = LearnerNode(plan.run_id, plan.cfg.algorithm, plan.cfg.epochs, rec.bag)
+        rec.node = LearnerNode(plan.run_id, plan.cfg.algorithm, plan.cfg.epochs, rec.bag,
+                               namespace=plan.learner_namespace)
         stack.callback(rec.node.close)
         if rec.bag is not None and plan.use_ros:
             for ns in env.namespaces:
