@@ -116,3 +116,11 @@ def test_importing_the_learner_ros_client_loads_no_mujoco():
     imports = ("import gargaml_learner.ros.sim_client, gargaml_learner.ros.learner_node, "
                "fetch_sim_node.ros_convert; from gargaml_learner.ros import RosSimClient")
     assert _loaded_after(imports, ("mujoco",)) == []
+
+
+def test_reading_a_config_imports_no_torch():
+    """A config (preset, run config.yaml) is read by tools that never train: no torch for them."""
+    loaded = _loaded_after("from gargaml_learner.core import load_config, Config; load_config('budget')",
+                           ("torch",))
+    assert loaded == []
+    assert _loaded_after("from gargaml_learner.core import Trainer", ("torch",))  # the check can fail

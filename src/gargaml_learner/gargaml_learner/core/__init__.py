@@ -9,20 +9,46 @@ Public API (what the ROS layer uses)::
     trainer = Trainer.resume("runs/x", env)          # continue exactly
     trainer.fill_buffer_from_transitions(episodes)   # offline data (e.g. from bags)
 """
-from .algorithms import MTL, OffPolicyAlgorithm, SacHer
-from .buffer import EpisodeReplayBuffer, TransitionBatch
-from .checkpoint import POLICY_FORMAT, CheckpointError, load_checkpoint, save_checkpoint
-from .config import (ALGORITHMS, Config, ConfigError, available_presets, load_config, load_run_config,
-                     parse_overrides)
-from .env import ObsDict, TaskGroupedEnv, VecGoalEnv
-from .episodes import CollectedEpisodes, EpisodeCollector, Policy, TaskRequest
-from .gargaml import (Gargaml, adapt_critics, first_order_meta_gradient, inner_adapt_critic, meta_objective,
-                      second_order_meta_gradient)
-from .networks import SquashedGaussianActor, TwinQ
-from .normalizer import GoalObsNormalizer, RunningNormalizer
-from .registry import ALGORITHM_CLASSES, make_algorithm
-from .sac import SAC, critic_td_loss, td_target
-from .trainer import (CHECKPOINT_NAME, METRIC_COLUMNS, POLICY_NAME, Trainer, default_reward_fn, episode_success,
-                      fill_buffer_from_transitions, make_env)
+import importlib
+from typing import TYPE_CHECKING
 
-__all__ = [n for n in dir() if not n.startswith("_")]
+# name -> submodule: loaded on first use, so that reading a config (core.config) or a
+# checkpoint's metadata does not import torch
+_EXPORTS = {
+    "algorithms": ("MTL", "OffPolicyAlgorithm", "SacHer"),
+    "buffer": ("EpisodeReplayBuffer", "TransitionBatch"),
+    "checkpoint": ("POLICY_FORMAT", "CheckpointError", "load_checkpoint", "save_checkpoint"),
+    "config": ("ALGORITHMS", "Config", "ConfigError", "available_presets", "load_config", "load_run_config",
+               "parse_overrides"),
+    "env": ("ObsDict", "TaskGroupedEnv", "VecGoalEnv"),
+    "episodes": ("CollectedEpisodes", "EpisodeCollector", "Policy", "TaskRequest"),
+    "gargaml": ("Gargaml", "adapt_critics", "first_order_meta_gradient", "inner_adapt_critic", "meta_objective",
+                "second_order_meta_gradient"),
+    "networks": ("SquashedGaussianActor", "TwinQ"),
+    "normalizer": ("GoalObsNormalizer", "RunningNormalizer"),
+    "registry": ("ALGORITHM_CLASSES", "make_algorithm"),
+    "sac": ("SAC", "critic_td_loss", "td_target"),
+    "trainer": ("CHECKPOINT_NAME", "METRIC_COLUMNS", "POLICY_NAME", "Trainer", "default_reward_fn",
+                "episode_success", "fill_buffer_from_transitions", "make_env"),
+}
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+if TYPE_CHECKING:  # for type checkers and IDEs: the eager imports
+    from .algorithms import MTL, OffPolicyAlgorithm, SacHer  # noqa: F401
+    from .config import Config, ConfigError, load_config  # noqa: F401
+    from .trainer import Trainer  # noqa: F401
