@@ -94,7 +94,21 @@ def _loaded_after(imports: str, prefixes: tuple[str, ...]) -> list[str]:
 
 def test_interface_module_imports_only_the_standard_library():
     mods = top_level_imports(INTERFACE)
-    assert mods and all(m.split(".")[0] in ("__future__", "dataclasses", "os", "re") for m in mods), mods
+    # and the simulator's sizes, which flow from sim/ to the interface, never back
+    assert mods and all(m.split(".")[0] in ("__future__", "dataclasses", "os", "re") or m == "sim.sizes"
+                        for m in mods), mods
+
+
+def test_the_simulator_package_imports_nothing_above_it():
+    """sim/ is the bottom: no `from ..` (the node's package: interface, node, host), no ROS."""
+    import ast
+    sim = INTERFACE.parent / "sim"
+    for f in sorted(sim.glob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level > 1:
+                raise AssertionError(f"sim/{f.name} imports {'.' * node.level}{node.module or ''}")
+        for n in imported_modules(f):
+            assert not n.startswith(("rclpy", "gargaml", "fetch_sim_node")), f"sim/{f.name} imports {n}"
 
 
 def test_importing_the_interface_loads_neither_rclpy_nor_mujoco():

@@ -10,7 +10,7 @@ use it without pulling in the simulator. QoS profiles are `QosSpec` values;
 
 Simulator names are relative to the node's namespace (default `/fetch_sim`;
 `--ros-args -r __ns:=/sim1` moves them all); `sim_topic(ns, SIM_OBSERVATION)`
-gives the absolute name. The learner's own topics are absolute. The protocol
+gives the absolute name. The learner's topics live under its own namespace (`learner_topic`). The protocol
 is described in docs/ROS_INTERFACE.md.
 """
 from __future__ import annotations
@@ -20,10 +20,8 @@ import re
 from dataclasses import dataclass
 
 # ------------------------------------------------------------------ sizes
-#: dx, dy, dz, gripper: values per action (GripperCommandArray.actions holds 4 per instance)
-ACTION_SIZE = 4
-#: x, y, z: values per goal (achieved_goal, desired_goal, a hand-published goal)
-GOAL_SIZE = 3
+# ACTION_SIZE (GripperCommandArray.actions holds 4 per instance) and GOAL_SIZE: the simulator's
+from .sim.sizes import ACTION_SIZE, GOAL_SIZE  # noqa: F401  (re-exported)
 #: the range of the uint64 `seq` of a command (echoed in `command_seq`)
 SEQ_MIN, SEQ_MAX = 0, 2**64 - 1
 #: the range of a seed: the node's `seed` parameter and the services' `seed` fields are int64

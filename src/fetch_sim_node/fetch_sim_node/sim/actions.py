@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..interface import ACTION_SIZE
+from .sizes import ACTION_SIZE
 from .errors import InvalidActionError
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..interface import ACTION_SIZE, GOAL_SIZE
+from .sizes import ACTION_SIZE, GOAL_SIZE
 from .actions import validate_action
 from .reward import DISTANCE_THRESHOLD, check_reward_type, goal_reward, goal_success
 from .tasks import MAX_EPISODE_STEPS, Task, check_goal_split, check_task

@@ -15,6 +15,8 @@ import importlib.util
 import mujoco
 import numpy as np
 
+from .sizes import observation_size
+
 N_SUBSTEPS = 20          # mj_step calls per env step (reference n_substeps)
 ACTION_SCALE = 0.05      # metres of mocap displacement per unit action
 GRIPPER_ROTATION = np.array([1.0, 0.0, 1.0, 0.0])  # fixed end-effector quaternion
@@ -134,7 +136,7 @@ class FetchPhysics:
         self.dt = N_SUBSTEPS * float(m.opt.timestep)
         self._find_ids()
         # buffers
-        self.obs_size = 25 if self.has_object else 10
+        self.obs_size = observation_size(self.has_object)
         self.obs = np.zeros(self.obs_size)
         self._jacp = np.zeros((3, m.nv))
         self._jacp_obj = np.zeros((3, m.nv))

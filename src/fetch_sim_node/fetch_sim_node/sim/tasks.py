@@ -13,6 +13,7 @@ import numpy as np
 from .errors import GoalOutOfWorkspaceError, UnknownGoalSplitError, UnknownTaskError
 from .physics import FetchPhysics, ModelSetup, load_setup
 from .reward import DISTANCE_THRESHOLD, goal_success
+from .sizes import observation_size
 from .zones import GOAL_SPLITS, sample_xy_offset
 
 TASKS = ("FetchReach", "FetchPush", "FetchSlide", "FetchPickAndPlace")
@@ -36,6 +37,10 @@ class TaskSpec:
     # documented workspace box for set_goal: ((xmin, xmax), (ymin, ymax), (zmin, zmax))
     workspace: tuple = ()
     distance_threshold: float = DISTANCE_THRESHOLD
+
+    @property
+    def observation_size(self) -> int:
+        return observation_size(self.has_object)
 
 
 # Reach/Push/PickAndPlace table: centre (1.3, 0.75), half sizes 0.25 x 0.35, top z 0.4.
@@ -114,7 +119,7 @@ class Task:
         self.target_offset = np.array(self.spec.target_offset, dtype=np.float64)
         # the goal-sampling centre O (x-y) of the zones
         self.goal_centre = self.initial_gripper_xpos[:2] + self.target_offset[:2]
-        self.observation_size = 25 if self.spec.has_object else 10
+        self.observation_size = self.spec.observation_size
         ws = np.array(self.spec.workspace, dtype=np.float64)
         self.workspace_low, self.workspace_high = ws[:, 0].copy(), ws[:, 1].copy()
 

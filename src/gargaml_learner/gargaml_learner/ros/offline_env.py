@@ -23,7 +23,7 @@ class OfflineEnv:
         if task not in TASKS:
             raise ValueError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
         self.task = task
-        self.observation_size = 25 if SPECS[task].has_object else 10
+        self.observation_size = SPECS[task].observation_size
 
     def reset(self, seed=None):
         raise RuntimeError("offline run: no simulator to step (pass --eval-sim to evaluate on one)")
