@@ -16,7 +16,7 @@ through ``torch.compile``
 and Polyak averaging stay eager, on the ``torch.optim.Adam`` states (:func:`adam_step`), so
 checkpoints are the same.
 Why: at batch 256 the autocast path spends most of an update on casts, element-wise
-kernels and per-op dispatch around ~1 ms of bf16 matmuls (docs/LEARNER.md, "Update
+kernels and per-op dispatch around ~1 ms of bf16 matmuls (results/performance/NOTES.md, "Update
 throughput").
 
 Shapes: B batch, A action dim, x [B, in_dim] normalised [obs, goal]; twin critic weights
