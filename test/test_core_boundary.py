@@ -142,7 +142,21 @@ def _loaded_after(imports: str, prefixes: tuple[str, ...]) -> list[str]:
 
 def test_interface_module_imports_only_the_standard_library():
     mods = top_level_imports(INTERFACE)
-    assert mods and all(m.split(".")[0] in ("__future__", "dataclasses", "os", "re") for m in mods), mods
+    # and the simulator's sizes, which flow from sim/ to the interface, never back
+    assert mods and all(m.split(".")[0] in ("__future__", "dataclasses", "os", "re") or m == "sim.sizes"
+                        for m in mods), mods
+
+
+def test_the_simulator_package_imports_nothing_above_it():
+    """sim/ is the bottom: no `from ..` (the node's package: interface, node, host), no ROS."""
+    import ast
+    sim = INTERFACE.parent / "sim"
+    for f in sorted(sim.glob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level > 1:
+                raise AssertionError(f"sim/{f.name} imports {'.' * node.level}{node.module or ''}")
+        for n in imported_modules(f):
+            assert not n.startswith(("rclpy", "gargaml", "fetch_sim_node")), f"sim/{f.name} imports {n}"
 
 
 def test_importing_the_interface_loads_neither_rclpy_nor_mujoco():
@@ -164,3 +178,11 @@ def test_importing_the_learner_ros_client_loads_no_mujoco():
     imports = ("import gargaml_learner.ros.sim_client, gargaml_learner.ros.learner_node, "
                "fetch_sim_node.ros_convert; from gargaml_learner.ros import RosSimClient")
     assert _loaded_after(imports, ("mujoco",)) == []
+
+
+def test_reading_a_config_imports_no_torch():
+    """A config (preset, run config.yaml) is read by tools that never train: no torch for them."""
+    loaded = _loaded_after("from gargaml_learner.core import load_config, Config; load_config('budget')",
+                           ("torch",))
+    assert loaded == []
+    assert _loaded_after("from gargaml_learner.core import Trainer", ("torch",))  # the check can fail

@@ -10,7 +10,7 @@ use it without pulling in the simulator. QoS profiles are `QosSpec` values;
 
 Simulator names are relative to the node's namespace (default `/fetch_sim`;
 `--ros-args -r __ns:=/sim1` moves them all); `sim_topic(ns, SIM_OBSERVATION)`
-gives the absolute name. The learner's own topics are absolute. The protocol
+gives the absolute name. The learner's topics live under its own namespace (`learner_topic`). The protocol
 is described in docs/ROS_INTERFACE.md.
 """
 from __future__ import annotations
@@ -20,10 +20,8 @@ import re
 from dataclasses import dataclass
 
 # ------------------------------------------------------------------ sizes
-#: dx, dy, dz, gripper: values per action (GripperCommandArray.actions holds 4 per instance)
-ACTION_SIZE = 4
-#: x, y, z: values per goal (achieved_goal, desired_goal, a hand-published goal)
-GOAL_SIZE = 3
+# ACTION_SIZE (GripperCommandArray.actions holds 4 per instance) and GOAL_SIZE: the simulator's
+from .sim.sizes import ACTION_SIZE, GOAL_SIZE  # noqa: F401  (re-exported)
 #: the range of the uint64 `seq` of a command (echoed in `command_seq`)
 SEQ_MIN, SEQ_MAX = 0, 2**64 - 1
 #: the range of a seed: the node's `seed` parameter and the services' `seed` fields are int64
@@ -95,6 +93,10 @@ def parse_session_frame(frame_id: str) -> dict | None:
 TRANSITION_TOPIC = "/gargaml/transition"     # Transition: one (s, a, r, s') as the learner saw it
 EPISODE_TOPIC = "/gargaml/episode"           # EpisodeResult: each finished episode
 STATUS_TOPIC = "/gargaml/status"             # TrainingStatus: a run's status (latched)
+# a learner publishes its live episode and status topics under its namespace (`gargaml train
+# --namespace`, default LEARNER_NAMESPACE: EPISODE_TOPIC, STATUS_TOPIC); a bag records them
+# under the names above whatever the namespace, so every bag reads alike
+LEARNER_NAMESPACE = "/gargaml"
 #: published by `gargaml bag play --clock`
 CLOCK_TOPIC = "/clock"
 
@@ -168,6 +170,12 @@ def check_namespace(namespace: str) -> str:
         raise ValueError(f"{ns[:80]!r} is not a valid ROS namespace (tokens of letters, digits and '_', "
                          "not starting with a digit)")
     return ns
+
+
+def learner_topic(namespace: str, topic: str) -> str:
+    """A learner's live name of EPISODE_TOPIC / STATUS_TOPIC:
+    learner_topic('/lab/run1', STATUS_TOPIC) == '/lab/run1/status'."""
+    return normalize_namespace(namespace).rstrip("/") + "/" + topic.rsplit("/", 1)[1]
 
 
 def sim_topic(namespace: str, name: str) -> str:

@@ -21,7 +21,7 @@ class OfflineEnv:
     def set_task(self, task, goal_split=None, seed=None):
         from fetch_sim_node.sim import SPECS, check_task
         self.task = check_task(task)  # UnknownTaskError, a ValueError, as the simulator's set_task raises
-        self.observation_size = 25 if SPECS[task].has_object else 10
+        self.observation_size = SPECS[task].observation_size
 
     def reset(self, seed=None):
         raise RuntimeError("offline run: no simulator to step (pass --eval-sim to evaluate on one)")
