@@ -162,9 +162,13 @@ def cmd_tasks(args) -> int:
 
 
 def _check_tasks(tasks) -> str | None:
-    from fetch_sim_node.sim import TASKS
-    bad = [t for t in tasks if t not in TASKS]
-    return f"unknown task(s) {', '.join(bad)}; valid tasks: {', '.join(TASKS)}" if bad else None
+    from fetch_sim_node.sim import UnknownTaskError, check_task
+    try:
+        for task in tasks:
+            check_task(task)
+    except UnknownTaskError as e:
+        return str(e)
+    return None
 
 
 def _check_splits(*splits) -> str | None:
@@ -458,7 +462,7 @@ def cmd_video(args) -> int:
 
 def cmd_tensorboard(args) -> int:
     from .runner import log
-    from .tensorboard import write_run
+    from ..tensorboard import write_run
     rc = 0
     for d in args.run_dirs:
         if not (Path(d) / "metrics.csv").is_file():
