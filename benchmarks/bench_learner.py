@@ -69,21 +69,23 @@ def timed(fn, n: int, warmup: int = 10) -> tuple[float, float]:
     return clock.rates(n)
 
 
-def fixed_batch() -> dict[str, torch.Tensor]:
+def fixed_batch(batch: int = B, obs_dim: int = OBS) -> dict[str, torch.Tensor]:
     g = torch.Generator().manual_seed(0)
-    return {"obs": torch.randn(B, OBS, generator=g), "goal": torch.randn(B, G, generator=g),
-            "next_obs": torch.randn(B, OBS, generator=g), "action": torch.rand(B, A, generator=g) * 2 - 1,
-            "reward": (torch.rand(B, generator=g) < 0.2).float()}
+    return {"obs": torch.randn(batch, obs_dim, generator=g), "goal": torch.randn(batch, G, generator=g),
+            "next_obs": torch.randn(batch, obs_dim, generator=g),
+            "action": torch.rand(batch, A, generator=g) * 2 - 1,
+            "reward": (torch.rand(batch, generator=g) < 0.2).float()}
 
 
 # ---------------------------------------------------------------------------------- 1. updates/s
-def ours_update_fn(precision: str, with_sampling: bool = False, update: str = "autograd"):
+def ours_update_fn(precision: str, with_sampling: bool = False, update: str = "autograd",
+                   batch_size: int = B, obs_dim: int = OBS):
     torch.manual_seed(0)
-    norm = GoalObsNormalizer(OBS, G)
-    sac = SAC(obs_dim=OBS, goal_dim=G, action_dim=A, normalizer=norm, hidden_sizes=(256, 256), tau=0.05,
+    norm = GoalObsNormalizer(obs_dim, G)
+    sac = SAC(obs_dim=obs_dim, goal_dim=G, action_dim=A, normalizer=norm, hidden_sizes=(256, 256), tau=0.05,
               precision=precision, update=update)
     if not with_sampling:
-        batch = fixed_batch()
+        batch = fixed_batch(batch_size, obs_dim)
         return lambda: sac.update(batch)
     from fetch_sim_node.sim import goal_reward
     buf = EpisodeReplayBuffer(capacity=100_000, max_episode_steps=T, obs_dim=OBS, goal_dim=G, action_dim=A,
@@ -189,24 +191,25 @@ def sb3_training(steps: int) -> tuple[float, float, int]:
 
 
 # ------------------------------------------------------------------------ 4. the arithmetic limit
-def update_flops() -> int:
+def update_flops(batch_size: int = B, obs_dim: int = OBS) -> int:
     """FLOPs of one float32 SAC update at batch B (critic, actor and temperature steps), counted on
     the hand-derived update (the autograd one's count is within 1 %: 0.570 against 0.573 GFLOP)."""
     from torch.utils.flop_counter import FlopCounterMode
-    fn = ours_update_fn("float32", update="manual")
+    fn = ours_update_fn("float32", update="manual", batch_size=batch_size, obs_dim=obs_dim)
     fn()
     with FlopCounterMode(display=False) as counter:
         fn()
     return counter.get_total_flops()
 
 
-def matmul_gflops(dtype: torch.dtype, block_s: float = 1.0) -> float:
-    """One thread's rate (GFLOP/s) of [B, 256] x [256, 256] in `dtype`, median of 3 blocks of ~block_s."""
+def matmul_gflops(dtype: torch.dtype, block_s: float = 1.0, batch_size: int = B, cpu: bool = False) -> float:
+    """One thread's rate (GFLOP/s) of [B, 256] x [256, 256] in `dtype`, median of 3 blocks of ~block_s
+    (``cpu``: per CPU second of this process, not per wall second)."""
     g = torch.Generator().manual_seed(0)
-    a, w = torch.randn(B, 256, generator=g).to(dtype), torch.randn(256, 256, generator=g).to(dtype)
+    a, w = torch.randn(batch_size, 256, generator=g).to(dtype), torch.randn(256, 256, generator=g).to(dtype)
     n = max(10, int(block_s * timed(lambda: torch.mm(a, w), 20, 5)[0]))  # emulated bf16 is ~20x slower
-    rates = [timed(lambda: torch.mm(a, w), n, 5)[0] for _ in range(3)]
-    return statistics.median(rates) * 2 * B * 256 * 256 / 1e9
+    rates = [timed(lambda: torch.mm(a, w), n, 5)[int(cpu)] for _ in range(3)]
+    return statistics.median(rates) * 2 * batch_size * 256 * 256 / 1e9
 
 
 def main(argv: list[str] | None = None) -> int:
