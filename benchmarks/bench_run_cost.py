@@ -208,11 +208,11 @@ def _git_head(root: Path) -> str:
     try:
         head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
                               text=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--", "src"],
                                capture_output=True, text=True).stdout.strip()
     except OSError:
         return "no git"
-    return head + (" + uncommitted changes" if dirty else "")
+    return head + (" + uncommitted changes in src" if dirty else "")
 
 
 def _main_tid(snapshot: dict) -> int:
