@@ -13,7 +13,8 @@ Runs `python -m gargaml_learner.cli train` as a child process, with the section 
 - the limit: the run's env steps (training and evaluation) at the raw ``mj_step`` rate on the
   same model (``bench_sim.bench_raw``, env steps per CPU-s), plus its updates at one thread's
   matmul rate at the update's widest shape and dtype (``bench_learner.update_flops`` /
-  ``matmul_gflops``: FLOPs per update / GFLOP/s per CPU-s);
+  ``matmul_gflops``: FLOPs per update / GFLOP/s per CPU-s); each rate the best of 3 blocks,
+  measured in this process after the run;
 - as its last line, cost / limit.
 
 Cost and limit are over the steady state, epochs 2..E: start-up (imports, ROS discovery,
@@ -92,7 +93,7 @@ def main(argv=None) -> int:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--src", type=Path, default=HERE.parent,
                    help="the checkout whose code trains (default: this one), e.g. a baseline's")
-    p.add_argument("--limit-seconds", type=float, default=3.0, help="CPU-s of each limit measurement")
+    p.add_argument("--limit-seconds", type=float, default=6.0, help="CPU-s of each limit measurement")
     p.add_argument("--timeout", type=float, default=1800.0)
     p.add_argument("--keep", action="store_true")
     args = p.parse_args(argv)
@@ -174,11 +175,12 @@ def main(argv=None) -> int:
     # ---- the limit, in this process, on this CPU
     n_steps = steps["train"] + steps["eval"]
     n_updates = last["grad_updates"] - first["grad_updates"]
-    mj_rate = bench_sim.bench_raw(args.limit_seconds)[0]
+    # the best of 3 blocks each: other load only ever slows a block down
+    mj_rate = max(bench_sim.bench_raw(args.limit_seconds / 3)[0] for _ in range(3))
     dtype = torch.bfloat16 if last["precision"] == "bfloat16" else torch.float32
     flops = bench_learner.update_flops(batch_size=last["batch_size"], obs_dim=last["obs_dim"])
-    gflops = bench_learner.matmul_gflops(dtype, block_s=args.limit_seconds / 3, batch_size=last["batch_size"],
-                                         cpu=True)
+    gflops = max(bench_learner.matmul_gflops(dtype, block_s=args.limit_seconds / 9, batch_size=last["batch_size"],
+                                             cpu=True) for _ in range(3))
     sim_limit = n_steps / mj_rate
     update_limit = n_updates * flops / (gflops * 1e9)
     limit = sim_limit + update_limit
