@@ -86,8 +86,9 @@ def run_mode(name: str, flags: list[str], args, workdir: Path, k: int) -> dict:
     cwd.mkdir(parents=True)
     ns = f"/bench_train_{os.getpid()}_{k}"
     argv = [sys.executable, "-m", "gargaml_learner.cli", "train", "--preset", args.preset, "--task", args.task,
-            "--epochs", str(args.epochs), "--seed", str(args.seed), "--run-dir", "runs/b", "--no-progress",
-            "--sim-namespace", ns, *flags]
+            "--epochs", str(args.epochs), "--seed", str(args.seed), "--run-dir", "runs/b", "--no-progress", *flags]
+    if "--in-process" not in flags:  # `gargaml train` refuses a namespace it would not use
+        argv += ["--sim-namespace", ns]
     for s in args.overrides:
         argv += ["--set", s]
     metrics = cwd / "runs" / "b" / "metrics.csv"
@@ -193,6 +194,11 @@ def main(argv=None) -> int:
         ratio_cpu = med("ROS + bag", "steps_cpu_s") / base_cpu
         print(f"ROS path (sim child + bag): {ratio:.1%} of in-process env steps/s (wall), {ratio_cpu:.1%} "
               f"per CPU second; cost {1 - ratio:.1%} (goal < 25 %): {'MET' if ratio >= 0.75 else 'NOT MET'}")
+    if "in-process + bag" in results and "ROS + bag" in results:
+        ratio = med("ROS + bag", "steps_s") / med("in-process + bag", "steps_s")
+        ratio_cpu = med("ROS + bag", "steps_cpu_s") / med("in-process + bag", "steps_cpu_s")
+        print(f"ROS + bag against in-process + bag: {ratio:.1%} of its env steps/s (wall), {ratio_cpu:.1%} per "
+              f"CPU second (goal >= 90 %): {'MET' if ratio >= 0.9 else 'NOT MET'}")
     return 0
 
 
