@@ -8,7 +8,8 @@ from typing import Any
 
 import yaml
 
-from ..safe_yaml import YamlError, read_yaml_file
+from ..files import atomic_output
+from ..safe_yaml import YamlError, load_yaml_text, read_yaml_file
 from .errors import BagError, one_line
 from .qos import parse_qos_yaml
 
@@ -110,16 +111,29 @@ class BagInfo:
         return yaml.safe_dump(data, sort_keys=False, default_flow_style=False, width=1000)
 
 
+#: custom_data key naming one recording: made when a bag is created, kept when it is resumed, and
+#: embedded in every split, so splits of two recordings (same run id or not) cannot pass as one bag
+RECORDING_ID = "recording_id"
+
+
+def embedded_custom_data(scan) -> dict[str, str]:
+    """The custom_data of the rosbag2 metadata record a split carries ({} if none or unreadable)."""
+    record = scan.metadata.get("rosbag2") if scan is not None else None
+    if not record or not record.get("serialized_metadata"):
+        return {}
+    try:
+        custom = load_yaml_text(record["serialized_metadata"]).get("custom_data") or {}
+        return {str(k): str(v) for k, v in custom.items()}
+    except Exception:  # noqa: BLE001 - a damaged record is reported by the reader's other checks
+        return {}
+
+
 def write_metadata(directory: Path, info: BagInfo) -> Path:
     """Atomically (tmp + fsync + rename) write `directory/metadata.yaml`."""
     directory = Path(directory)
     path = directory / METADATA_FILE
-    tmp = directory / (METADATA_FILE + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
+    with atomic_output(path, fsync=True) as fh:
         fh.write(info.dump())
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
     try:
         fd = os.open(directory, os.O_RDONLY)
         try:

@@ -12,6 +12,7 @@ from typing import Any
 
 import torch
 
+from ..files import atomic_output
 from ..safe_yaml import short
 
 FORMAT = "gargaml-checkpoint"
@@ -27,12 +28,10 @@ def save_checkpoint(path: str | os.PathLike, payload: dict[str, Any], fmt: str =
     """Atomically write ``payload`` (plus format/version tags; ``fmt``: FORMAT or POLICY_FORMAT) to ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
+    # fsync: the checkpoint is a resumed run's commit point, on disk before it counts; a failed
+    # write (a full disk) leaves the previous checkpoint and no .tmp
+    with atomic_output(path, "wb", fsync=True) as f:
         torch.save({"format": fmt, "version": VERSION, **payload}, f)
-        f.flush()
-        os.fsync(f.fileno())  # the checkpoint is a resumed run's commit point: on disk before it counts
-    os.replace(tmp, path)
     return path
 
 

@@ -19,10 +19,10 @@ import statistics
 from collections import defaultdict
 from pathlib import Path
 
+from ..files import write_atomic
 from . import stats
 from .report import Results, figure_method_label
 from .spec import short
-from .sweep import write_atomic
 
 POLICY_FILE = "policy.pt"
 COLUMNS = ("figure", "panel", "method", "run", "seed", "epoch", "env_steps", "episodes", "eval_seed", "success")

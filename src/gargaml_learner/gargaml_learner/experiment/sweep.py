@@ -39,6 +39,7 @@ from pathlib import Path
 
 import yaml
 
+from ..files import write_atomic
 from ..safe_yaml import YamlError, read_yaml_file
 from .spec import RunSpec
 
@@ -64,13 +65,6 @@ class SweepError(Exception):
 
 def utc_now() -> str:
     return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-
-
-def write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def read_metrics(path: Path) -> list[dict]:

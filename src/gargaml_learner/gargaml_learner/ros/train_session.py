@@ -16,6 +16,7 @@ import yaml
 from fetch_sim_node.stop_signals import StopSignals
 
 from ..core.config import read_yaml_mapping
+from ..files import write_atomic
 from .progress import ProgressReporter, format_pct
 from .train_plan import RUN_FILE, TrainError, TrainPlan
 
@@ -178,12 +179,6 @@ def fill_from_bags(plan: TrainPlan, trainer) -> None:
         {"obs": ep.obs, "ag": ep.achieved_goal, "g": ep.desired_goal, "actions": ep.actions, "task": ep.task}
         for ep in plan.offline_episodes.items if ep.task in tasks)
     print(f"[train] replay buffer filled with {n} episodes from {len(plan.from_bag)} bag(s)")
-
-
-def write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 # ---------------------------------------------------------------------------- the loop
