@@ -8,8 +8,8 @@ subcommand is used, so `gargaml bag info` does not import torch.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
-import os
 import sys
 
 # subcommand -> module that implements it (module.register(subparsers))
@@ -36,17 +36,32 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .console import guard_stdout
+    previous = sys.stdout
+    guard = guard_stdout()
+    try:
+        return _main(argv)
+    finally:
+        if sys.stdout is guard:  # called in-process (tests): leave sys.stdout as found
+            sys.stdout = previous
+
+
+def _main(argv: list[str] | None) -> int:
+    from .console import StdoutError, discard_stdout
     try:
         try:
             rc = _dispatch(sys.argv[1:] if argv is None else argv)
         finally:
             sys.stdout.flush()  # inside the try: a closed pipe raises here, not at interpreter exit
         return rc
-    except BrokenPipeError:
-        # `gargaml bag info B | head -3`: the reader left; say nothing more, like coreutils
-        # (128 + SIGPIPE), and point stdout at /dev/null so the final flush cannot raise again
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 141
+    except StdoutError as e:
+        # point stdout at /dev/null so that the final flush cannot raise again
+        discard_stdout()
+        if e.errno == errno.EPIPE:
+            # `gargaml bag info B | head -3`: the reader left; say nothing more, like coreutils
+            return 141  # 128 + SIGPIPE
+        print(f"error: cannot write to standard output: {e.strerror or e}", file=sys.stderr)
+        return 1
 
 
 def _dispatch(argv: list[str]) -> int:

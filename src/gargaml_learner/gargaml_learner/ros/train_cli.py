@@ -71,7 +71,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """`gargaml train`: exit 0 done, 1 simulator failure / busy simulator / I/O error, 2 user error,
     130 interrupted."""
+    from ..console import keep_going_without_stdout
     from .sim_client import SimulatorError, SimulatorTimeout
+    keep_going_without_stdout()  # `train | head -1`: the output stops, not the training
     try:
         return _run(args)
     except TrainError as e:
