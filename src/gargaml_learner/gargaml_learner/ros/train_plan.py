@@ -41,7 +41,7 @@ FLAG_KEYS = (("algo", "algorithm"), ("task", "task"), ("tasks", "train_tasks"), 
              ("num_envs", "num_envs"), ("init", "init_checkpoint"))
 # flags a resumed run may not change (it continues the saved config exactly)
 RESUME_FIXED_FLAGS = ("algo", "task", "tasks", "train_split", "eval_task", "eval_split", "seed", "num_envs",
-                      "init", "run_dir", "from_bag")
+                      "init", "run_dir", "from_bag", "offline_updates", "eval_sim")
 
 
 class TrainError(Exception):
@@ -82,7 +82,8 @@ class TrainPlan:
         """run.yaml: what --resume needs beyond config.yaml (absolute paths: resume from any directory)."""
         return {"run_id": self.run_id, "bag_dir": str(self.bag_dir.resolve()) if self.bag_dir else None,
                 "namespaces": list(self.namespaces), "num_sims": len(self.namespaces), "attached": self.attach,
-                "from_bag": [str(Path(b).resolve()) for b in self.from_bag] or None, "ros": self.use_ros}
+                "from_bag": [str(Path(b).resolve()) for b in self.from_bag] or None, "ros": self.use_ros,
+                "offline_updates": self.offline_updates}
 
 
 def resolve_plan(args: argparse.Namespace, locks: ExitStack | None = None) -> TrainPlan:
@@ -100,6 +101,7 @@ def resolve_plan(args: argparse.Namespace, locks: ExitStack | None = None) -> Tr
     _check_writable(plan.run_dir, "run directory")
     if plan.bag_dir is not None:
         _check_writable(plan.bag_dir, "bag directory")
+    _check_free_space(plan)
     if plan.use_ros or plan.bag_dir is not None:  # DDS: the simulators, or the learner node of the bag
         try:
             check_ros_domain()
@@ -117,6 +119,7 @@ def _new_plan(args: argparse.Namespace) -> TrainPlan:
     run_dir = Path(args.run_dir) if args.run_dir else Path("runs") / run_id
     offline = bool(args.from_bag)
     bag_dir = None if (args.no_bag or offline) else Path(args.bag_dir or Path("bags") / run_id)
+    _check_separate(run_dir, bag_dir)
     _check_fresh(run_dir, "run directory")
     if bag_dir is not None:
         _check_fresh(bag_dir, "bag directory")
@@ -202,16 +205,19 @@ def _resumed_plan(args: argparse.Namespace, locks: ExitStack | None) -> TrainPla
     if bag_dir is not None and resume_epoch > 0 and not bag_dir.is_dir():
         raise TrainError(f"--resume {run_dir}: the run's bag {bag_dir} is missing (moved?); "
                          f"fix bag_dir in {run_dir / RUN_FILE}")
+    if bag_dir is not None:
+        _check_bag_resumable(run_dir, bag_dir, resume_epoch)
     if not args.attach and not args.sim_namespace and info.get("namespaces"):
         # the run's own simulator namespaces (re-attached if it was attached)
         namespaces, attach = list(info["namespaces"]), bool(info.get("attached"))
     else:
         namespaces = sim_namespaces(args.attach, args.sim_namespace, int(info.get("num_sims") or args.num_sims or 1))
         attach = bool(args.attach)
-    use_ros = not args.in_process and (not from_bag or args.eval_sim)
+    # an offline run evaluates on a simulator if it did so before (--eval-sim, saved as `ros`)
+    use_ros = not args.in_process and (not from_bag or bool(info.get("ros")))
     return TrainPlan(cfg, run_dir, str(info.get("run_id", run_dir.name)), bag_dir, tuple(namespaces), attach,
                      use_ros, args.sim_timeout, not args.no_tensorboard, resume_epoch, from_bag,
-                     args.offline_updates)
+                     info.get("offline_updates"))
 
 
 def _saved_config(run_dir: Path, args: argparse.Namespace):
@@ -245,7 +251,7 @@ def _read_run_file(run_dir: Path) -> dict:
     if info is None:
         raise TrainError(f"--resume {run_dir}: {RUN_FILE} is empty (damaged run directory)")
     kinds = {"run_id": str, "bag_dir": str, "namespaces": list, "num_sims": int, "attached": bool,
-             "from_bag": list, "ros": bool}
+             "from_bag": list, "ros": bool, "offline_updates": int}
     for key, kind in kinds.items():
         value = info.get(key)
         if value is not None and not isinstance(value, kind):
@@ -291,6 +297,28 @@ def _dry_run_restore(cfg, run_dir: Path | None, what: str) -> int:
         detail = " ".join(str(e).split())[:300]
         raise TrainError(f"{what}: the checkpoint is damaged or belongs to another kind of run "
                          f"({type(e).__name__}: {detail})") from None
+
+
+def _check_bag_resumable(run_dir: Path, bag_dir: Path, epoch: int) -> None:
+    """The bag must hold the checkpoint's `epoch` complete splits (one per epoch); refused here,
+    before a simulator starts, rather than when the recorder opens the bag."""
+    from ..bag.errors import BagError
+    from ..bag.writer import BagWriter
+    try:
+        BagWriter.check_resumable(bag_dir, epoch)
+    except BagError as e:
+        raise TrainError(f"--resume {run_dir}: the checkpoint is at epoch {epoch} but its bag does not match: "
+                         f"{e}") from None
+
+
+def _check_separate(run_dir: Path, bag_dir: Path | None) -> None:
+    """The bag directory holds only the bag: not the run directory, nor one that contains it."""
+    if bag_dir is None:
+        return
+    run, bag = run_dir.resolve(), bag_dir.resolve()
+    if run == bag or bag in run.parents:
+        raise TrainError(f"--bag-dir {bag_dir} and --run-dir {run_dir}: the bag needs a directory of its own "
+                         "(not the run directory, nor one containing it)")
 
 
 # flags that make no sense together: (flag, flag it contradicts, why)
@@ -341,6 +369,15 @@ def _check_writable(path: Path, what: str) -> None:
     if not os.access(existing, os.W_OK | os.X_OK):
         reason = "read-only file system" if _read_only_mount(existing) else "permission denied"
         raise TrainError(f"cannot write to the {what} {path}: {reason} ({existing})")
+
+
+def _check_free_space(plan: TrainPlan) -> None:
+    """Room for two checkpoints and a bag split (ros/train_space.py), before anything starts."""
+    from .train_space import needed_bytes, shortfall
+    why = shortfall(needed_bytes(plan))
+    if why:
+        raise TrainError(f"not enough disk space: {why} (two checkpoints and one bag split); "
+                         "free some space or choose another --run-dir / --bag-dir")
 
 
 def _read_only_mount(path: Path) -> bool:
