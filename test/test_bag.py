@@ -106,7 +106,8 @@ def test_round_trip_rosbags_mcap_and_metadata(tmp_path):
                           "compression_mode", "relative_file_paths", "files", "custom_data",
                           "ros_distro"]
     assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
-    assert meta["ros_distro"] == "jazzy" and meta["custom_data"] == {"run_id": "r42"}
+    assert meta["ros_distro"] == "jazzy" and meta["custom_data"].pop("run_id") == "r42"
+    assert list(meta["custom_data"]) == ["recording_id"]  # made by the writer: one per recording
     assert meta["compression_format"] == "" and meta["compression_mode"] == ""
     assert meta["relative_file_paths"] == files == [f["path"] for f in meta["files"]]
     assert meta["message_count"] == len(expected) == sum(f["message_count"] for f in meta["files"])

@@ -17,7 +17,7 @@ from pathlib import Path
 from fetch_sim_node.interface import CLOCK_TOPIC, RELIABLE_10, check_ros_domain
 from fetch_sim_node.stop_signals import StopSignals
 
-from .errors import BagError
+from .errors import BagError, BagNotEmpty
 
 DEFAULT_CLOCK_HZ = 40.0  # `ros2 bag play --clock` without a value (rosbag2 Jazzy)
 
@@ -102,7 +102,8 @@ def cmd_info(args) -> int:
     from .reader import open_bag
 
     try:
-        bag = open_bag(args.bag)
+        # --strict promises "not damaged": read every chunk, not only the summaries
+        bag = open_bag(args.bag, verify=args.strict)
     except BagError as exc:
         return _error(str(exc))
     if args.json:
@@ -131,6 +132,8 @@ def cmd_repair(args) -> int:
         result = repair(args.bag, keep_damaged=not args.no_keep_damaged)
     except BagError as exc:
         return _error(str(exc))
+    except OSError as exc:  # metadata.yaml on a full disk (atomic: the old one is kept)
+        return _error(f"cannot write {exc.filename or args.bag}: {exc.strerror or exc}")
     print(result.describe())
     return 0
 
@@ -259,6 +262,8 @@ def cmd_record(args) -> int:
     try:
         writer = BagWriter(output, overwrite=args.overwrite,
                            custom_data={"recorded_by": "gargaml bag record"})
+    except BagNotEmpty as exc:
+        return _error(f"{exc}; --overwrite replaces it")
     except BagError as exc:
         return _error(str(exc))
 

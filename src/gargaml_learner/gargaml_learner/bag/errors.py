@@ -6,6 +6,10 @@ class BagError(Exception):
     """A bag cannot be written, read or understood. The message names the file and problem."""
 
 
+class BagNotEmpty(BagError):
+    """A new bag's directory holds files already (`gargaml bag record` suggests --overwrite)."""
+
+
 def one_line(exc: BaseException) -> str:
     """An exception's text as one short line, for messages that must stay one line (parsers
     quote whole definitions or YAML snippets in theirs)."""

@@ -22,7 +22,7 @@ from typing import Any, Iterable, Iterator, NamedTuple
 from .definitions import TypeRegistry, default_registry
 from .errors import BagError, one_line
 from .mcapfile import ChannelInfo, HeaderlessFile, McapScan, iter_records, scan as scan_file
-from .metadata import METADATA_FILE, BagInfo, read_metadata
+from .metadata import METADATA_FILE, RECORDING_ID, BagInfo, embedded_custom_data, read_metadata
 from .qos import parse_qos_yaml
 from .writer import split_file_name
 
@@ -148,6 +148,7 @@ class Bag:
                            f"({'; '.join(map(str, skipped))})")
         self.files.sort(key=lambda f: _file_sort_key(f.path))
         self._check_counts()
+        self._check_one_recording()
 
     def _read_directory_metadata(self) -> None:
         meta_path = self.path / METADATA_FILE
@@ -186,6 +187,21 @@ class Bag:
                     m.message_count != rep.message_count:
                 self.problems.append(f"{rep.path.name}: metadata.yaml says {m.message_count} "
                                      f"messages, the file holds {rep.message_count}")
+
+    def _check_one_recording(self) -> None:
+        """Every split carries its recording's id (writer.RECORDING_ID): splits of two recordings,
+        copied together, are damage even when their run ids and counts agree."""
+        ids: dict[str, list[str]] = {}
+        listed = self.metadata.custom_data.get(RECORDING_ID) if self.metadata else None
+        if listed:
+            ids[listed] = [METADATA_FILE]
+        for rep in self.files:
+            rid = embedded_custom_data(rep.scan).get(RECORDING_ID)
+            if rid:
+                ids.setdefault(rid, []).append(rep.path.name)
+        if len(ids) > 1:
+            groups = "; ".join(f"{', '.join(names)} ({rid})" for rid, names in ids.items())
+            self.problems.append(f"files of {len(ids)} different recordings put together: {groups}")
 
     def _report(self, path: Path, s: McapScan, listed: bool) -> FileReport:
         if s.profile != "ros2":

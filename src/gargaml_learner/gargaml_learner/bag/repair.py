@@ -19,10 +19,10 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer as McapWriter
 
-from ..safe_yaml import load_yaml_text
+from ..files import remove_quietly
 from .errors import BagError
 from .mcapfile import iter_records
-from .metadata import METADATA_FILE, BagInfo, FileInfo, TopicMeta, write_metadata
+from .metadata import METADATA_FILE, BagInfo, FileInfo, TopicMeta, embedded_custom_data, write_metadata
 from .reader import open_bag
 from .writer import DEFAULT_CHUNK_SIZE, LIBRARY
 
@@ -55,14 +55,9 @@ class RepairResult:
 
 def _embedded_custom_data(bag) -> dict[str, str]:
     for rep in bag.readable_files:
-        rec = rep.scan.metadata.get("rosbag2") if rep.scan else None
-        if rec and rec.get("serialized_metadata"):
-            try:
-                data = load_yaml_text(rec["serialized_metadata"])
-                cd = data.get("custom_data") or {}
-                return {str(k): str(v) for k, v in cd.items()}
-            except Exception:
-                continue
+        custom = embedded_custom_data(rep.scan)
+        if custom:
+            return custom
     return {}
 
 
@@ -119,7 +114,12 @@ def _fix_truncated(rep, info: BagInfo, keep_damaged: bool, result: RepairResult)
     tmp = rep.path.with_name(rep.path.name + ".repair.tmp")
     if rep.message_count:
         tmp.unlink(missing_ok=True)
-        n = _rewrite(rep, info, tmp)
+        try:
+            n = _rewrite(rep, info, tmp)
+        except OSError as e:  # a full disk: nothing of the bag was changed yet
+            remove_quietly(tmp)
+            raise BagError(f"cannot write {tmp}: {e.strerror or e}; the bag is unchanged "
+                           "(free some space and repair again)") from None
         if n != rep.message_count:
             tmp.unlink()
             raise BagError(f"{rep.path}: recovered {n} messages on rewrite, expected "

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import re
+import secrets
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,9 +32,10 @@ from typing import Any
 from mcap.writer import CompressionType, Writer as McapWriter
 
 from .definitions import TypeRegistry, default_registry, normalize_type
-from .errors import BagError
+from .errors import BagError, BagNotEmpty
 from .mcapfile import has_footer, scan as scan_file
-from .metadata import METADATA_FILE, BagInfo, FileInfo, TopicMeta, read_metadata, write_metadata
+from .metadata import (METADATA_FILE, RECORDING_ID, BagInfo, FileInfo, TopicMeta, embedded_custom_data,
+                       read_metadata, write_metadata)
 from .qos import normalize_qos_list, parse_qos_yaml, qos_yaml
 
 #: mcap C++ writer default chunk size (what rosbag2's MCAP plugin uses by default)
@@ -63,6 +65,26 @@ def _split_files(directory: Path) -> tuple[dict[int, Path], str]:
     if len(names) > 1:
         raise BagError(f"{directory}: files of several bags ({', '.join(sorted(names))})")
     return files, (names.pop() if names else directory.resolve().name)
+
+
+def _recording_id(meta: BagInfo | None, first: Path | None) -> str | None:
+    """The recording id of a bag being resumed: metadata.yaml's, else its first split's."""
+    if meta is not None and meta.custom_data.get(RECORDING_ID):
+        return meta.custom_data[RECORDING_ID]
+    if first is None or not has_footer(first):
+        return None
+    return embedded_custom_data(scan_file(first)).get(RECORDING_ID)
+
+
+def _check_complete(path: Path):
+    """The scan of a split that a resumed bag keeps; BagError if it is incomplete."""
+    if not has_footer(path):
+        raise BagError(f"{path}: incomplete (no footer); it cannot be kept. Resume from an "
+                       f"earlier checkpoint or run `gargaml bag repair`")
+    s = scan_file(path)
+    if not s.complete:
+        raise BagError(f"{path}: incomplete ({s.problem}); it cannot be kept")
+    return s
 
 
 @dataclass
@@ -118,6 +140,7 @@ class BagWriter:
         self._closed = False
         if not _resume:
             self._prepare_directory(overwrite)
+            self.info.custom_data.setdefault(RECORDING_ID, secrets.token_hex(8))
 
     # -- set-up ---------------------------------------------------------------
     def _prepare_directory(self, overwrite: bool) -> None:
@@ -126,8 +149,7 @@ class BagWriter:
             raise BagError(f"{d}: exists and is not a directory")
         if d.exists() and any(d.iterdir()):
             if not overwrite:
-                raise BagError(f"{d}: exists and is not empty (not overwriting a bag; "
-                               f"pass overwrite=True / --overwrite to replace it)")
+                raise BagNotEmpty(f"{d}: exists and is not empty (not overwriting a bag)")
             others = [p.name for p in d.iterdir()
                       if not (p.suffix == ".mcap" or p.name.startswith(METADATA_FILE))]
             if others:
@@ -151,20 +173,10 @@ class BagWriter:
         """
         directory = Path(directory)
         keep_files = int(keep_files)
-        if keep_files < 0:
-            raise BagError(f"keep_files must be >= 0, got {keep_files}")
+        files, name = cls.check_resumable(directory, keep_files, kwargs.get("name"))
         if not directory.exists():
-            if keep_files:
-                raise BagError(f"{directory}: does not exist, cannot keep {keep_files} files")
             return cls(directory, **kwargs)
-        if not directory.is_dir():
-            raise BagError(f"{directory}: not a directory")
-        files, name = _split_files(directory)
-        name = kwargs.pop("name", None) or name
-        missing = [i for i in range(keep_files) if i not in files]
-        if missing:
-            raise BagError(f"{directory}: cannot keep {keep_files} files, "
-                           f"{bag_file_name(name, missing[0])} is missing")
+        kwargs.pop("name", None)
         old_meta = None
         if (directory / METADATA_FILE).exists():
             try:
@@ -173,6 +185,9 @@ class BagWriter:
                 old_meta = None
         kwargs.setdefault("custom_data", old_meta.custom_data if old_meta else None)
         writer = cls(directory, name=name, _resume=True, **kwargs)
+        recording = _recording_id(old_meta, files.get(0))
+        if recording:  # the continued bag stays one recording
+            writer.info.custom_data[RECORDING_ID] = recording
         old_qos = {t.name: t.qos for t in (old_meta.topics if old_meta else [])}
         for i in range(keep_files):
             writer._keep_file(files[i], old_qos)
@@ -190,14 +205,34 @@ class BagWriter:
             t._seq = t.count  # sequence numbers continue as in an uninterrupted run
         return writer
 
+    @staticmethod
+    def check_resumable(directory: str | os.PathLike, keep_files: int,
+                        name: str | None = None) -> tuple[dict[int, Path], str]:
+        """What `open_for_resume(directory, keep_files)` would refuse, checked without writing
+        anything (a resumed run asks before it starts a simulator): the first `keep_files`
+        splits must all be there and complete. Returns the splits by index and the bag name."""
+        directory = Path(directory)
+        if keep_files < 0:
+            raise BagError(f"keep_files must be >= 0, got {keep_files}")
+        if not directory.exists():
+            if keep_files:
+                raise BagError(f"{directory}: does not exist, cannot keep {keep_files} files")
+            return {}, name or directory.name
+        if not directory.is_dir():
+            raise BagError(f"{directory}: not a directory")
+        files, found = _split_files(directory)
+        name = name or found
+        missing = [i for i in range(keep_files) if i not in files]
+        if missing:
+            raise BagError(f"{directory}: cannot keep {keep_files} files, "
+                           f"{bag_file_name(name, missing[0])} is missing")
+        for i in range(keep_files):
+            _check_complete(files[i])
+        return files, name
+
     def _keep_file(self, path: Path, old_qos: dict[str, list]) -> None:
         """List a complete file of the interrupted run and register its topics."""
-        if not has_footer(path):
-            raise BagError(f"{path}: incomplete (no footer); it cannot be kept. Resume from an "
-                           f"earlier checkpoint or run `gargaml bag repair`")
-        s = scan_file(path)
-        if not s.complete:
-            raise BagError(f"{path}: incomplete ({s.problem}); it cannot be kept")
+        s = _check_complete(path)
         self.info.files.append(FileInfo(
             path=path.name, starting_time_ns=s.start_ns,
             duration_ns=max(0, s.end_ns - s.start_ns), message_count=s.message_count))
