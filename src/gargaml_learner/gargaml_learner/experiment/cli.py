@@ -407,6 +407,8 @@ def cmd_status(args) -> int:
             status = "stale"
         else:
             status = st.get("status", "pending")
+        if status == "running" and not _still_running(sweep, spec.name):
+            status = "interrupted"  # its runner was killed: the manifest could not say so
         counts[status] = counts.get(status, 0) + 1
         metrics = (work / "runs" / spec.name if work else results / spec.name) / "metrics.csv"
         done = max(completed_epochs(metrics), completed_epochs(results / spec.name / "metrics.csv"))
@@ -415,6 +417,26 @@ def cmd_status(args) -> int:
               f"{len(walls)} attempt(s) {sum(walls):.0f} s" + (f"  {st['error']}" if st.get("error") else ""))
     print("  " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     return 0
+
+
+def _still_running(sweep, name: str) -> bool:
+    """Whether a run the manifest calls running has a live process: its lock file is locked
+    (the runner and its train process hold it; the kernel drops it when they die). Probed
+    with a non-blocking flock, released at once; nothing is written."""
+    import fcntl
+    try:
+        fd = os.open(sweep.lock_path(name), os.O_RDONLY)
+    except OSError:
+        return False  # no lock file: never started here
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return True  # no flock on this filesystem: keep what the manifest says
+    finally:
+        os.close(fd)
+    return False
 
 
 def cmd_video(args) -> int:
