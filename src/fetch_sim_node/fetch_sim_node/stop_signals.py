@@ -1,4 +1,7 @@
-"""SIGINT / SIGTERM as a stop request: the one handler every long-running command uses.
+"""SIGINT / SIGTERM / SIGHUP as a stop request: the one handler every long-running command uses.
+
+SIGHUP (the terminal closed, an ssh session dropped) stops like SIGTERM: at a safe point,
+with the last checkpoint and bag split committed, instead of killing the process mid-write.
 
 The handler only records the signal. Code in plain Python then looks at
 `requested` (or calls `check()`) at a safe point: raising from the handler
@@ -15,11 +18,11 @@ from __future__ import annotations
 
 import signal
 
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class StopSignals:
-    """Context manager: while inside, SIGINT/SIGTERM set `requested` (and `signum`).
+    """Context manager: while inside, SIGINT/SIGTERM/SIGHUP set `requested` (and `signum`).
 
     second_raises: a second signal raises KeyboardInterrupt at once (for a
         loop that may wait long between its checks, e.g. on a silent peer).
@@ -37,7 +40,7 @@ class StopSignals:
 
     @property
     def name(self) -> str:
-        """'SIGINT' / 'SIGTERM' once requested, else ''."""
+        """'SIGINT' / 'SIGTERM' / 'SIGHUP' once requested, else ''."""
         return signal.Signals(self.signum).name if self.signum is not None else ""
 
     def check(self, _arg=None) -> None:

@@ -124,6 +124,11 @@ def run(args: argparse.Namespace) -> int:
         t_end, first_deadline = math.inf, time.monotonic() + FIRST_OBSERVATION_TIMEOUT_S
         while rclpy.ok() and not stop.requested and time.monotonic() < t_end:
             rclpy.spin_once(node, timeout_sec=0.1)
+            if not driver.last_obs_time and driver.sim_mode == "lockstep":
+                print(f"error: the simulator at {ns} runs in lockstep mode (it steps only for a training "
+                      f"learner); `gargaml run --attach` needs one in realtime mode: "
+                      f"`gargaml sim --mode realtime --namespace {ns}`", file=sys.stderr)
+                return 1
             if not driver.last_obs_time and time.monotonic() > first_deadline:
                 print(f"error: no observation from {iface.sim_topic(ns, iface.SIM_OBSERVATION)} within "
                       f"{FIRST_OBSERVATION_TIMEOUT_S:g} s: is a simulator running there in realtime mode?",
@@ -143,13 +148,17 @@ def run(args: argparse.Namespace) -> int:
 def _make_driver(node, ns: str, policy, args: argparse.Namespace) -> "LiveDriver":
     """The LiveDriver wired to the simulator's command / observation topics (and its
     set_task service, for the episode resets of a simulator started here)."""
-    from gargaml_msgs.msg import GripperCommand, Observation
+    from gargaml_msgs.msg import GripperCommand, Observation, SimStatus
 
     reliable = iface.RELIABLE_10.to_rclpy()
     cmd_pub = node.create_publisher(GripperCommand, iface.sim_topic(ns, iface.SIM_COMMAND), reliable)
     driver = LiveDriver(node, policy, cmd_pub, GripperCommand, episode_steps=args.episode_steps)
     node.create_subscription(Observation, iface.sim_topic(ns, iface.SIM_OBSERVATION), driver.on_observation,
                              reliable)
+    # the simulator's latched status says its mode at once: a lockstep one never publishes
+    # the realtime observations waited for above
+    node.create_subscription(SimStatus, iface.sim_topic(ns, iface.SIM_STATUS), driver.on_status,
+                             iface.LATCHED_1.to_rclpy())
     if not args.attach:
         from gargaml_msgs.srv import SetTask
         driver.reset_client = node.create_client(SetTask, iface.sim_topic(ns, iface.SIM_SET_TASK))
@@ -171,6 +180,10 @@ class LiveDriver:
         self._next_report = 0.0
         self._last = None
         self._reached = False
+        self.sim_mode = ""  # the simulator's mode, from its latched status ('' until one came)
+
+    def on_status(self, msg) -> None:
+        self.sim_mode = msg.mode
 
     def on_observation(self, msg) -> None:
         obs = np.asarray(msg.observation, np.float32)

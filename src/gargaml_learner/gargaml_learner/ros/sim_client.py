@@ -50,6 +50,9 @@ PROCESS_SESSION = f"{os.getpid()}x{secrets.token_hex(6)}"
 #: seconds a connecting client keeps asking a simulator that another session owns: a learner
 #: that just exited may still be in the node's view of the ROS graph for a moment
 OWNER_GRACE_S = 2.0
+# a gap this long between two turns of a wait loop (each turn waits at most 0.25 s) means the
+# learner itself was stalled, and the gap is added to the deadline (see RosSimClient._wait)
+LEARNER_STALL_S = 2.0
 
 
 class SimulatorTimeout(TimeoutError):
@@ -221,7 +224,7 @@ class RosSimClient:
         """Spin (or wait for the spin thread) until done() or raise SimulatorTimeout.
         gone(): checked once a second while waiting; a message means the peer
         vanished (no subscriber left), raised at once instead of after `timeout`."""
-        start = time.monotonic()
+        start = last = time.monotonic()
         deadline = start + timeout
         next_check = start + 1.0
         inline = self._spin_mode == "inline"
@@ -230,6 +233,11 @@ class RosSimClient:
             if self.interrupt is not None:
                 self.interrupt()
             now = time.monotonic()
+            if now - last > LEARNER_STALL_S:
+                # this process did not run (SIGSTOP, a suspended laptop, swapping): its own pause
+                # is not the simulator's silence, so it does not count against the timeout
+                deadline += now - last
+            last = now
             if now >= deadline:
                 raise SimulatorTimeout(what() if callable(what) else what)
             if gone is not None and now >= next_check:
