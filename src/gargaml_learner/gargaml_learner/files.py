@@ -33,6 +33,11 @@ def atomic_output(path: str | os.PathLike, mode: str = "w", fsync: bool = False)
             if fsync:
                 os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as e:
+        remove_quietly(tmp)
+        if e.filename is None:  # a failed write() names no file: name the one being written
+            raise OSError(e.errno, e.strerror, str(path)) from e
+        raise
     except BaseException:
         remove_quietly(tmp)
         raise

@@ -131,6 +131,11 @@ def _train_with_restarts(args: argparse.Namespace, plan) -> int:
         except (SimulatorError, SimError) as e:  # the simulator refused what the learner sent: not healed
             print(f"\n[train] stopped: simulator failure: {e}\n[train] {resume_hint(plan, True)}", file=sys.stderr)
             return 1
+        except OSError as e:  # a full disk: the last checkpoint and bag split are intact, no .tmp left
+            checkpoint = (plan.run_dir / "checkpoints" / "last.pt").is_file()
+            print(f"\nerror: cannot write {e.filename or ''}: {e.strerror or e}\n[train] once there is space: "
+                  f"{resume_hint(plan, checkpoint)}", file=sys.stderr)
+            return 1
 
 
 def _train(plan) -> int:
