@@ -140,3 +140,56 @@ def test_a_split_with_a_killed_first_epoch_reads_as_an_empty_bag(tmp_path, caplo
     opened = open_bag(bag)
     assert opened.message_count == 0 and opened.damaged
     assert len(read_transitions(bag)) == 0
+
+
+# ---------------------------------------------------------------------------- issue 22, item 10
+def _corrupt_middle_of_first_chunk(path: Path) -> None:
+    """Flip bytes inside the compressed data of the file's first chunk (summary and footer intact)."""
+    from gargaml_learner.bag.mcapfile import scan
+    data = bytearray(path.read_bytes())
+    start = len(MAGIC) + 64  # past the magic and the header record, inside the first chunk
+    end = min(start + 64, scan(path).size // 2)
+    for i in range(start, end):
+        data[i] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def test_info_strict_reads_every_chunk(tmp_path, capsys):
+    from gargaml_learner import cli
+    bag = tmp_path / "bag"
+    write_epochs(bag, 2)
+    _corrupt_middle_of_first_chunk(bag / "bag_0.mcap")
+    assert cli.main(["bag", "info", str(bag), "--strict"]) == 3
+    out = capsys.readouterr().out
+    assert "DAMAGED" in out and "bag_0.mcap" in out, out
+
+
+def test_splits_of_two_recordings_with_one_run_id_are_not_one_bag(tmp_path, capsys):
+    from gargaml_learner import cli
+    first, second = tmp_path / "a" / "run", tmp_path / "b" / "run"
+    for d in (first, second):  # two runs, same run id and name, same message counts
+        w = BagWriter(d, custom_data={"run_id": "run"})
+        topic = w.add_topic(TRANSITION_TOPIC, TRANSITION_TYPE)
+        rng = np.random.default_rng(0)
+        for s in range(2):
+            for m in episode_to_transitions(_episode(rng, s)):
+                w.write(topic, m, 10**9 + s)
+            w.split()
+        w.close()
+    shutil.copyfile(second / "run_1.mcap", first / "run_1.mcap")  # stitched
+    assert cli.main(["bag", "info", str(first), "--strict"]) == 3
+    out = capsys.readouterr().out
+    assert "different recordings" in out and "run_1.mcap" in out, out
+    assert cli.main(["bag", "info", str(second), "--strict"]) == 0  # untouched: one recording
+
+
+def test_a_resumed_bag_stays_one_recording(tmp_path, capsys):
+    from gargaml_learner import cli
+    bag = tmp_path / "bag"
+    write_epochs(bag, 2)
+    w = BagWriter.open_for_resume(bag, keep_files=1)
+    topic = w.topics[TRANSITION_TOPIC]
+    for m in episode_to_transitions(_episode(np.random.default_rng(1), 9)):
+        w.write(topic, m, 2 * 10**9)
+    w.close()
+    assert cli.main(["bag", "info", str(bag), "--strict"]) == 0, capsys.readouterr().out

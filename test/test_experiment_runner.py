@@ -188,6 +188,11 @@ def test_killed_sweep_continues_without_repeating_finished_runs(tmp_path, childr
         time.sleep(0.1)
     done_epochs = len(_rows(work / "runs" / "sac_her-Reach-s2" / "metrics.csv"))
     assert 1 <= done_epochs < 3
+    # the manifest still says "running" (its runner had no chance to say otherwise); status
+    # looks at the run's lock, which nobody holds now
+    rc, out = _experiment(children, "status", str(work))
+    assert rc == 0 and "sac_her-Reach-s2" in out, out
+    assert "running" not in out and "1 interrupted" in out, out
     s1 = results / "sac_her-Reach-s1" / "metrics.csv"
     s1_before = (s1.read_bytes(), s1.stat().st_mtime_ns)
 
