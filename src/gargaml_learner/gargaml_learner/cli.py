@@ -54,7 +54,7 @@ def _main(argv: list[str] | None) -> int:
         finally:
             sys.stdout.flush()  # inside the try: a closed pipe raises here, not at interpreter exit
         return rc
-    except StdoutError as e:
+    except (StdoutError, BrokenPipeError) as e:  # BrokenPipeError: a stream taken before the guard
         # point stdout at /dev/null so that the final flush cannot raise again
         discard_stdout()
         if e.errno == errno.EPIPE:
