@@ -217,19 +217,22 @@ def test_train_piped_into_head_goes_on_training(tmp_path):
     assert [int(r["epoch"]) for r in metrics_rows(run_dir)] == [1, 2] and _checkpoint_epoch(run_dir) == 2
 
 
+STALL_S = 30.0
+
+
 def test_learner_stopped_longer_than_the_sim_timeout_is_not_a_simulator_failure(tmp_path, children):
     ns = unique_ns("stall")
     log = tmp_path / "train.log"
     with open(log, "w") as out:
         proc = children.start(gargaml_argv("train", "--epochs", "3", "--run-dir", "runs/stall", "--sim-namespace",
-                                           ns, "--sim-timeout", "3", *TINY), env=child_env(), cwd=tmp_path,
+                                           ns, "--sim-timeout", "5", *TINY), env=child_env(), cwd=tmp_path,
                               stdout=out, stderr=subprocess.STDOUT)
     try:
         run_dir = tmp_path / "runs" / "stall"
         _wait_for_rows(run_dir, 1, proc)
         time.sleep(0.3)  # inside epoch 2: stepping the simulator, waiting for its replies
         os.kill(proc.pid, signal.SIGSTOP)
-        time.sleep(6)  # twice the simulator timeout
+        time.sleep(STALL_S)  # past the simulator timeout and the DDS lease (~20 s)
         os.kill(proc.pid, signal.SIGCONT)
         rc = proc.wait(timeout=120)
     finally:
@@ -251,3 +254,42 @@ def test_run_attached_to_a_lockstep_simulator_says_so_at_once(trained, tmp_path,
                       cwd=tmp_path, timeout=120)
     assert_clean_error(res, "lockstep mode", "--mode realtime", rc=1)
     assert res.wall_s < 45, "waited for the first-observation timeout instead of reading the simulator's mode"
+
+
+def test_a_stall_inside_the_wait_for_a_reply_is_not_a_timeout_and_a_lost_reply_is_asked_again():
+    """The learner's own stall (here: 3 s inside the client's wait loop, past its 2 s timeout) moves
+    the deadline; the reply that arrived meanwhile is dropped once (as a DDS lease expiry can lose
+    it), so the client asks again and the node answers the repeat without stepping twice: the
+    states stay equal to an in-process FetchVecEnv's."""
+    import numpy as np
+    from fetch_sim_node.sim import FetchVecEnv
+    from gargaml_learner.ros.sim_client import RosSimClient, start_sim_process, stop_sim_process
+
+    ns = unique_ns("stallwait")
+    proc = start_sim_process(ns, task="FetchReach", num_envs=1, seed=0)
+    stall = {"armed": False, "restore_at": None, "expect": None, "dropped": 0}
+
+    def learner_stalls(*_):
+        if stall["armed"]:
+            stall["armed"] = False
+            link = env.links[0]
+            time.sleep(3.0)
+            stall["expect"], link.expect = link.expect, 0  # the reply that arrived is lost
+            stall["restore_at"] = time.monotonic() + 0.5
+        elif stall["restore_at"] is not None and time.monotonic() > stall["restore_at"]:
+            env.links[0].expect, stall["restore_at"] = stall["expect"], None
+
+    try:
+        with RosSimClient([ns], timeout=2.0, connect_timeout=60, interrupt=learner_stalls) as env:
+            ref = FetchVecEnv(1, "FetchReach", seed=0)
+            o1, o2 = env.reset(seed=5), ref.reset(seed=5)
+            rng = np.random.default_rng(0)
+            for t in range(6):
+                stall["armed"] = t in (1, 4)
+                a = rng.uniform(-1, 1, size=(1, 4))
+                (o1, _, _), (o2, _, _) = env.step(a), ref.step(a)
+                for k in o2:
+                    np.testing.assert_array_equal(o1[k], o2[k])
+            np.testing.assert_array_equal(env.episode_step, ref.episode_step)
+    finally:
+        stop_sim_process(proc)

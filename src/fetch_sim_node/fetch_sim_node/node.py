@@ -92,6 +92,7 @@ class FetchSimNode(Node):
         self._status_dirty = True
         self._last_status = 0.0
         self._batch_msg = ObservationArray()
+        self._last_reply: tuple[str, int] | None = None  # (session, seq) that _batch_msg answered
         self.owner = Ownership(log=self._info)     # the one learner session served at a time
         self._create_topics_and_services(n)
         self.renderer = None
@@ -184,6 +185,7 @@ class FetchSimNode(Node):
         batch.message = message
         fill_observation_array(batch, self.host, idx)
         self.batch_pub.publish(batch)
+        self._last_reply = (reply_to, batch.command_seq) if reply_to != iface.WORLD_FRAME else None
         if per_env and self.obs_pub.get_subscription_count() > 0:
             for i in idx:
                 msg = Observation()
@@ -257,6 +259,11 @@ class FetchSimNode(Node):
         also when the command is rejected or fails (so the client never hangs)."""
         everyone = np.arange(self.host.num_envs)
         reply_to = self._reply_frame(msg.header.frame_id)
+        if msg.seq and self._last_reply == (reply_to, msg.seq):
+            # the learner asks again for a reply it lost (stalled past its DDS lease, see
+            # RosSimClient._wait): answer again, do not step twice
+            self.batch_pub.publish(self._batch_msg)
+            return
         try:
             idx = self._apply_batch(msg, self._admit(msg.header.frame_id))
         except CommandRejected as exc:

@@ -19,6 +19,7 @@ touches the process's default context or signal handlers.
 from __future__ import annotations
 
 import array
+import math
 import os
 import secrets
 import signal
@@ -53,6 +54,7 @@ OWNER_GRACE_S = 2.0
 # a gap this long between two turns of a wait loop (each turn waits at most 0.25 s) means the
 # learner itself was stalled, and the gap is added to the deadline (see RosSimClient._wait)
 LEARNER_STALL_S = 2.0
+RESEND_S = 1.0  # after such a stall: how long to wait for the reply before asking again
 
 
 class SimulatorTimeout(TimeoutError):
@@ -157,7 +159,9 @@ class RosSimClient:
         self._spin_mode = spin
         self.session = session or PROCESS_SESSION
         self._GripperCommandArray = GripperCommandArray
-        self._seq = 0
+        # seqs never repeat within the process session: a node answers a repeated (session, seq)
+        # again instead of applying it, and a client made after a failure continues the session
+        self._seq = (_CLIENTS[0] + 1) << 32
         self._closed = False
         self._lock = threading.Lock()
         self._event = threading.Event()
@@ -220,11 +224,14 @@ class RosSimClient:
                     return
                 raise
 
-    def _wait(self, done, timeout: float, what, gone=None) -> None:
+    def _wait(self, done, timeout: float, what, gone=None, resend=None) -> None:
         """Spin (or wait for the spin thread) until done() or raise SimulatorTimeout.
         gone(): checked once a second while waiting; a message means the peer
-        vanished (no subscriber left), raised at once instead of after `timeout`."""
+        vanished (no subscriber left), raised at once instead of after `timeout`.
+        resend(): after this process itself stalled, called every RESEND_S until done (a
+        stall past the DDS lease can lose the reply; the node answers a repeat again)."""
         start = last = time.monotonic()
+        next_resend = math.inf
         deadline = start + timeout
         next_check = start + 1.0
         inline = self._spin_mode == "inline"
@@ -237,7 +244,11 @@ class RosSimClient:
                 # this process did not run (SIGSTOP, a suspended laptop, swapping): its own pause
                 # is not the simulator's silence, so it does not count against the timeout
                 deadline += now - last
+                next_resend = now + RESEND_S
             last = now
+            if resend is not None and now >= next_resend:
+                resend()
+                next_resend = now + RESEND_S
             if now >= deadline:
                 raise SimulatorTimeout(what() if callable(what) else what)
             if gone is not None and now >= next_check:
@@ -255,7 +266,7 @@ class RosSimClient:
         self._event.clear()
         with self._lock:
             self._pending = len(links)
-        ops = []
+        ops, sent = [], []
         for link in links:
             self._seq += 1
             link.expect = self._seq
@@ -263,6 +274,7 @@ class RosSimClient:
             msg = make_msg(link)
             msg.seq = self._seq
             ops.append(msg.op)
+            sent.append(msg)
             link.pub.publish(msg)
             if self.on_message is not None:
                 self.on_message(link.topic(iface.SIM_COMMAND_BATCH), msg)
@@ -270,7 +282,8 @@ class RosSimClient:
                    lambda: "simulator not responding: no reply within "
                            f"{self.timeout:g} s from {', '.join(l.ns for l in links if l.reply is None)} "
                            "(is the node running, in lockstep mode, in this ROS_DOMAIN_ID?)",
-                   gone=lambda: self._gone(links))
+                   gone=lambda: self._gone(links),
+                   resend=lambda: [link.pub.publish(msg) for link, msg in zip(links, sent) if link.reply is None])
         self._raise_if_foreign()
         replies = []
         for link, op in zip(links, ops):
