@@ -158,6 +158,14 @@ def test_resume_may_not_change_the_offline_updates(tmp_path, existing):
     assert file_hashes(*dirs) == before
 
 
+@pytest.mark.parametrize("extra", [["--offline-updates", "0", "--from-bag", "BAG"], ["--offline-updates", "5"]])
+def test_offline_updates_need_a_positive_count_and_from_bag(trained, tmp_path, extra):
+    extra = [str(trained.bag_dir) if a == "BAG" else a for a in extra]
+    res = run_gargaml("train", "--epochs", "1", "--run-dir", "runs/o", *extra, *TINY, cwd=tmp_path)
+    assert_clean_error(res, "--offline-updates", "with --from-bag", rc=2)
+    assert not (tmp_path / "runs").exists()
+
+
 # ---------------------------------------------------------------------------- item 9: checks up front
 @pytest.mark.parametrize("damage", ["missing", "truncated"])
 def test_bag_that_does_not_match_the_checkpoint_is_refused_before_a_simulator_starts(tmp_path, existing, damage):

@@ -339,6 +339,9 @@ def _check_sim_flags(args: argparse.Namespace) -> None:
     if args.attach and args.from_bag and not args.eval_sim:
         raise TrainError("--attach with --from-bag uses no simulator (offline training); add --eval-sim to "
                          "evaluate on the attached ones, or drop --attach")
+    if args.offline_updates is not None and (args.offline_updates < 1 or not (args.from_bag or args.resume)):
+        raise TrainError(f"--offline-updates {args.offline_updates}: give a count >= 1, with --from-bag "
+                         "(gradient updates per task per offline epoch)")
     if args.num_sims is not None and args.num_sims < 1:
         raise TrainError(f"--num-sims must be >= 1, got {args.num_sims}")
     if args.sim_timeout is not None and not (math.isfinite(args.sim_timeout) and args.sim_timeout > 0):
