@@ -19,10 +19,10 @@ import statistics
 from collections import defaultdict
 from pathlib import Path
 
+from ..files import write_atomic
 from . import stats
 from .report import Results
 from .spec import figure_method_label, short
-from .sweep import write_atomic
 
 POLICY_FILE = "policy.pt"
 COLUMNS = ("figure", "panel", "method", "run", "seed", "epoch", "env_steps", "episodes", "eval_seed", "success")

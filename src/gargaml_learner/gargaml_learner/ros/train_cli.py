@@ -89,7 +89,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """`gargaml train`: exit 0 done, 1 simulator failure / busy simulator / I/O error, 2 user error,
     130 interrupted."""
+    from ..console import keep_going_without_stdout
     from .sim_client import SimulatorError, SimulatorTimeout
+    keep_going_without_stdout()  # `train | head -1`: the output stops, not the training
     try:
         return _run(args)
     except TrainError as e:
@@ -146,6 +148,11 @@ def _train_with_restarts(args: argparse.Namespace, plan) -> int:
             plan = resume_plan(args, plan)
         except (SimulatorError, SimError) as e:  # the simulator refused what the learner sent: not healed
             print(f"\n[train] stopped: simulator failure: {e}\n[train] {resume_hint(plan, True)}", file=sys.stderr)
+            return 1
+        except OSError as e:  # a full disk: the last checkpoint and bag split are intact, no .tmp left
+            checkpoint = (plan.run_dir / "checkpoints" / "last.pt").is_file()
+            print(f"\nerror: cannot write {e.filename or ''}: {e.strerror or e}\n[train] once there is space: "
+                  f"{resume_hint(plan, checkpoint)}", file=sys.stderr)
             return 1
 
 
