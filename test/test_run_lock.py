@@ -76,7 +76,8 @@ def test_second_resume_of_a_running_run_exits_2_naming_its_pid(tmp_path, existin
     ns = unique_ns("lock")
     log = tmp_path / "first.log"
     with open(log, "w") as out:
-        first = subprocess.Popen(gargaml_argv("train", "--resume", "runs/e2e", "--epochs", "4", "--sim-namespace", ns,
+        # 8 epochs: time for the second process to start and reach the lock while the first trains
+        first = subprocess.Popen(gargaml_argv("train", "--resume", "runs/e2e", "--epochs", "8", "--sim-namespace", ns,
                                               "--no-progress"),
                                  cwd=tmp_path, env=child_env(), stdout=out, stderr=subprocess.STDOUT,
                                  start_new_session=True)
@@ -85,7 +86,7 @@ def test_second_resume_of_a_running_run_exits_2_naming_its_pid(tmp_path, existin
         while "[train] resuming runs/e2e" not in log.read_text():
             assert first.poll() is None and time.monotonic() < deadline, log.read_text()
             time.sleep(0.05)
-        second = run_gargaml("train", "--resume", "runs/e2e", "--epochs", "4", "--sim-namespace", unique_ns("lock2"),
+        second = run_gargaml("train", "--resume", "runs/e2e", "--epochs", "8", "--sim-namespace", unique_ns("lock2"),
                              "--no-progress", cwd=tmp_path, timeout=60)
         assert_clean_error(second, f"error: run directory runs/e2e is in use by pid {first.pid}", rc=2)
         assert len(second.out.strip().splitlines()) == 1 and "[train] simulators:" not in second.out
@@ -93,7 +94,7 @@ def test_second_resume_of_a_running_run_exits_2_naming_its_pid(tmp_path, existin
     finally:
         stop_group(first)
         kill_sims(ns)
-    assert [int(r["epoch"]) for r in metrics_rows(tmp_path / "runs" / "e2e")] == [1, 2, 3, 4]
+    assert [int(r["epoch"]) for r in metrics_rows(tmp_path / "runs" / "e2e")] == list(range(1, 9))
 
 
 def test_new_run_on_a_directory_in_use_is_refused_and_writes_nothing(tmp_path, children):
