@@ -26,7 +26,7 @@ if "ROS_DOMAIN_ID" not in os.environ:
     os.environ["ROS_DOMAIN_ID"] = str(100 + os.getpid() % 100)
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-# the tiny configuration of the training tests (test/test_train_support.py TINY), as config keys
+# the tiny configuration of the training tests (test/train_support.py TINY), as config keys
 TINY = ["algorithm=gargaml", "episodes_per_epoch=4", "gradient_updates=5", "eval_episodes=4", "num_envs=2",
         "batch_size=64", "cycles=1", "progress=false", "inner_updates=2", "meta_batch_size=32"]
 

@@ -9,7 +9,7 @@ import pytest
 
 @pytest.fixture
 def small_bag(tmp_path):
-    from test_train_support import write_string_bag
+    from train_support import write_string_bag
     return write_string_bag(tmp_path / "small", "/chatter", n=3)
 
 
@@ -40,7 +40,7 @@ def test_run_yaml_records_the_precision_and_update_path_that_ran(tmp_path):
     this CPU and the update path; a resume that runs the same keeps one entry, and a change (a
     resume on another CPU) adds one from the epoch it applies to."""
     import yaml
-    from test_train_support import TINY, run_gargaml
+    from train_support import TINY, run_gargaml
 
     from gargaml_learner.core.sac import resolve_precision
     from gargaml_learner.ros.train_session import execution_history

@@ -3,7 +3,7 @@
 Every side imports from here: the simulator node (node.py), the learner's
 simulator client, `gargaml run` / `gargaml goal`, the learner node and the bag
 tools. Plain data only: importing this module loads neither rclpy nor MuJoCo
-(test/test_core_boundary.py checks it), so the learner and the bag tools can
+(test/test_imports.py checks it), so the learner and the bag tools can
 use it without pulling in the simulator. QoS profiles are `QosSpec` values;
 `QosSpec.to_rclpy()` builds the rclpy profile when a node needs one, and
 `QosSpec.as_dict()` is the plain form a bag's metadata records.

@@ -12,7 +12,7 @@ import subprocess
 
 import pytest
 
-from test_train_support import TINY, child_env, gargaml_argv, run_gargaml  # noqa: F401
+from train_support import TINY, child_env, gargaml_argv, run_gargaml  # noqa: F401
 
 pytestmark = pytest.mark.ros
 

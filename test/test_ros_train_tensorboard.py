@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from test_train_support import TINY, metrics_rows, run_gargaml
+from train_support import TINY, metrics_rows, run_gargaml
 
 
 def _scalars(run_dir, tag):

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from test_train_support import (TINY, assert_clean_error, child_env, existing, file_hashes, gargaml_argv,  # noqa: F401
+from train_support import (TINY, assert_clean_error, child_env, existing, file_hashes, gargaml_argv,  # noqa: F401
                                 kill_sims, metrics_rows, run_gargaml, sim_pids, trained, unique_ns,
                                 write_string_bag)
 

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from test_train_support import (TINY, assert_clean_error, existing, file_hashes, metrics_rows,  # noqa: F401
+from train_support import (TINY, assert_clean_error, existing, file_hashes, metrics_rows,  # noqa: F401
                                 run_gargaml, sim_pids, trained, unique_ns, write_string_bag)
 from yaml_bomb import alias_bomb
 

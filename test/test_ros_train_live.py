@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from test_train_support import (assert_clean_error, child_env, gargaml_argv, run_gargaml, sim_pids,  # noqa: F401
+from train_support import (assert_clean_error, child_env, gargaml_argv, run_gargaml, sim_pids,  # noqa: F401
                                 trained, unique_ns)
 
 pytestmark = pytest.mark.ros
@@ -90,7 +90,7 @@ def test_train_attached_to_gargaml_sim_and_resume_reattaches(tmp_path, children)
     The attached simulator is used (its env count), not stopped; --resume attaches again."""
     import yaml
 
-    from test_train_support import TINY, metrics_rows
+    from train_support import TINY, metrics_rows
 
     ns = unique_ns("attach")
     sim = children.start(gargaml_argv("sim", "--namespace", ns, "--num-envs", "2", "--seed", "5"),
@@ -114,7 +114,7 @@ def test_train_attached_to_gargaml_sim_and_resume_reattaches(tmp_path, children)
 def test_attached_simulator_that_goes_away_is_waited_for(tmp_path, children):
     """An attached simulator killed mid-run and started again by its owner: the learner says it
     waits for it, re-attaches, and continues from the last checkpoint to the end of the run."""
-    from test_train_support import TINY, metrics_rows, stop_group
+    from train_support import TINY, metrics_rows, stop_group
 
     ns = unique_ns("reattach")
     sim_args = gargaml_argv("sim", "--namespace", ns, "--num-envs", "2", "--seed", "5")

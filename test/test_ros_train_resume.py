@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from test_train_support import (TINY, child_env, gargaml_argv, kill_sims, metrics_rows, run_gargaml, sim_pids,
+from train_support import (TINY, child_env, gargaml_argv, kill_sims, metrics_rows, run_gargaml, sim_pids,
                                 unique_ns)
 
 pytestmark = pytest.mark.ros

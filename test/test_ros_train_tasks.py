@@ -6,7 +6,7 @@ from collections import Counter
 
 import pytest
 
-from test_train_support import TINY, metrics_rows, run_gargaml, sim_pids, unique_ns
+from train_support import TINY, metrics_rows, run_gargaml, sim_pids, unique_ns
 
 pytestmark = pytest.mark.ros
 

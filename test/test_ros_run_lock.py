@@ -15,7 +15,7 @@ from contextlib import ExitStack
 import pytest
 
 from gargaml_learner.ros.run_lock import DirectoryInUse, lock_holder, locked_directory
-from test_train_support import (TINY, assert_clean_error, child_env, existing, file_hashes,  # noqa: F401
+from train_support import (TINY, assert_clean_error, child_env, existing, file_hashes,  # noqa: F401
                                 gargaml_argv, kill_sims, metrics_rows, run_gargaml, stop_group, trained,
                                 unique_ns)
 

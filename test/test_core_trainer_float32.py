@@ -8,7 +8,7 @@ differ between CPUs: a digest recorded on one does not bind another; there the t
 Record a machine's digests from a checkout of that commit:
 
     PYTHONPATH=<checkout>/src/gargaml_learner:<checkout>/src/fetch_sim_node \\
-        python test/test_float32_run_identical.py --record
+        python test/test_core_trainer_float32.py --record
 """
 from __future__ import annotations
 

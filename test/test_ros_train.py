@@ -15,7 +15,7 @@ import yaml
 from fetch_sim_node.interface import (EPISODE_TOPIC, EPISODE_TYPE, STATUS_TOPIC, STATUS_TYPE,
                                         TRANSITION_TOPIC, TRANSITION_TYPE)
 
-from test_train_support import (TINY, child_env, descendants, gargaml_argv, metrics_rows, run_gargaml,  # noqa: F401
+from train_support import (TINY, child_env, descendants, gargaml_argv, metrics_rows, run_gargaml,  # noqa: F401
                                 sim_pids, trained, unique_ns, _cmdline)
 
 pytestmark = pytest.mark.ros

@@ -25,8 +25,8 @@ from gargaml_learner.ros.sim_client import (  # noqa: E402
     SimulatorBusy,
     sim_command,
 )
-from test_ros_sim import Probe  # noqa: E402
-from test_train_support import (TINY, assert_clean_error, child_env, gargaml_argv, metrics_rows,  # noqa: E402
+from test_node_ros import Probe  # noqa: E402
+from train_support import (TINY, assert_clean_error, child_env, gargaml_argv, metrics_rows,  # noqa: E402
                                 run_gargaml, unique_ns)
 
 SEED_ARGS = ["--epochs", "2", "--seed", "1", *TINY]
