@@ -32,8 +32,9 @@ PATHS = {"float32 autograd": ["precision=float32", "sac_update=autograd"],
 
 def train_curve(task: str, seed: int, overrides: list[str]) -> tuple[list[float], float]:
     from gargaml_learner.core import Trainer, load_config
+    from gargaml_learner.envs import make_env
     cfg = load_config("budget", ["progress=false", f"seed={seed}", *overrides], algorithm="sac_her", task=task)
-    trainer = Trainer(cfg)
+    trainer = Trainer(cfg, make_env(cfg))
     start = time.perf_counter()
     rows = trainer.train()
     return [float(r["test_success"]) for r in rows], time.perf_counter() - start

@@ -34,12 +34,13 @@ EVAL_EPISODES, TARGET = 20, 0.9
 
 def run_ours(steps: int, eval_every: int, seed: int) -> list[tuple[int, float, float]]:
     from gargaml_learner.core import Trainer, load_config
+    from gargaml_learner.envs import make_env
     # the peer trains and is evaluated on gymnasium-robotics' own goal distribution: so do we here
     cfg = load_config("budget", ["progress=false", f"seed={seed}", "eval_episodes=0", "train_goal_split=all"],
                       algorithm="sac_her", task="FetchPush")
     per_epoch = cfg.episodes_per_epoch * cfg.max_episode_steps
     cfg.epochs = max(1, steps // per_epoch)
-    trainer = Trainer(cfg)
+    trainer = Trainer(cfg, make_env(cfg))
     curve, t0, train_s = [], time.perf_counter(), 0.0
     while trainer.epoch < cfg.epochs:
         t = time.perf_counter()

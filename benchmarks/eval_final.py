@@ -25,9 +25,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tasks", nargs="+", default=None, help="evaluate on these tasks (default: the run's own)")
     args = p.parse_args(argv)
     from gargaml_learner.core import Trainer
+    from gargaml_learner.envs import resume_in_process
     rates: dict[str, list[float]] = {}
     for run in args.runs:
-        trainer = Trainer.resume(run, progress=False, write_metrics=False)
+        trainer = resume_in_process(run, progress=False, write_metrics=False)
         cfg = trainer.cfg
         for task in args.tasks or [cfg.evaluation_task]:
             rate = trainer.evaluate(task=task, episodes=args.episodes, seed=args.seed)

@@ -27,8 +27,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=FRESH_SEED, help="goal seed of the fresh episodes")
     args = p.parse_args(argv)
     from gargaml_learner.core import Trainer
+    from gargaml_learner.envs import resume_in_process
     for run in args.runs:
-        trainer = Trainer.resume(run, progress=False, write_metrics=False)
+        trainer = resume_in_process(run, progress=False, write_metrics=False)
         task = trainer.cfg.evaluation_task
         if task != "FetchPickAndPlace":
             print(f"{run}: evaluates {task}, not FetchPickAndPlace", file=sys.stderr)

@@ -70,8 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     from fetch_sim_node.sim.scripted import batch_policy_for
     from fetch_sim_node.sim.tasks import Task
     from gargaml_learner.core import Trainer
+    from gargaml_learner.envs import resume_in_process
     for run in args.runs:
-        trainer = Trainer.resume(run, progress=False, write_metrics=False)
+        trainer = resume_in_process(run, progress=False, write_metrics=False)
         task = trainer.cfg.evaluation_task
         if task == "FetchReach":
             p.error(f"{run}: FetchReach has no object to break down")

@@ -180,11 +180,12 @@ def test_budget_gives_every_algorithm_the_same_env_steps_and_updates(task):
 @pytest.mark.parametrize("algorithm", ["sac_her", "gargaml"])
 def test_env_steps_per_epoch_is_what_an_epoch_collects(algorithm):
     from gargaml_learner.core import Trainer
+    from gargaml_learner.envs import make_env
     cfg = load_config("fast", [f"algorithm={algorithm}", "task=FetchReach", "train_tasks=[FetchReach]", "num_envs=2",
                                "episodes_per_epoch=6", "cycles=2", "gradient_updates=1", "meta_iterations=1",
                                "inner_updates=1", "batch_size=8", "meta_batch_size=8", "hidden_sizes=[8]",
                                "eval_episodes=2", "progress=false", "buffer_size=2000", "max_episode_steps=10"])
-    trainer = Trainer(cfg)
+    trainer = Trainer(cfg, make_env(cfg))
     trainer.train_epoch()
     assert trainer.env_steps == cfg.env_steps_per_epoch == (2 * 4 if algorithm == "sac_her" else 2 * 6) * 10
 

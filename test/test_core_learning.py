@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from gargaml_learner.core import Trainer, load_config
+from gargaml_learner.envs import make_env
 
 sim = pytest.importorskip("fetch_sim_node.sim")
 torch.set_num_threads(1)
@@ -22,7 +23,7 @@ def test_sac_her_fast_preset_learns_fetch_reach_test_zone(tmp_path):
     cfg = load_config("fast", ["progress=false"])
     assert cfg.task == "FetchReach" and cfg.eval_goal_split == "test" and cfg.train_goal_split == "train"
     t0 = time.perf_counter()
-    trainer = Trainer(cfg, run_dir=tmp_path / "reach")
+    trainer = Trainer(cfg, make_env(cfg), run_dir=tmp_path / "reach")
     rows = trainer.train()
     elapsed = time.perf_counter() - t0
     final = trainer.evaluate(episodes=40)  # 40 fresh test-zone goals (deterministic policy)
@@ -38,7 +39,7 @@ def test_multitask_algorithms_run_end_to_end_and_fine_tune(tmp_path, algorithm):
     extra = ["second_order=true"] if algorithm == "gargaml" else []
     cfg = load_config(f"paper_{algorithm}", [*TINY, "train_tasks=[FetchReach, FetchPush]", "eval_task=FetchSlide",
                                              "epochs=2", *extra])
-    trainer = Trainer(cfg, run_dir=tmp_path / algorithm)
+    trainer = Trainer(cfg, make_env(cfg), run_dir=tmp_path / algorithm)
     assert trainer.obs_dim == 25  # Reach's 10-dim observations are zero-padded to Push's 25
     rows = trainer.train()
     assert [r["epoch"] for r in rows] == [1, 2]
@@ -58,7 +59,7 @@ def test_multitask_algorithms_run_end_to_end_and_fine_tune(tmp_path, algorithm):
     ckpt = tmp_path / algorithm / "checkpoints" / "last.pt"
     ft_cfg = load_config("paper_sac_her", [*TINY, "task=FetchSlide", "eval_goal_split=all",
                                            f"init_checkpoint={ckpt}"])
-    ft = Trainer(ft_cfg, run_dir=tmp_path / "ft")
+    ft = Trainer(ft_cfg, make_env(ft_cfg), run_dir=tmp_path / "ft")
     assert torch.equal(ft.algo.sac.actor.body[0].weight, trainer.algo.sac.actor.body[0].weight)
     ft.train()
     with open(tmp_path / "ft" / "metrics.csv") as f:
@@ -73,7 +74,7 @@ def test_gargaml_budget_learns_fetch_reach_test_zone(tmp_path):
     cfg = load_config("budget", ["progress=false", "seed=1"], algorithm="gargaml", train_tasks=["FetchReach"],
                       eval_task="FetchReach")
     assert cfg.meta_iterations_per_cycle > 1 and cfg.train_goal_split == "train" and cfg.eval_goal_split == "test"
-    trainer = Trainer(cfg, run_dir=tmp_path / "gargaml")
+    trainer = Trainer(cfg, make_env(cfg), run_dir=tmp_path / "gargaml")
     rows = trainer.train()
     final = trainer.evaluate(episodes=40)
     print(f"GARGAML FetchReach: test success per epoch {[r['test_success'] for r in rows]}, final {final:.2f}")
@@ -86,7 +87,7 @@ def test_mtl_learns_fetch_reach_while_sharing_its_buffer_with_push(tmp_path):
     """MTL (one buffer, a task per epoch) on Reach + Push: the Reach part is learnt."""
     cfg = load_config("fast", ["algorithm=mtl", "train_tasks=[FetchReach, FetchPush]", "eval_task=FetchReach",
                                "epochs=16", "progress=false", "seed=1"])
-    trainer = Trainer(cfg, run_dir=tmp_path / "mtl")
+    trainer = Trainer(cfg, make_env(cfg), run_dir=tmp_path / "mtl")
     rows = trainer.train()
     tasks = [r["task"] for r in rows]
     assert {"FetchReach", "FetchPush"} <= set(tasks)
@@ -122,7 +123,7 @@ def test_sac_her_budget_learns_fetch_push_beyond_random_play(tmp_path):
                                  "precision=float32", "sac_update=compiled"],
                       algorithm="sac_her", task="FetchPush")
     random_success = random_play_success("FetchPush", cfg.eval_goal_split)
-    trainer = Trainer(cfg, run_dir=tmp_path / "push")
+    trainer = Trainer(cfg, make_env(cfg), run_dir=tmp_path / "push")
     rows = trainer.train()
     final = trainer.evaluate(episodes=40)
     late_train = sum(r["train_success"] for r in rows[-5:]) / 5

@@ -11,6 +11,7 @@ import torch
 from gargaml_learner.core import (METRIC_COLUMNS, CheckpointError, ConfigError, Trainer, load_checkpoint,
                                   load_config)
 from gargaml_learner.core.toy_env import PointMassVecEnv, toy_goal_reward
+from gargaml_learner.envs import from_policy, make_env, resume_in_process
 
 torch.set_num_threads(1)
 TINY = ["task=PointReach", "train_tasks=[PointReach, PointSlow]", "eval_task=PointReach", "max_episode_steps=10",
@@ -202,14 +203,14 @@ def test_eval_tasks_add_one_success_column_per_task(tmp_path):
                                     "gradient_updates=2", "batch_size=16", "hidden_sizes=[16, 16]",
                                     "eval_episodes=2", "progress=false", "buffer_size=2000", "max_episode_steps=5",
                                     "train_tasks=[FetchReach, FetchPush]", "eval_tasks=[FetchReach, FetchPush]"])
-    trainer = Trainer(cfg, run_dir=tmp_path / "run")
+    trainer = Trainer(cfg, make_env(cfg), run_dir=tmp_path / "run")
     rows = trainer.train()
     assert all(0.0 <= r["test_success_FetchReach"] <= 1.0 and 0.0 <= r["test_success_FetchPush"] <= 1.0 for r in rows)
     with open(tmp_path / "run" / "metrics.csv") as f:
         reader = csv.DictReader(f)
         assert reader.fieldnames[-2:] == ["test_success_FetchReach", "test_success_FetchPush"]
         assert len(list(reader)) == 2
-    resumed = Trainer.resume(tmp_path / "run")  # the rewritten CSV keeps the columns
+    resumed = resume_in_process(tmp_path / "run")  # the rewritten CSV keeps the columns
     with open(tmp_path / "run" / "metrics.csv") as f:
         assert csv.DictReader(f).fieldnames == list(resumed.metric_columns)
 
@@ -224,7 +225,7 @@ def test_scripted_envs_act_with_the_controller_and_stay_out_of_train_success():
                                "random_eps=0", "cycles=1", "episodes_per_epoch=2", "gradient_updates=1",
                                "batch_size=8", "hidden_sizes=[8]", "eval_episodes=0", "progress=false",
                                "buffer_size=500", "epochs=1"])
-    trainer = Trainer(cfg)
+    trainer = Trainer(cfg, make_env(cfg))
     train, greedy = trainer.algo.policy(scripted_task="FetchPickAndPlace"), trainer.algo.policy(deterministic=True)
     eps = trainer.collect("FetchPickAndPlace", "train", 2, train)
     for t in (0, 10, 30):
@@ -250,7 +251,7 @@ def test_gargaml_pre_adaptation_episodes_get_the_same_scripted_share_and_post_ad
                                "meta_iterations=1", "inner_updates=1", "batch_size=8", "meta_batch_size=8",
                                "hidden_sizes=[8]", "eval_episodes=0", "progress=false", "buffer_size=500",
                                "epochs=1"])
-    trainer = Trainer(cfg)
+    trainer = Trainer(cfg, make_env(cfg))
     seen, collect = [], trainer.collect
 
     def recording_collect(*args, **kwargs):
@@ -275,7 +276,7 @@ def test_a_batch_with_no_instance_left_for_the_policy_is_refused():
     simulators may hold fewer instances than num_envs)."""
     cfg = load_config("fast", ["algorithm=sac_her", "task=FetchPickAndPlace", "num_envs=2", "scripted_envs=1",
                                "hidden_sizes=[8]", "progress=false", "buffer_size=500"])
-    policy = Trainer(cfg).algo.policy(scripted_task="FetchPickAndPlace")
+    policy = Trainer(cfg, make_env(cfg)).algo.policy(scripted_task="FetchPickAndPlace")
     with pytest.raises(RuntimeError, match="leaves no env instance for the policy in a batch of 1"):
         policy(np.zeros((1, 25)), np.zeros((1, 3)))
 
@@ -296,17 +297,17 @@ def test_policy_file_is_small_and_acts_as_the_checkpoint(tmp_path):
     cfg = load_config("fast", ["task=FetchReach", "epochs=1", "num_envs=2", "episodes_per_epoch=2", "cycles=1",
                                "gradient_updates=3", "batch_size=32", "eval_episodes=2", "progress=false",
                                "buffer_size=2000"])
-    Trainer(cfg, run_dir=tmp_path / "run").train()
+    Trainer(cfg, make_env(cfg), run_dir=tmp_path / "run").train()
     policy, checkpoint = tmp_path / "run" / POLICY_NAME, tmp_path / "run" / CHECKPOINT_NAME
     assert policy.stat().st_size < 1_000_000 < checkpoint.stat().st_size
-    small, full = Trainer.from_policy(policy), Trainer.resume(tmp_path / "run", write_metrics=False)
+    small, full = from_policy(policy), resume_in_process(tmp_path / "run", write_metrics=False)
     assert (small.epoch, small.env_steps) == (full.epoch, full.env_steps) == (1, full.env_steps)
     for p_small, p_full in zip(small.algo.sac.actor.parameters(), full.algo.sac.actor.parameters()):
         assert torch.equal(p_small, p_full)
     obs, goal = np.random.default_rng(0).normal(size=(4, small.obs_dim)), np.zeros((4, 3))
     np.testing.assert_array_equal(small.algo.policy(deterministic=True)(obs, goal),
                                   full.algo.policy(deterministic=True)(obs, goal))
-    assert Trainer.from_policy(checkpoint).epoch == 1       # a training checkpoint works too
+    assert from_policy(checkpoint).epoch == 1       # a training checkpoint works too
     policy.write_bytes(policy.read_bytes()[:2000])
     with pytest.raises(CheckpointError, match="policy.pt"):
-        Trainer.from_policy(policy)
+        from_policy(policy)

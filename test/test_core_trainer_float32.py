@@ -22,6 +22,7 @@ import pytest
 import torch
 
 from gargaml_learner.core import Trainer, load_config
+from gargaml_learner.envs import make_env
 
 DIGESTS = Path(__file__).parent / "data" / "float32_run_digests.json"
 SMALL = ["task=FetchPush", "precision=float32", "num_envs=2", "cycles=2", "episodes_per_epoch=4",
@@ -38,7 +39,7 @@ def run_digest(update: str) -> str:
     """SHA-256 of a 2-epoch budget-like Push run's metrics and final states (float32, one thread)."""
     torch.set_num_threads(1)
     cfg = load_config("budget", [*SMALL, f"sac_update={update}"])
-    trainer = Trainer(cfg, run_dir=None)
+    trainer = Trainer(cfg, make_env(cfg), run_dir=None)
     rows = trainer.train()
     h = hashlib.sha256()
     for row in rows:

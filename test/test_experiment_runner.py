@@ -79,7 +79,7 @@ def test_evaluate_recomputes_the_final_table_from_the_committed_policies(reach_s
     """`gargaml experiment evaluate results/<sweep>` restores each run's committed policy.pt (no
     checkpoint needed) and gives the same success on fresh episodes as the run's own training
     checkpoint; rerun, it reproduces final_eval.csv and the printed table exactly."""
-    from gargaml_learner.core import Trainer
+    from gargaml_learner.envs import resume_in_process
     assert reach_sweep["rc"] == 0, reach_sweep["out"]
     results, work = reach_sweep["results"], reach_sweep["work"]
     outs = []
@@ -91,7 +91,7 @@ def test_evaluate_recomputes_the_final_table_from_the_committed_policies(reach_s
     rows = _rows(results / "final_eval.csv")
     assert sorted(r["run"] for r in rows) == sorted(f"{a}-Reach-s{s}" for s in (1, 2) for a in ("sac_her", "gargaml"))
     for r in rows:
-        full = Trainer.resume(work / "runs" / r["run"], write_metrics=False)
+        full = resume_in_process(work / "runs" / r["run"], write_metrics=False)
         assert float(r["success"]) == full.evaluate(task="FetchReach", episodes=4, seed=int(r["eval_seed"]))
         assert int(r["env_steps"]) == full.env_steps and r["episodes"] == "4"
     assert "| fig2 | Reach | SAC+HER |" in outs[0][0] and "s1 " in outs[0][0] and "s2 " in outs[0][0]

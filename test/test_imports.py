@@ -33,6 +33,29 @@ def test_importing_core_loads_no_ros_module():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
+def test_core_sources_import_no_simulator():
+    """The core is environment-agnostic (issue 24): rewards come from the env's compute_reward,
+    scripted policies from who builds the env, the in-process env from gargaml_learner.envs. No
+    file under core/ imports fetch_sim_node or MuJoCo, also inside functions."""
+    files = sorted(CORE.rglob("*.py"))
+    assert len(files) >= 8
+    for f in files:
+        for n in imported_modules(f):
+            assert not n.startswith(("fetch_sim_node", "mujoco")), f"{f.name} imports {n}"
+
+
+def test_importing_the_core_trainer_loads_no_simulator():
+    imports = "import gargaml_learner.core, gargaml_learner.core.trainer, gargaml_learner.core.toy_env"
+    assert _loaded_after(imports, ("fetch_sim_node", "mujoco")) == []
+
+
+def test_core_reward_types_are_the_simulators():
+    """Config validates reward_type against names of its own (no simulator import): the simulator's."""
+    from fetch_sim_node.sim.reward import REWARD_TYPES
+    from gargaml_learner.core.config import REWARD_TYPES as CORE_REWARD_TYPES
+    assert CORE_REWARD_TYPES == REWARD_TYPES
+
+
 def core_import_graph() -> dict[str, set[str]]:
     """module -> the core modules it imports (``from .x import`` anywhere in the file, function
     bodies and TYPE_CHECKING blocks included: a deferred import still ties the modules together)."""
@@ -78,7 +101,8 @@ def test_core_modules_import_each_other_without_cycles():
 LEARNER = CORE.parent
 # the learner's layers, lowest first: a module may import its own layer's and lower ones only.
 # Layer 0: the package's top-level utility modules (safe_yaml, metrics_csv, tensorboard).
-LAYERS = {"core": 1, "bag": 2, "ros": 3, "experiment": 4, "cli": 5}
+# envs (the in-process simulator handed to the core) sits above core, below ros.
+LAYERS = {"core": 1, "bag": 2, "envs": 2, "ros": 3, "experiment": 4, "cli": 5}
 
 
 def learner_import_graph() -> dict[str, set[str]]:
@@ -128,7 +152,8 @@ INTERFACE = Path(interface.__file__).resolve()
 LEARNER_ROS = Path(learner_ros.__file__).resolve().parent
 #: the parts of fetch_sim_node the learner's ROS side may use: none of them loads MuJoCo
 MUJOCO_FREE = ("fetch_sim_node.interface", "fetch_sim_node.ros_convert", "fetch_sim_node.stop_signals",
-               "fetch_sim_node.sim.actions", "fetch_sim_node.sim.errors", "fetch_sim_node.sim.reward")
+               "fetch_sim_node.sim.actions", "fetch_sim_node.sim.errors", "fetch_sim_node.sim.reward",
+               "fetch_sim_node.sim.scripted")
 
 
 def _loaded_after(imports: str, prefixes: tuple[str, ...]) -> list[str]:

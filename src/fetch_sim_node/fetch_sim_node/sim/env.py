@@ -129,7 +129,8 @@ class FetchEnv:
         self.goal = goal
         return self._obs()
 
-    def compute_reward(self, achieved_goal, desired_goal):
+    def compute_reward(self, achieved_goal, desired_goal, info=None):
+        """The goal reward of this env's reward_type (gymnasium GoalEnv's signature; info unused)."""
         return goal_reward(achieved_goal, desired_goal, self.reward_type)
 
     def is_success(self, achieved_goal, desired_goal):
@@ -238,8 +239,15 @@ class FetchVecEnv:
             e.goal = gi
         return self._gather()
 
-    def compute_reward(self, achieved_goal, desired_goal):
+    def compute_reward(self, achieved_goal, desired_goal, info=None):
+        """The goal reward of this env's reward_type (gymnasium GoalEnv's signature; info unused)."""
         return goal_reward(achieved_goal, desired_goal, self.reward_type)
+
+    @staticmethod
+    def scripted_policy_for(task: str):
+        """The scripted controller of ``task`` over a batch (a learner's ``scripted_envs`` rows)."""
+        from .scripted import batch_policy_for
+        return batch_policy_for(task)
 
     def close(self) -> None:
         pass

@@ -28,8 +28,8 @@ _EXPORTS = {
     "normalizer": ("GoalObsNormalizer", "RunningNormalizer"),
     "registry": ("ALGORITHM_CLASSES", "make_algorithm"),
     "sac": ("SAC", "critic_td_loss", "td_target"),
-    "trainer": ("CHECKPOINT_NAME", "METRIC_COLUMNS", "POLICY_NAME", "Trainer", "default_reward_fn",
-                "episode_success", "fill_buffer_from_transitions", "make_env"),
+    "trainer": ("CHECKPOINT_NAME", "METRIC_COLUMNS", "POLICY_NAME", "Trainer",
+                "episode_success", "fill_buffer_from_transitions"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_MODULE_OF)

@@ -8,9 +8,10 @@ evaluation, logging and checkpoints. ``registry.make_algorithm`` picks one by na
 """
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 import torch
-from fetch_sim_node.sim.scripted import batch_policy_for
 
 from .buffer import EpisodeReplayBuffer, RewardFn
 from .config import Config
@@ -26,8 +27,9 @@ class OffPolicyAlgorithm:
     sac_optimisers = True  # False: the subclass steps the SAC networks with optimisers of its own
 
     def __init__(self, cfg: Config, obs_dim: int, goal_dim: int, action_dim: int, reward_fn: RewardFn,
-                 rng: np.random.Generator) -> None:
+                 rng: np.random.Generator, scripted_policy_for: Callable[[str], Policy] | None = None) -> None:
         self.cfg = cfg
+        self.scripted_policy_for = scripted_policy_for  # task -> the task's scripted controller (the env's)
         self.obs_dim, self.goal_dim, self.action_dim = obs_dim, goal_dim, action_dim
         self.reward_fn = reward_fn
         self.rng = rng
@@ -84,12 +86,17 @@ class OffPolicyAlgorithm:
         Stochastic (training) policies replace each env's action by a uniform random one with
         probability ``cfg.random_eps`` (HER baselines' exploration; 0 = pure SAC). With
         ``scripted_task``, the first ``cfg.scripted_envs`` rows act with that task's scripted
-        controller (``fetch_sim_node.sim.scripted``) instead, the random actions on top: every
+        controller (``scripted_policy_for(task)``, handed in by who built the env) instead, the random actions on top: every
         algorithm's pre-adaptation collection (SAC+HER's, MTL's, GARGAML's R_i) gets the same share."""
         actor = self.sac.actor if actor is None else actor
         random_eps = 0.0 if deterministic else float(self.cfg.random_eps)
-        scripted = batch_policy_for(scripted_task) if scripted_task and self.cfg.scripted_envs else None
         k = int(self.cfg.scripted_envs)
+        scripted = None
+        if scripted_task and k:
+            if self.scripted_policy_for is None:
+                raise RuntimeError(f"scripted_envs={k} needs a scripted policy for {scripted_task}, and none was "
+                                   "given (Trainer's scripted_policy_for, or the env's)")
+            scripted = self.scripted_policy_for(scripted_task)
 
         @torch.no_grad()
         def act(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:

@@ -19,14 +19,16 @@ from typing import Any, Iterable
 
 import yaml
 
-from fetch_sim_node.sim.reward import REWARD_TYPES, check_reward_type
-
 from ..safe_yaml import YamlError, load_yaml_text, read_yaml_file, short
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 ALGORITHMS = ("sac_her", "mtl", "gargaml")
 MULTITASK_ALGORITHMS = ("mtl", "gargaml")  # train on `train_tasks` (one or several); sac_her on its one `task`
 SAC_UPDATES = ("autograd", "manual", "compiled")  # how SAC.update computes its gradients (sac.py, sac_manual.py)
+# the goal rewards the environments give (``compute_reward``): the names of the simulator's
+# fetch_sim_node.sim.reward.REWARD_TYPES, kept here so that the core imports no simulator
+# (test_imports checks that the two agree)
+REWARD_TYPES = ("binary", "negative")
 PRECISIONS = ("float32", "bfloat16", "auto")  # auto: bfloat16 where the CPU has native bf16 matmuls (sac.py)
 # keys of earlier versions: rejected with the reason (a silently ignored key would hide that a
 # saved config no longer means what it says)
@@ -134,11 +136,9 @@ class Config:
             raise ConfigError(f"meta_batch_source must be 'meta' or 'task_and_meta', got {short(self.meta_batch_source)}")
         if self.sac_update not in SAC_UPDATES:
             raise ConfigError(f"sac_update must be one of {', '.join(SAC_UPDATES)}, got {short(self.sac_update)}")
-        try:
-            check_reward_type(self.reward_type)
-        except (ValueError, TypeError):  # not the simulator's message: it quotes the whole value
+        if self.reward_type not in REWARD_TYPES:
             raise ConfigError(f"reward_type must be one of {', '.join(REWARD_TYPES)}, "
-                              f"got {short(self.reward_type)}") from None
+                              f"got {short(self.reward_type)}")
         if self.scripted_envs:
             self._validate_scripted_envs()
         if self.device != "cpu":

@@ -86,7 +86,7 @@ class PointMassVecEnv:
     def close(self) -> None:
         pass
 
-    def compute_reward(self, ag: np.ndarray, g: np.ndarray) -> np.ndarray:
+    def compute_reward(self, ag: np.ndarray, g: np.ndarray, info=None) -> np.ndarray:
         return toy_goal_reward(ag, g, self.reward_type)
 
     def step(self, actions: np.ndarray):

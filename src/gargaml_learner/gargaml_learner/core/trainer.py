@@ -23,13 +23,12 @@ task in request order, for their groups: deterministic for a given grouping, tho
 not the episodes of the sequential path (a group of n_g < N instances runs more
 batches from fewer seeded streams). A checkpoint stores
 networks, optimisers, normaliser, buffers (optional), RNG states and counters,
-so ``Trainer.resume(run_dir)`` continues exactly.
+so ``Trainer.resume(run_dir, env)`` continues exactly.
 """
 from __future__ import annotations
 
 import csv
 import dataclasses
-import functools
 import math
 import os
 import time
@@ -70,19 +69,6 @@ def episode_success(step_successes: np.ndarray) -> np.ndarray:
     return np.asarray(step_successes, bool)[:, -1]
 
 
-def default_reward_fn(reward_type: str = "binary") -> RewardFn:
-    """The simulator's goal reward (``fetch_sim_node.sim.goal_reward``), the one place it is defined."""
-    from fetch_sim_node.sim import goal_reward
-    return functools.partial(goal_reward, reward_type=reward_type)
-
-
-def make_env(cfg: Config, num_envs: int | None = None) -> VecGoalEnv:
-    """An in-process ``FetchVecEnv`` for ``cfg`` (the ROS layer passes its own client instead)."""
-    from fetch_sim_node.sim import FetchVecEnv
-    return FetchVecEnv(num_envs or cfg.num_envs, task=cfg.tasks[0], goal_split=cfg.train_goal_split,
-                       reward_type=cfg.reward_type, seed=cfg.seed)
-
-
 class _EpisodeArrays:
     """n episodes of T steps while they are collected (observations zero-padded to obs_dim)."""
 
@@ -120,10 +106,14 @@ class Trainer:
 
     Args:
         cfg: the run's :class:`Config`.
-        env: a :class:`~.env.VecGoalEnv` (default: in-process ``FetchVecEnv``).
+        env: a :class:`~.env.VecGoalEnv` (the core builds none: ``gargaml_learner.envs.make_env``
+            gives the in-process ``FetchVecEnv``, the ROS layer its client).
         run_dir: where config.yaml, metrics.csv and checkpoints go (None: nothing written).
         reward_fn: goal reward for HER ``(ag [..., 3], g [..., 3]) -> r [...]``
-            (default: ``fetch_sim_node.sim.goal_reward`` with ``cfg.reward_type``).
+            (default: the env's own, ``env.compute_reward``).
+        scripted_policy_for: ``task -> Policy``, the scripted controller the first
+            ``cfg.scripted_envs`` rows of training batches act with (default: the env's
+            ``scripted_policy_for``, where it has one; a scripted collection without either is an error).
         on_transition: called after every batched env step with a dict of numpy arrays
             (obs, action, reward, next_obs, achieved_goal, next_achieved_goal, desired_goal,
             success: [N, ...]) and task, phase ('train'|'meta'|'eval'), goal_split, t, env_steps;
@@ -138,6 +128,7 @@ class Trainer:
 
     def __init__(self, cfg: Config, env: VecGoalEnv | None = None, run_dir: str | os.PathLike | None = None,
                  reward_fn: RewardFn | None = None,
+                 scripted_policy_for: Callable[[str], Policy] | None = None,
                  on_transition: Callable[[dict], None] | None = None,
                  on_episode_end: Callable[[CollectedEpisodes], None] | None = None,
                  on_epoch_end: Callable[[dict], None] | None = None,
@@ -145,8 +136,12 @@ class Trainer:
                  _obs_dim: int | None = None) -> None:
         self.cfg = cfg.validate()
         torch.set_num_threads(cfg.torch_threads)
-        self.env = make_env(cfg) if env is None else env
-        self.reward_fn = reward_fn or default_reward_fn(cfg.reward_type)
+        if env is None:
+            raise TypeError("Trainer needs an env: the core builds none (gargaml_learner.envs.make_env(cfg) "
+                            "gives the in-process FetchVecEnv)")
+        self.env = env
+        self.reward_fn = reward_fn or env.compute_reward
+        scripted_policy_for = scripted_policy_for or getattr(env, "scripted_policy_for", None)
         self.on_transition, self.on_episode_end, self.on_epoch_end = on_transition, on_episode_end, on_epoch_end
         self.progress = cfg.progress if progress is None else progress
         self.parallel_tasks = parallel_tasks
@@ -173,7 +168,8 @@ class Trainer:
             obs_dim = _obs_dim
         self.obs_dim = obs_dim
         self.algo: OffPolicyAlgorithm = make_algorithm(cfg, obs_dim, int(self.env.goal_size),
-                                                       int(self.env.action_size), self.reward_fn, self.rng)
+                                                       int(self.env.action_size), self.reward_fn, self.rng,
+                                                       scripted_policy_for=scripted_policy_for)
         if init_state is not None:
             self.algo.load_initialisation(init_state)
         self.epoch = 0
@@ -405,7 +401,7 @@ class Trainer:
                 "trainer": {"epoch": self.epoch, "env_steps": self.env_steps, "obs_dim": self.obs_dim}}
 
     @classmethod
-    def from_policy(cls, path: str | os.PathLike, env: VecGoalEnv | None = None) -> "Trainer":
+    def from_policy(cls, path: str | os.PathLike, env: VecGoalEnv) -> "Trainer":
         """An evaluation-only trainer (nothing written, a one-episode replay buffer) acting with the
         policy of ``path``: a policy file (``policy.pt``) or a training checkpoint. ``epoch`` and
         ``env_steps`` are those the policy was saved at."""

@@ -30,14 +30,14 @@ COLUMNS = ("figure", "panel", "method", "run", "seed", "epoch", "env_steps", "ep
 
 def evaluate_runs(results: Results, episodes: int, seed: int, log=print) -> tuple[list[dict], list[str]]:
     """One row per finished run and curve (see COLUMNS); and the finished runs with no policy."""
-    from ..core import Trainer
+    from ..envs import from_policy
     rows, missing = [], []
     for spec in results.finished:
         path = results.dir / spec.name / POLICY_FILE
         if not path.is_file():
             missing.append(spec.name)
             continue
-        trainer = Trainer.from_policy(path)
+        trainer = from_policy(path)
         for curve in spec.curves:
             task = curve.panel or trainer.cfg.evaluation_task
             success = trainer.evaluate(task=task, episodes=episodes, seed=seed)

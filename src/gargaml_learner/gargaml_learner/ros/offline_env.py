@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from fetch_sim_node.interface import ACTION_SIZE, GOAL_SIZE
+from fetch_sim_node.sim.reward import check_reward_type, goal_reward
 
 
 class OfflineEnv:
@@ -13,8 +14,9 @@ class OfflineEnv:
 
     goal_size, action_size, num_envs = GOAL_SIZE, ACTION_SIZE, 1
 
-    def __init__(self, task: str, max_episode_steps: int) -> None:
+    def __init__(self, task: str, max_episode_steps: int, reward_type: str = "binary") -> None:
         from fetch_sim_node.sim import MAX_EPISODE_STEPS
+        self.reward_type = check_reward_type(reward_type)
         self.max_episode_steps = max(max_episode_steps, MAX_EPISODE_STEPS)
         self.set_task(task)
 
@@ -22,6 +24,10 @@ class OfflineEnv:
         from fetch_sim_node.sim import SPECS, check_task
         self.task = check_task(task)  # UnknownTaskError, a ValueError, as the simulator's set_task raises
         self.observation_size = SPECS[task].observation_size
+
+    def compute_reward(self, achieved_goal, desired_goal, info=None):
+        """The simulator's goal reward (HER relabels the bag's episodes with it)."""
+        return goal_reward(achieved_goal, desired_goal, self.reward_type)
 
     def reset(self, seed=None):
         raise RuntimeError("offline run: no simulator to step (pass --eval-sim to evaluate on one)")

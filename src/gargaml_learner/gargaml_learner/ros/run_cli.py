@@ -12,6 +12,7 @@ goal is reached or changes.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import sys
 import time
@@ -49,13 +50,14 @@ def load_policy(checkpoint: str):
     training checkpoint."""
     from ..core import CheckpointError, Config, make_algorithm
     from ..core.checkpoint import read_policy
-    from ..core.trainer import default_reward_fn
+    from fetch_sim_node.sim.reward import goal_reward
 
     state = read_policy(checkpoint)  # raises CheckpointError with a clear message
     obs_dim = state.obs_dim
     try:
         cfg = Config.from_dict({**state.config, "buffer_size": state.config.get("max_episode_steps", 50)})
-        algo = make_algorithm(cfg, obs_dim, iface.GOAL_SIZE, iface.ACTION_SIZE, default_reward_fn(cfg.reward_type),
+        reward_fn = functools.partial(goal_reward, reward_type=cfg.reward_type)
+        algo = make_algorithm(cfg, obs_dim, iface.GOAL_SIZE, iface.ACTION_SIZE, reward_fn,
                               np.random.default_rng(0))
         algo.sac.actor.load_state_dict(state.actor)
         algo.normalizer.load_state_dict(state.normalizer)

@@ -434,8 +434,15 @@ class RosSimClient:
     def episode_step(self) -> np.ndarray:
         return np.concatenate([np.frombuffer(l.meta.step, dtype=np.uint32) for l in self.links]).astype(np.int64)
 
-    def compute_reward(self, achieved_goal, desired_goal):
+    def compute_reward(self, achieved_goal, desired_goal, info=None):
+        """The simulators' goal reward, computed here (gymnasium GoalEnv's signature; info unused)."""
         return goal_reward(achieved_goal, desired_goal, self.reward_type)
+
+    @staticmethod
+    def scripted_policy_for(task: str):
+        """The scripted controller of ``task`` over a batch (numpy only, no MuJoCo)."""
+        from fetch_sim_node.sim.scripted import batch_policy_for
+        return batch_policy_for(task)
 
     def reset(self, seed: int | None = None) -> dict:
         """Reset every instance (global instance i seeded seed + i); obs dict of [N, ...]."""

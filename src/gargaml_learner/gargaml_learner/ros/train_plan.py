@@ -323,7 +323,7 @@ def _dry_run_restore(cfg, run_dir: Path | None, what: str) -> int:
     from .offline_env import OfflineEnv
 
     try:
-        env = OfflineEnv(cfg.tasks[0], cfg.max_episode_steps)
+        env = OfflineEnv(cfg.tasks[0], cfg.max_episode_steps, cfg.reward_type)
         if run_dir is None:
             Trainer(cfg, env, progress=False)
             return 0

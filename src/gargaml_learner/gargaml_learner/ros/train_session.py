@@ -37,8 +37,8 @@ def open_env(stack: ExitStack, plan: TrainPlan, stop: StopSignals):
     if not plan.use_ros:
         if plan.offline:
             from .offline_env import OfflineEnv
-            return OfflineEnv(plan.cfg.tasks[0], plan.cfg.max_episode_steps), plan
-        from ..core import make_env
+            return OfflineEnv(plan.cfg.tasks[0], plan.cfg.max_episode_steps, plan.cfg.reward_type), plan
+        from ..envs import make_env
         return make_env(plan.cfg), plan
     from .sim_client import RosSimClient
     from .sim_processes import SimProcesses
