@@ -311,3 +311,41 @@ def test_policy_file_is_small_and_acts_as_the_checkpoint(tmp_path):
     policy.write_bytes(policy.read_bytes()[:2000])
     with pytest.raises(CheckpointError, match="policy.pt"):
         from_policy(policy)
+
+
+def test_rewards_and_scripted_policies_come_from_the_env_or_the_caller(tmp_path):
+    """The core imports no simulator (issue 24): HER's reward is the env's compute_reward unless a
+    reward_fn is given; scripted rows act with Trainer(scripted_policy_for=) or the env's own, and a
+    scripted collection with neither is a clear error; no env at all is one too."""
+    cfg = load_config("fast", [*TINY, "algorithm=sac_her", "num_envs=2", "scripted_envs=1", "random_eps=0"])
+    env = PointMassVecEnv(2, max_episode_steps=10)
+    t = Trainer(cfg, env)
+    assert t.reward_fn == env.compute_reward and t.algo.reward_fn == env.compute_reward
+    with pytest.raises(RuntimeError, match="scripted_envs=1 needs a scripted policy for PointReach"):
+        t.algo.policy(scripted_task="PointReach")
+    t.algo.policy()  # no scripted rows asked for: fine
+
+    asked = []
+
+    def scripted_policy_for(task):
+        asked.append(task)
+        return lambda obs, goal: np.full((obs.shape[0], 4), 0.5)
+    t = Trainer(cfg, env, scripted_policy_for=scripted_policy_for)
+    a = t.algo.policy(scripted_task="PointReach")(np.zeros((2, t.obs_dim), np.float32), np.zeros((2, 3), np.float32))
+    assert asked == ["PointReach"] and np.all(a[0] == 0.5) and not np.all(a[1] == 0.5)
+    with pytest.raises(TypeError, match="Trainer needs an env"):
+        Trainer(cfg)
+
+
+def test_the_simulators_expose_their_scripted_policies():
+    from fetch_sim_node.sim import FetchVecEnv
+    from fetch_sim_node.sim.scripted import pick_and_place
+    from gargaml_learner.ros.offline_env import OfflineEnv
+    from gargaml_learner.ros.sim_client import RosSimClient
+    obs = {"observation": np.linspace(-0.1, 0.1, 25), "desired_goal": np.array([1.3, 0.7, 0.5])}
+    for cls in (FetchVecEnv, RosSimClient):
+        act = cls.scripted_policy_for("FetchPickAndPlace")(obs["observation"][None], obs["desired_goal"][None])
+        np.testing.assert_array_equal(act[0], pick_and_place(obs))
+    ag, g = np.zeros((2, 3)), np.array([[0.0, 0.0, 0.01], [0.0, 0.0, 0.5]])
+    np.testing.assert_array_equal(OfflineEnv("FetchPush", 50, "negative").compute_reward(ag, g, {}), [0.0, -1.0])
+    np.testing.assert_array_equal(make_env(load_config("fast", ["num_envs=1"])).compute_reward(ag, g), [1.0, 0.0])
