@@ -12,7 +12,7 @@ from gargaml_learner.core.algorithms import MTL, SacHer
 from gargaml_learner.core.config import load_config
 from gargaml_learner.core.episodes import CollectedEpisodes
 from gargaml_learner.core.networks import SquashedGaussianActor
-from gargaml_learner.core.toy_env import toy_goal_reward
+from toy_env import toy_goal_reward
 
 torch.set_num_threads(1)
 OBS, G, A = 7, 3, 4

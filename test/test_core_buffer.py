@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gargaml_learner.core.buffer import EpisodeReplayBuffer
-from gargaml_learner.core.toy_env import toy_goal_reward
+from toy_env import toy_goal_reward
 
 T, OBS, G, A = 10, 5, 3, 4
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from gargaml_learner.core.env import VecGoalEnv
-from gargaml_learner.core.toy_env import PointMassVecEnv
+from toy_env import PointMassVecEnv
 
-METHODS = ("reset", "step", "set_task", "set_goal", "close")
+METHODS = ("reset", "step", "set_task", "set_goal", "compute_reward", "close")
 ATTRIBUTES = ("num_envs", "observation_size", "goal_size", "action_size", "max_episode_steps")
 
 

@@ -8,7 +8,7 @@ import torch
 
 from gargaml_learner.core import TaskGroupedEnv, TaskRequest, Trainer, VecGoalEnv, load_config
 from gargaml_learner.core.env import split_evenly
-from gargaml_learner.core.toy_env import PointMassGroupedEnv, PointMassVecEnv, toy_goal_reward
+from toy_env import PointMassGroupedEnv, PointMassVecEnv, toy_goal_reward
 
 torch.set_num_threads(1)
 T = 10

@@ -108,7 +108,7 @@ def adapted_critics(algo, inner):
 def test_meta_update_steps_the_critics_only():
     from gargaml_learner.core.config import load_config
     from gargaml_learner.core.gargaml import Gargaml
-    from gargaml_learner.core.toy_env import toy_goal_reward
+    from toy_env import toy_goal_reward
     cfg = load_config(None, ["algorithm=gargaml", "train_tasks=[PointReach, PointSlow]", "hidden_sizes=[16, 16]"])
     torch.manual_seed(0)
     algo = Gargaml(cfg, 6, 3, 4, toy_goal_reward, np.random.default_rng(0))
@@ -134,7 +134,7 @@ def test_meta_update_steps_the_critics_only():
 def test_meta_gradient_is_clipped():
     from gargaml_learner.core.config import load_config
     from gargaml_learner.core.gargaml import Gargaml
-    from gargaml_learner.core.toy_env import toy_goal_reward
+    from toy_env import toy_goal_reward
     cfg = load_config(None, ["algorithm=gargaml", "train_tasks=[PointReach]", "hidden_sizes=[16]",
                              "meta_grad_clip=1e-3", "meta_lr=1.0"])
     algo = Gargaml(cfg, 6, 3, 4, toy_goal_reward, np.random.default_rng(0))
@@ -157,7 +157,7 @@ def test_meta_gradient_is_clipped():
 def test_inner_adapt_adapts_task_copies_and_leaves_the_initial_params():
     from gargaml_learner.core.config import load_config
     from gargaml_learner.core.gargaml import Gargaml
-    from gargaml_learner.core.toy_env import toy_goal_reward
+    from toy_env import toy_goal_reward
     cfg = load_config(None, ["algorithm=gargaml", "train_tasks=[PointReach, PointSlow]", "hidden_sizes=[16, 16]",
                              "inner_critic_lr=0.1"])
     torch.manual_seed(0)
@@ -188,7 +188,7 @@ def test_inner_adapt_adapts_task_copies_and_leaves_the_initial_params():
 def make_gargaml(*extra, obs_dim=9):
     from gargaml_learner.core.config import load_config
     from gargaml_learner.core.gargaml import Gargaml
-    from gargaml_learner.core.toy_env import toy_goal_reward
+    from toy_env import toy_goal_reward
     cfg = load_config(None, ["algorithm=gargaml", "train_tasks=[PointReach, PointSlow]", "hidden_sizes=[16, 16]",
                              *extra])
     torch.manual_seed(0)
@@ -264,7 +264,7 @@ def test_post_adaptation_rollouts_act_with_the_adapted_actors(tmp_path):
     """train_epoch: episodes of phase 'meta' (stored in R_meta_i) are collected with pi_phi_i, the
     actor adapted to task i, not with the meta actor pi_phi; phase 'train' episodes use pi_phi."""
     from gargaml_learner.core import Trainer, load_config
-    from gargaml_learner.core.toy_env import PointMassVecEnv, toy_goal_reward
+    from toy_env import PointMassVecEnv, toy_goal_reward
     cfg = load_config("fast", ["algorithm=gargaml", "task=PointReach", "train_tasks=[PointReach, PointSlow]",
                                "eval_task=PointReach", "max_episode_steps=5", "episodes_per_epoch=4",
                                "batch_size=16", "meta_batch_size=8", "inner_updates=2", "hidden_sizes=[16, 16]",
@@ -333,7 +333,7 @@ def test_each_parameter_has_one_optimiser(algorithm):
     steps the critics, alpha_opt the temperature, nothing the initial actor (it is the mean of
     the adapted copies, appendix F); SAC's own optimisers do not exist (not checkpointed either)."""
     from gargaml_learner.core import load_config, make_algorithm
-    from gargaml_learner.core.toy_env import toy_goal_reward
+    from toy_env import toy_goal_reward
     cfg = load_config(None, [f"algorithm={algorithm}", "train_tasks=[PointReach, PointSlow]", "hidden_sizes=[16]"])
     algo = make_algorithm(cfg, 6, 3, 4, toy_goal_reward, np.random.default_rng(0))
     owners = optimised_parameters(algo)
@@ -447,7 +447,7 @@ def test_bfloat16_meta_iteration_agrees_with_float32():
 def _gargaml_epoch(update: str, *extra: str):
     """One GARGAML epoch on the toy tasks with the given SAC update path; the trainer after it."""
     from gargaml_learner.core import Trainer, load_config
-    from gargaml_learner.core.toy_env import PointMassVecEnv, toy_goal_reward
+    from toy_env import PointMassVecEnv, toy_goal_reward
     cfg = load_config("fast", ["algorithm=gargaml", "task=PointReach", "train_tasks=[PointReach, PointSlow]",
                                "eval_task=PointReach", "max_episode_steps=5", "episodes_per_epoch=4",
                                "batch_size=16", "meta_batch_size=8", "inner_updates=2", "meta_iterations=3",

@@ -10,7 +10,7 @@ import torch
 
 from gargaml_learner.core import (METRIC_COLUMNS, CheckpointError, ConfigError, Trainer, load_checkpoint,
                                   load_config)
-from gargaml_learner.core.toy_env import PointMassVecEnv, toy_goal_reward
+from toy_env import PointMassVecEnv, toy_goal_reward
 from gargaml_learner.envs import from_policy, make_env, resume_in_process
 
 torch.set_num_threads(1)

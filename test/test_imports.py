@@ -26,7 +26,7 @@ def test_no_ros_imports_in_core_sources():
 
 
 def test_importing_core_loads_no_ros_module():
-    code = ("import sys, gargaml_learner.core, gargaml_learner.core.toy_env; "
+    code = ("import sys, gargaml_learner.core, gargaml_learner.core.trainer; "
             "bad = [m for m in sys.modules if m.split('.')[0] in ('rclpy', 'gargaml_msgs', 'rosbags')]; "
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -45,7 +45,7 @@ def test_core_sources_import_no_simulator():
 
 
 def test_importing_the_core_trainer_loads_no_simulator():
-    imports = "import gargaml_learner.core, gargaml_learner.core.trainer, gargaml_learner.core.toy_env"
+    imports = "import gargaml_learner.core, gargaml_learner.core.trainer, gargaml_learner.core.registry"
     assert _loaded_after(imports, ("fetch_sim_node", "mujoco")) == []
 
 

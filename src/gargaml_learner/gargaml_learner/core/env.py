@@ -9,7 +9,7 @@ A batched goal-conditioned environment of N instances stepped in lockstep. Shape
 
 Implemented by ``fetch_sim_node.sim.FetchVecEnv`` (MuJoCo in-process),
 ``gargaml_learner.ros.sim_client.RosSimClient`` (simulator nodes over ROS) and
-:class:`~gargaml_learner.core.toy_env.PointMassVecEnv` (tests). The protocol is
+``PointMassVecEnv`` of test/toy_env.py (tests). The protocol is
 structural, so core imports none of them and stays free of ROS and MuJoCo;
 ``test/test_core_env.py`` checks that each one satisfies it.
 
@@ -60,6 +60,12 @@ class VecGoalEnv(Protocol):
 
     def set_goal(self, xyz) -> ObsDict:
         """Desired goal [goal_size] of every instance's current episode; the obs dict after it."""
+        ...
+
+    def compute_reward(self, achieved_goal, desired_goal, info=None) -> np.ndarray:
+        """The env's goal reward of its reward_type, vectorised over rows (gymnasium GoalEnv's
+        signature): HER relabels with it (Trainer's default ``reward_fn``). An env may also have
+        ``scripted_policy_for(task)``, the scripted controllers ``cfg.scripted_envs`` act with."""
         ...
 
     def close(self) -> None:

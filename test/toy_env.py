@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .env import split_evenly
+from gargaml_learner.core.env import split_evenly
 
 TOY_TASKS = {"PointReach": (1.0, 6), "PointSlow": (0.5, 9)}
 HALF_WIDTH = 0.15
@@ -86,8 +86,8 @@ class PointMassVecEnv:
     def close(self) -> None:
         pass
 
-    def compute_reward(self, ag: np.ndarray, g: np.ndarray, info=None) -> np.ndarray:
-        return toy_goal_reward(ag, g, self.reward_type)
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info=None) -> np.ndarray:
+        return toy_goal_reward(achieved_goal, desired_goal, self.reward_type)
 
     def step(self, actions: np.ndarray):
         a = np.asarray(actions, np.float64)
@@ -144,6 +144,9 @@ class PointMassGroupedEnv:
         return self.units
 
     # ------------------------------------------------------------ VecGoalEnv
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info=None) -> np.ndarray:
+        return self.units[0].compute_reward(achieved_goal, desired_goal, info)
+
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
         self.groups = None
         return self._cat([u.set_task(task, goal_split, self._seed(seed, k)) for k, u in enumerate(self.units)])
