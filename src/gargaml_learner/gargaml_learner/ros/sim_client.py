@@ -55,6 +55,30 @@ OWNER_GRACE_S = 2.0
 # learner itself was stalled, and the gap is added to the deadline (see RosSimClient._wait)
 LEARNER_STALL_S = 2.0
 RESEND_S = 1.0  # after such a stall: how long to wait for the reply before asking again
+# after such a stall past the DDS lease (~20 s), this process's participant has dropped the
+# simulator's and sees no subscriber until discovery matches them again (seconds): for this
+# long neither "nothing subscribes" nor the timeout is taken as the simulator's failure
+STALL_REDISCOVERY_S = 15.0
+#: monotonic time at which this process last resumed from a stall, wherever it was stopped
+#: (inside a wait, or between two: in the updates); kept by one watcher thread per process
+_STALL_ENDED = [-math.inf]
+_STALL_WATCHER: list[threading.Thread] = []
+
+
+def _watch_stalls() -> None:
+    while True:
+        before = time.monotonic()
+        time.sleep(0.25)
+        now = time.monotonic()
+        if now - before > LEARNER_STALL_S:
+            _STALL_ENDED[0] = now
+
+
+def _start_stall_watcher() -> None:
+    if not _STALL_WATCHER:
+        thread = threading.Thread(target=_watch_stalls, name="learner_stall_watch", daemon=True)
+        thread.start()
+        _STALL_WATCHER.append(thread)
 
 
 class SimulatorTimeout(TimeoutError):
@@ -169,6 +193,7 @@ class RosSimClient:
         self._mixed: str | None = None              # why the nodes cannot be stepped as one env
         self._groups: list[list[_Link]] | None = None  # the task groups of set_group_tasks
 
+        _start_stall_watcher()
         self._context = Context()
         rclpy.init(context=self._context, signal_handler_options=SignalHandlerOptions.NO)
         try:
@@ -244,8 +269,13 @@ class RosSimClient:
                 # this process did not run (SIGSTOP, a suspended laptop, swapping): its own pause
                 # is not the simulator's silence, so it does not count against the timeout
                 deadline += now - last
-                next_resend = now + RESEND_S
+                _STALL_ENDED[0] = max(_STALL_ENDED[0], now)
             last = now
+            grace_until = _STALL_ENDED[0] + STALL_REDISCOVERY_S
+            if now < grace_until:  # just after a stall: the graph may still be matching again
+                deadline = max(deadline, grace_until)
+                next_check = max(next_check, grace_until)
+                next_resend = min(next_resend, now + RESEND_S)
             if resend is not None and now >= next_resend:
                 resend()
                 next_resend = now + RESEND_S
