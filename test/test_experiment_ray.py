@@ -56,6 +56,22 @@ CLI = [sys.executable, "-m", "gargaml_learner.cli", "experiment"]
 TIME_COLUMNS = ("wall_time_s",)
 
 
+# The worker node on a loopback address of its own, as on a second machine. A driver attaches to the raylet
+# at the node IP cached in the session's node_ip_address.json (the last node started writes it), and
+# among several at that IP to the first in GCS's unordered node list. With both nodes on 127.0.0.1 that
+# was the worker's raylet now and then; killing the worker then killed the driver's raylet and with it
+# every run (LocalRayletDiedError on both). So: the worker at 127.0.0.2, and the cache back at the head's
+# 127.0.0.1, which only the head's raylet matches: the driver is on the head, as on a real cluster.
+WORKER_IP = "127.0.0.2"
+
+
+def _add_worker(c) -> None:
+    c.add_node(num_cpus=2, node_ip_address=WORKER_IP)
+    c.wait_for_nodes()
+    cache = Path(c.head_node.get_session_dir_path()) / "node_ip_address.json"
+    cache.write_text(json.dumps({"node_ip_address": c.head_node.node_ip_address}))
+
+
 @pytest.fixture(scope="module")
 def cluster():
     """A Ray cluster of a head and one worker node, 2 CPUs each, on this machine (in the test's own
@@ -65,8 +81,7 @@ def cluster():
     system = {"health_check_period_ms": 500, "health_check_failure_threshold": 3, "health_check_timeout_ms": 500}
     c = Cluster(initialize_head=True, head_node_args={"num_cpus": 2, "_system_config": system})
     try:
-        c.add_node(num_cpus=2)
-        c.wait_for_nodes()
+        _add_worker(c)
         yield c
     finally:
         c.shutdown()
@@ -155,8 +170,9 @@ def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster
     try:
         out, _ = driver.communicate(timeout=240)
     finally:
-        cluster.add_node(num_cpus=2)   # for the next tests
+        _add_worker(cluster)   # for the next tests
     assert driver.returncode == 0, out
+    assert f"this driver on node {head} (127.0.0.1)" in out, out     # not on the node that died
     info = json.loads((results / victim / "run.json").read_text())
     first, second = info["attempts"]
     assert (first["node"], first["mode"]) == (worker.node_id, "new")

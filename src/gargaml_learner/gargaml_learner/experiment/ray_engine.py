@@ -277,8 +277,12 @@ class RayRunner(Runner):
 
     def concurrency(self) -> str:
         cpus, slots = cluster_slots()
+        # the driver's own raylet: if that node dies, the driver loses every run (rerun the command)
+        driver = ray.get_runtime_context().get_node_id()
+        ip = next((n.get("NodeManagerAddress") for n in ray.nodes() if n.get("NodeID") == driver), "?")
         return (f"on Ray: {cpus} CPUs, {slots} runs at a time"
-                + (f" (at most {self.jobs}: --jobs)" if self.jobs < 10 ** 6 else ""))
+                + (f" (at most {self.jobs}: --jobs)" if self.jobs < 10 ** 6 else "")
+                + f"; this driver on node {driver} ({ip})")
 
     def start(self, name: str) -> bool:
         sweep, spec = self.sweep, self.sweep.runs[name]
