@@ -79,6 +79,17 @@ def test_fused_twin_critic_matches_two_separate_mlps_and_functional_loss():
     torch.testing.assert_close(loss, 0.5 * ((out - y) ** 2).mean(1).sum())
 
 
+@pytest.mark.parametrize("update", ["autograd", "manual", pytest.param("compiled", marks=pytest.mark.slow)])
+def test_update_bootstraps_with_the_batch_discount(update):
+    """The per-sample discount [B] (gamma^n' of n-step returns) replaces gamma in the TD target:
+    at discount 0 the target is the reward alone; without one, gamma bootstraps."""
+    batch = fixed_batch()
+    with_discount = make_sac(update=update).update({**batch, "discount": torch.zeros(B)})
+    assert torch.equal(with_discount["td_target"], batch["reward"].mean())
+    without = make_sac(update=update).update(batch)
+    assert abs(float(without["td_target"]) - float(batch["reward"].mean())) > 1e-3
+
+
 def test_td_target_has_no_grad_and_is_clipped():
     sac = make_sac()
     b = fixed_batch()

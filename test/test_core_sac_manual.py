@@ -1,4 +1,5 @@
-"""``sac_update: manual``: the hand-derived SAC backward (core/sac_manual.py) against autograd."""
+"""``sac_update: manual`` / ``compiled``: the fast update paths (core/sac_fast.py, with the
+hand-derived backward of core/sac_manual.py) against the reference autograd update (core/sac.py)."""
 from __future__ import annotations
 
 import pytest
@@ -6,7 +7,9 @@ import torch
 
 from gargaml_learner.core import ConfigError, load_config
 from gargaml_learner.core.normalizer import GoalObsNormalizer
-from gargaml_learner.core.sac import SAC
+from gargaml_learner.core import sac_fast
+from gargaml_learner.core.config import SAC_UPDATES
+from gargaml_learner.core.sac import SAC, SAC_UPDATE_PATHS, reference_update
 
 torch.set_num_threads(1)
 B, OBS, G, A = 128, 7, 3, 4
@@ -36,27 +39,40 @@ def parameters(sac):
     return [*sac.actor.parameters(), *sac.critic.parameters(), *sac.critic_target.parameters(), sac.log_alpha]
 
 
+def optimiser_states(sac):
+    """Every Adam state tensor (step, exp_avg, exp_avg_sq) of the actor + temperature and the critic optimisers."""
+    return [t for opt in (sac.actor_opt, sac.critic_opt)
+            for _, state in sorted(opt.state_dict()["state"].items()) for _, t in sorted(state.items())]
+
+
 def assert_updates_equal(ref, other, data, rtol, atol):
-    """Update both SACs on each batch with the same random draws: equal statistics after every
-    update and equal parameters (actor, critics, targets, temperature) at the end."""
-    for b in data:
+    """Update both SACs on each batch with the same random draws: after every update (the first
+    one and each later one) equal statistics, parameters (actor, critics, targets, temperature)
+    and optimiser states."""
+    for i, b in enumerate(data):
         torch.manual_seed(7)
         s_ref = ref.update(b)
         torch.manual_seed(7)
         s_other = other.update(b)
+        assert s_other.keys() == s_ref.keys()
         for k in s_ref:
-            torch.testing.assert_close(s_other[k], s_ref[k], rtol=rtol, atol=atol, msg=k)
-    for p_ref, p_other in zip(parameters(ref), parameters(other)):
-        torch.testing.assert_close(p_other, p_ref, rtol=rtol, atol=atol)
+            torch.testing.assert_close(s_other[k], s_ref[k], rtol=rtol, atol=atol, msg=f"update {i}: {k}")
+        for p_ref, p_other in zip(parameters(ref), parameters(other), strict=True):
+            torch.testing.assert_close(p_other, p_ref, rtol=rtol, atol=atol, msg=f"update {i}: parameters")
+        states_ref, states_other = optimiser_states(ref), optimiser_states(other)
+        assert len(states_ref) == len(states_other) > 0
+        for t_ref, t_other in zip(states_ref, states_other):
+            torch.testing.assert_close(t_other, t_ref, rtol=rtol, atol=atol, msg=f"update {i}: optimiser state")
 
 
 @pytest.mark.parametrize("hidden, learn_alpha, clip_return, n_step, alpha_lr", [
     ((64, 64), True, -50.0, True, 1e-3), ((64, 64), False, None, False, 1e-3), ((32,), True, 50.0, False, 1e-3),
     ((16, 16, 16), True, -50.0, True, 3e-3)])
 def test_manual_update_equals_autograd_in_float32(hidden, learn_alpha, clip_return, n_step, alpha_lr):
-    """Same draws, same maths: after 5 updates every parameter (actor, critics, targets,
-    temperature) and every returned statistic equals autograd's to float32 rounding. Any
-    wrong term of the derived backward (a sign, a missing tanh' or entropy factor) breaks it."""
+    """Same draws, same maths: after each of 5 updates every parameter (actor, critics, targets,
+    temperature), optimiser state and returned statistic equals the reference's to float32
+    rounding. Any wrong term of the derived backward (a sign, a missing tanh' or entropy
+    factor), or of the reference update, breaks it."""
     if clip_return is not None and clip_return > 0:  # 0/1 rewards for the positive clip
         data = [{**b, "reward": b["reward"] + 1.0} for b in batches(5, n_step_discount=n_step)]
     else:
@@ -65,6 +81,29 @@ def test_manual_update_equals_autograd_in_float32(hidden, learn_alpha, clip_retu
     man = make_sac("manual", hidden=hidden, learn_alpha=learn_alpha, clip_return=clip_return, alpha_lr=alpha_lr)
     assert_updates_equal(ref, man, data, rtol=1e-5, atol=1e-6)
     assert not any(torch.equal(a, b) for a, b in zip(ref.actor.parameters(), make_sac("autograd").actor.parameters()))
+
+
+def test_each_update_path_is_picked_once_from_one_table():
+    """SAC_UPDATE_PATHS holds one function per sac_update value; a SAC takes its path from it at
+    construction, and SAC.update calls that."""
+    assert SAC_UPDATE_PATHS == {"autograd": reference_update, "manual": sac_fast.manual_update,
+                                "compiled": sac_fast.compiled_update}
+    assert tuple(SAC_UPDATE_PATHS) == SAC_UPDATES
+    for name, fn in SAC_UPDATE_PATHS.items():
+        assert make_sac(name).update_step is fn
+
+
+def test_the_reference_update_does_not_read_the_update_path():
+    """reference_update on a SAC built for the manual path runs the reference, bit for bit."""
+    ref, man = make_sac("autograd"), make_sac("manual")
+    for b in batches(2):
+        torch.manual_seed(7)
+        s_ref = ref.update(b)
+        torch.manual_seed(7)
+        s_man = reference_update(man, b)
+        assert all(torch.equal(s_man[k], s_ref[k]) for k in s_ref)
+    assert all(torch.equal(a, b) for a, b in zip(parameters(man), parameters(ref), strict=True))
+    assert all(torch.equal(a, b) for a, b in zip(optimiser_states(man), optimiser_states(ref), strict=True))
 
 
 def cosine(a, b):

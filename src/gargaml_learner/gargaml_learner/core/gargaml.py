@@ -42,8 +42,8 @@ from .buffer import EpisodeReplayBuffer
 from .episodes import EpisodeCollector, TaskRequest
 from .networks import SquashedGaussianActor, TwinQ
 from .sac import actor_loss, critic_td_loss, polyak_update, td_target
-from .sac_manual import (actor_layers, actor_weights, adam_step, critic_layers, gradient_fns, layers_of,
-                         params_of, set_grads)
+from .sac_fast import adam_step, gradient_fns, set_grads
+from .sac_manual import actor_layers, actor_weights, critic_layers, layers_of, params_of
 
 Params = dict[str, Tensor]
 

@@ -10,6 +10,10 @@ batched matmul per layer instead of two separate MLPs, which halves the Python /
 autograd overhead that dominates small-batch CPU training. The module is plain
 ``nn.Parameter`` tensors, so ``torch.func.functional_call`` (used by GARGAML to
 differentiate through inner updates) works on it directly.
+
+Also here, shared by the reference SAC update (sac.py) and its fast paths (sac_fast.py,
+sac_manual.py): the Polyak averaging of the target critics and the clip of TD targets to
+the returns the rewards allow.
 """
 from __future__ import annotations
 
@@ -126,3 +130,17 @@ class TwinQ(nn.Module):
             h = torch.relu_(torch.baddbmm(getattr(self, f"bias_{i}"), h, getattr(self, f"weight_{i}")))
         h = _fp32_output(torch.baddbmm, getattr(self, f"bias_{last}"), h, getattr(self, f"weight_{last}"))
         return h.squeeze(-1)
+
+
+@torch.no_grad()
+def polyak_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """target <- (1 - tau) target + tau source, on all parameters."""
+    torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+
+
+def clip_to_return_range(y: Tensor, clip_return: float | None) -> Tensor:
+    """TD targets y [B] clipped to the returns the rewards allow: [0, clip_return] for 0/1
+    rewards (clip_return = 1/(1-gamma) > 0), [clip_return, 0] for -1/0 ones; None: unclipped."""
+    if clip_return is None:
+        return y
+    return y.clamp(0.0, clip_return) if clip_return > 0 else y.clamp(clip_return, 0.0)

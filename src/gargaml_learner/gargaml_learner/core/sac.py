@@ -1,54 +1,43 @@
 """Goal-conditioned Soft Actor-Critic (Haarnoja et al. 2018) with twin Q and learned temperature.
 
-Conventions (B = batch, A = action dim, in_dim = obs_dim + goal_dim):
-x = normalised [obs, goal] [B, in_dim], action [B, A], reward [B], q [2, B].
+The reference update reads top to bottom below: :func:`td_target`, :func:`critic_td_loss`,
+:func:`actor_loss`, :func:`temperature_loss`, then :func:`reference_update` (plain autograd,
+``sac_update: autograd``). The fast paths (sac_fast.py: ``manual``, ``compiled``) compute the
+same update with hand-derived gradients; :class:`SAC` picks one path once, at construction, from
+:data:`SAC_UPDATE_PATHS` (all of them :class:`SacUpdate`), so no update branches on the path.
 
-The critic loss is a pure function of the critic parameters
-(:func:`critic_td_loss`, via ``torch.func.functional_call``) so GARGAML can
-differentiate the post-adaptation TD loss through inner updates. TD targets are
-always computed under ``no_grad`` (:func:`td_target`), outside any
+Shapes (B = batch, A = action dim, in_dim = obs_dim + goal_dim): x = normalised [obs, goal]
+[B, in_dim], action [B, A], reward [B], discount [B], q [2, B] (the twin critics), log pi [B].
+
+The critic loss is a pure function of the critic parameters (:func:`critic_td_loss`, via
+``torch.func.functional_call``) so GARGAML can differentiate the post-adaptation TD loss through
+inner updates. TD targets are always computed under ``no_grad`` (:func:`td_target`), outside any
 differentiated path.
 """
 from __future__ import annotations
 
 import copy
 import warnings
-from typing import Mapping
+from typing import Mapping, Protocol
 
 import torch
 from torch import Tensor
 from torch.func import functional_call
 
 from .config import PRECISIONS, SAC_UPDATES
-from .networks import SquashedGaussianActor, TwinQ
+from .networks import SquashedGaussianActor, TwinQ, clip_to_return_range, polyak_update
 from .normalizer import GoalObsNormalizer
-from .sac_manual import clip_to_return_range, manual_update
+from .sac_fast import compiled_update, manual_update
 
 Params = Mapping[str, Tensor]
+Batch = dict[str, Tensor]  # obs, next_obs [B, obs_dim], goal [B, goal_dim], action [B, A], reward [B], discount [B]?
+Stats = dict[str, Tensor]  # detached scalars: critic_loss, actor_loss, alpha, entropy, td_target
+
+__all__ = ["SAC", "SAC_UPDATE_PATHS", "SacUpdate", "actor_loss", "critic_td_loss", "native_bf16_matmul",
+           "polyak_update", "reference_update", "resolve_precision", "td_target", "temperature_loss"]
 
 
-def native_bf16_matmul() -> bool:
-    """Whether oneDNN runs bfloat16 matmuls natively on this CPU (AMX or AVX512-BF16).
-
-    Elsewhere (e.g. an AVX2-only CPU) bf16 is emulated: a SAC update at batch 512 measured
-    474 ms against 23 ms in float32 on a 2-core AMD EPYC (AVX2), 20x slower.
-    """
-    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
-
-
-def resolve_precision(precision: str) -> str:
-    """The precision a SAC runs at: ``auto`` -> ``bfloat16`` where :func:`native_bf16_matmul`,
-    else ``float32``. An explicit ``bfloat16`` is kept, with a warning where it is emulated."""
-    if precision not in PRECISIONS:
-        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
-    if precision == "auto":
-        return "bfloat16" if native_bf16_matmul() else "float32"
-    if precision == "bfloat16" and not native_bf16_matmul():
-        warnings.warn("precision bfloat16 on a CPU without native bf16 matmuls (no AMX or AVX512-BF16): "
-                      "emulated, about 20x slower than float32; precision=auto picks float32 here",
-                      RuntimeWarning, stacklevel=3)
-    return precision
-
+# --- the reference update ---------------------------------------------------------------
 
 @torch.no_grad()
 def td_target(actor: SquashedGaussianActor, critic_target: TwinQ, x_next: Tensor, reward: Tensor,
@@ -57,7 +46,7 @@ def td_target(actor: SquashedGaussianActor, critic_target: TwinQ, x_next: Tensor
 
     ``gamma`` is a float or a per-sample discount [B] (n-step returns: gamma^n'). No terminal
     mask (time-limit-only episodes). ``clip_return`` clips y to [0, clip_return]
-    (rewards in {0, 1}: 1/(1-gamma)) or [-clip_return, 0] when negative.
+    (rewards in {0, 1}: 1/(1-gamma)) or [clip_return, 0] when negative.
     """
     next_action, next_logp = actor.sample(x_next)
     q_next = critic_target(x_next, next_action).min(0).values
@@ -85,11 +74,61 @@ def actor_loss(actor: SquashedGaussianActor, critic: TwinQ, critic_params: Param
     return (alpha * logp - q).mean(), logp
 
 
-@torch.no_grad()
-def polyak_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
-    """target <- (1 - tau) target + tau source, on all parameters."""
-    torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+def temperature_loss(log_alpha: Tensor, logp: Tensor, target_entropy: float) -> Tensor:
+    """-mean_b log_alpha (log pi(a|s) + target_entropy): its gradient moves the entropy -log pi
+    towards ``target_entropy`` (alpha grows while the entropy is below it); logp [B] detached."""
+    return -(log_alpha * (logp.detach() + target_entropy)).mean()
 
+
+def reference_update(sac: SAC, batch: Batch) -> Stats:
+    """One SAC update, plain autograd: the update every path computes (``sac_update: autograd``).
+
+    batch: obs, next_obs [B, obs_dim], goal [B, goal_dim] (possibly relabelled), action [B, A],
+    reward [B], optionally discount [B] (gamma^n' of n-step returns; default gamma). Returns
+    detached scalars (no .item(): no sync in the hot loop).
+    """
+    x = sac.inputs(batch["obs"], batch["goal"])            # [B, in_dim]
+    x_next = sac.inputs(batch["next_obs"], batch["goal"])  # [B, in_dim]
+    alpha = sac.alpha                                      # detached: the losses below treat it as fixed
+    critic_params = dict(sac.critic.named_parameters())
+    # 1. critics: regress both Q_j(s, a) on the soft TD target of the Polyak-averaged critics
+    with torch.autocast("cpu", torch.bfloat16, enabled=sac.autocast):
+        y = td_target(sac.actor, sac.critic_target, x_next, batch["reward"], alpha,
+                      batch.get("discount", sac.gamma), sac.clip_return)
+        q_loss = critic_td_loss(sac.critic, critic_params, x, batch["action"], y)
+    sac.critic_opt.zero_grad(set_to_none=True)
+    q_loss.backward()
+    sac.critic_opt.step()
+    # 2. actor: maximise min-Q + entropy against the just-updated critics, held fixed; temperature:
+    # move the entropy towards target_entropy. Disjoint parameters (alpha detached in the actor
+    # loss, log pi detached in the temperature loss): one backward and one Adam step for both.
+    with torch.autocast("cpu", torch.bfloat16, enabled=sac.autocast):
+        pi_loss, logp = actor_loss(sac.actor, sac.critic, {k: v.detach() for k, v in critic_params.items()},
+                                   x, alpha)
+    loss = pi_loss + sac.temperature_loss(logp)
+    sac.actor_opt.zero_grad(set_to_none=True)
+    loss.backward()
+    sac.actor_opt.step()
+    # 3. targets: Qbar <- (1 - tau) Qbar + tau Q
+    polyak_update(sac.critic_target, sac.critic, sac.tau)
+    return {"critic_loss": q_loss.detach(), "actor_loss": pi_loss.detach(), "alpha": alpha,
+            "entropy": -logp.detach().mean(), "td_target": y.mean()}
+
+
+# --- the update paths -------------------------------------------------------------------
+
+class SacUpdate(Protocol):
+    """One SAC update of ``sac`` on ``batch`` as :func:`reference_update` computes it (its batch
+    keys and shapes, its statistics); every path equals it in float32 to rounding."""
+
+    def __call__(self, sac: SAC, batch: Batch) -> Stats: ...
+
+
+SAC_UPDATE_PATHS: dict[str, SacUpdate] = {"autograd": reference_update, "manual": manual_update,
+                                          "compiled": compiled_update}
+
+
+# --- the agent --------------------------------------------------------------------------
 
 class SAC:
     """Actor, twin critics + Polyak targets, temperature, and their optimisers.
@@ -119,11 +158,12 @@ class SAC:
         # losses, parameters and optimiser states stay float32. ``auto`` resolves per CPU.
         self.precision = resolve_precision(precision)
         self.autocast = self.precision == "bfloat16"
-        # update "manual": the same update with hand-derived gradients (sac_manual.py);
-        # "compiled": those through torch.compile
+        # the update path, picked once: the reference (autograd) or a fast path computing the
+        # same update (sac_fast.py: hand-derived gradients, eager or compiled)
         if update not in SAC_UPDATES:
             raise ValueError(f"update must be one of {', '.join(SAC_UPDATES)}, got {update!r}")
         self.update_impl = update
+        self.update_step: SacUpdate = SAC_UPDATE_PATHS[update]
         self.actor = SquashedGaussianActor(in_dim, action_dim, hidden_sizes, log_std_min, log_std_max).to(device)
         self.critic = TwinQ(in_dim, action_dim, hidden_sizes).to(device)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
@@ -146,50 +186,18 @@ class SAC:
         return self.normalizer.inputs(obs, goal)
 
     def temperature_loss(self, logp: Tensor) -> Tensor | float:
-        """Moves the entropy towards target_entropy (0 when the temperature is fixed); logp detached."""
+        """:func:`temperature_loss` of this agent's temperature; 0 when it is fixed (``learn_alpha`` false)."""
         if not self.learn_alpha:
             return 0.0
-        return -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+        return temperature_loss(self.log_alpha, logp, self.target_entropy)
 
-    def update(self, batch: dict[str, Tensor]) -> dict[str, Tensor]:
-        """One SAC gradient step on batch {'obs','action','reward','next_obs','goal'[,'discount']}
-        (tensors [B, ...]; 'discount' [B] defaults to gamma).
-
-        Returns detached scalar tensors (no .item() sync in the hot loop).
-        """
+    def update(self, batch: Batch) -> Stats:
+        """One SAC update on ``batch`` by the path picked at construction: :func:`reference_update`
+        or a fast path that computes the same (its batch keys, its statistics)."""
         if self.actor_opt is None or self.critic_opt is None:
             raise RuntimeError("this SAC was built with optimisers=False: its owner (GARGAML) steps the "
                                "networks with its own optimisers, not SAC.update")
-        if self.update_impl != "autograd":
-            stats = manual_update(self, batch, torch.bfloat16 if self.autocast else torch.float32,
-                                  compiled=self.update_impl == "compiled")
-            polyak_update(self.critic_target, self.critic, self.tau)
-            return stats
-        x = self.inputs(batch["obs"], batch["goal"])
-        x_next = self.inputs(batch["next_obs"], batch["goal"])
-        alpha = self.alpha
-        # critic: TD regression towards the soft target of the Polyak-averaged critics
-        critic_params = dict(self.critic.named_parameters())
-        with torch.autocast("cpu", torch.bfloat16, enabled=self.autocast):
-            y = td_target(self.actor, self.critic_target, x_next, batch["reward"], alpha,
-                          batch.get("discount", self.gamma), self.clip_return)
-            q_loss = critic_td_loss(self.critic, critic_params, x, batch["action"], y)
-        self.critic_opt.zero_grad(set_to_none=True)
-        q_loss.backward()
-        self.critic_opt.step()
-        # actor: maximise min-Q + entropy, critic held fixed; temperature: move the entropy
-        # towards target_entropy. Disjoint parameters (alpha detached in the actor loss, log-prob
-        # detached in the temperature loss): one backward and one Adam step for both.
-        with torch.autocast("cpu", torch.bfloat16, enabled=self.autocast):
-            pi_loss, logp = actor_loss(self.actor, self.critic, {k: v.detach() for k, v in critic_params.items()},
-                                       x, alpha)
-        loss = pi_loss + self.temperature_loss(logp)
-        self.actor_opt.zero_grad(set_to_none=True)
-        loss.backward()
-        self.actor_opt.step()
-        polyak_update(self.critic_target, self.critic, self.tau)
-        return {"critic_loss": q_loss.detach(), "actor_loss": pi_loss.detach(), "alpha": alpha,
-                "entropy": -logp.detach().mean(), "td_target": y.mean()}
+        return self.update_step(self, batch)
 
     # --- persistence ---
     def state_dict(self) -> dict:
@@ -210,3 +218,28 @@ class SAC:
         if not weights_only and self.actor_opt is not None and self.critic_opt is not None:
             self.actor_opt.load_state_dict(state["actor_opt"])
             self.critic_opt.load_state_dict(state["critic_opt"])
+
+
+# --- precision --------------------------------------------------------------------------
+
+def native_bf16_matmul() -> bool:
+    """Whether oneDNN runs bfloat16 matmuls natively on this CPU (AMX or AVX512-BF16).
+
+    Elsewhere (e.g. an AVX2-only CPU) bf16 is emulated: a SAC update at batch 512 measured
+    474 ms against 23 ms in float32 on a 2-core AMD EPYC (AVX2), 20x slower.
+    """
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
+def resolve_precision(precision: str) -> str:
+    """The precision a SAC runs at: ``auto`` -> ``bfloat16`` where :func:`native_bf16_matmul`,
+    else ``float32``. An explicit ``bfloat16`` is kept, with a warning where it is emulated."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
+    if precision == "auto":
+        return "bfloat16" if native_bf16_matmul() else "float32"
+    if precision == "bfloat16" and not native_bf16_matmul():
+        warnings.warn("precision bfloat16 on a CPU without native bf16 matmuls (no AMX or AVX512-BF16): "
+                      "emulated, about 20x slower than float32; precision=auto picks float32 here",
+                      RuntimeWarning, stacklevel=3)
+    return precision

@@ -1,20 +1,17 @@
-"""The SAC update with a hand-derived backward pass (``sac_update: manual`` / ``compiled``).
+"""The SAC gradients derived by hand: the maths of ``sac_update: manual`` / ``compiled``.
 
-Same mathematics as :meth:`SAC.update` (``sac_update: autograd``): one critic Adam step
-on the soft TD loss, one actor + temperature Adam step, Polyak targets. What differs is
-how the gradients are computed. The networks are fixed ReLU MLPs, so their backward is
-a handful of matmuls written out here as two pure functions of tensors,
-:func:`critic_gradients` and :func:`actor_gradients`: no autograd graph, no autocast.
-In float32 they give the autograd path's parameters to rounding
-(``test/test_core_sac_manual.py``); in bfloat16 the critics' matmuls (output layer
+They compute the gradients of the reference update's losses (sac.py's :func:`reference_update`:
+the critics' soft TD loss, the actor's loss, the temperature's loss) without autograd. The
+networks are fixed ReLU MLPs, so their backward is a handful of matmuls, written out here as
+pure functions of tensors: :func:`critic_gradients` and :func:`actor_gradients` for SAC's update
+(sac_fast.py steps the optimisers with them), :func:`td_targets`,
+:func:`td_regression_gradients` and :func:`actor_step_gradients` for GARGAML's inner and meta
+steps. No autograd graph, no autocast. In float32 the updates they drive equal the reference
+to rounding (``test/test_core_sac_manual.py``); in bfloat16 the critics' matmuls (output layer
 included), the actor's hidden layers, the ReLUs and their masks run in bf16 on AMX (float32
-accumulation), with the actor's head, the losses, the gradients and the Adam states in
-float32. The actor's forwards at s' (TD target) and at s (actor step) run as one batch of 2B
-rows, since the actor does not change between them. ``compiled`` runs the same two functions
-through ``torch.compile``
-(inductor fuses the element-wise work and the casts between the matmuls); the Adam steps
-and Polyak averaging stay eager, on the ``torch.optim.Adam`` states (:func:`adam_step`), so
-checkpoints are the same.
+accumulation), with the actor's head, the losses and the gradients in float32. The actor's
+forwards at s' (TD target) and at s (actor step) run as one batch of 2B rows, since the actor
+does not change between them.
 Why: at batch 256 the autocast path spends most of an update on casts, element-wise
 kernels and per-op dispatch around ~1 ms of bf16 matmuls (results/performance/NOTES.md, "Update
 throughput").
@@ -30,7 +27,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from .networks import bounded_log_std, squashed_gaussian_sample
+from .networks import bounded_log_std, clip_to_return_range, squashed_gaussian_sample
 
 relu_backward = torch.ops.aten.threshold_backward  # grad * (out > 0), one kernel
 Layers = list[tuple[Tensor, Tensor]]               # [(weight, bias), ...], float32
@@ -101,14 +98,6 @@ def actor_backward(layers: Layers, dout: Tensor, hs: list[Tensor], dtype: torch.
         if i > 0:
             dh = dz @ layers[i][0].to(dtype)
     return dw[::-1], db[::-1]
-
-
-def clip_to_return_range(y: Tensor, clip_return: float | None) -> Tensor:
-    """TD targets y [B] clipped to the returns the rewards allow: [0, clip_return] for 0/1
-    rewards (clip_return = 1/(1-gamma) > 0), [clip_return, 0] for -1/0 ones; None: unclipped."""
-    if clip_return is None:
-        return y
-    return y.clamp(0.0, clip_return) if clip_return > 0 else y.clamp(clip_return, 0.0)
 
 
 Policy = tuple[Tensor, Tensor, Tensor, list[Tensor]]  # actor_forward's (mean, log_std, tanh(raw), inputs)
@@ -196,65 +185,6 @@ def actor_gradients(actor: Layers, critic: Layers, x: Tensor, policy: Policy, al
     return dw, db, d_log_alpha, (alpha * logp - q_min).mean(), logp
 
 
-_compiled: dict[str, object] = {}
-
-
-def gradient_fns(compiled: bool) -> dict[str, object]:
-    """The gradient functions by name (critic, actor: SAC's update; td, target, actor_step: GARGAML's), eager
-    or through torch.compile (compiled once per process; inductor also caches its kernels on disk,
-    so later processes start faster)."""
-    eager = {"critic": critic_gradients, "actor": actor_gradients, "td": td_regression_gradients,
-             "target": td_targets, "actor_step": actor_step_gradients}
-    if not compiled:
-        return eager
-    if not _compiled:
-        for name, fn in eager.items():
-            _compiled[name] = _explain_compile_errors(torch.compile(fn, fullgraph=True, dynamic=False))
-    return _compiled
-
-
-def _explain_compile_errors(fn):
-    def call(*args):
-        try:
-            return fn(*args)
-        except Exception as e:  # inductor: no C++ compiler, a failed build, an unsupported op
-            raise RuntimeError(f"sac_update=compiled: torch.compile failed ({type(e).__name__}: {e}); it needs "
-                               "a C++ compiler (g++ or clang++). sac_update=manual runs the same update "
-                               "without compiling") from e
-    return call
-
-
-def adam_step(opt: torch.optim.Adam) -> None:
-    """``opt.step()`` for a fused, plain Adam (no amsgrad, weight decay or maximize) as one
-    ``torch._fused_adam_`` call per set of equal hyper-parameters (the actor's and the
-    temperature's groups share one at equal learning rates) on the optimiser's own state,
-    without ``Optimizer.step``'s per-call Python work (~0.2 ms, a twentieth of a compiled
-    update). The first step (empty state) and any other Adam go through ``opt.step()``, which
-    also creates the state exactly as torch does."""
-    groups = opt.param_groups
-    plain = all(g["fused"] and not (g["amsgrad"] or g["maximize"] or g["weight_decay"] or g["capturable"])
-                for g in groups)
-    if not plain or any(p not in opt.state for g in groups for p in g["params"]):
-        opt.step()
-        return
-    calls: dict[tuple, list[Tensor]] = {}
-    for g in groups:
-        calls.setdefault((g["lr"], *g["betas"], g["eps"]), []).extend(p for p in g["params"] if p.grad is not None)
-    for (lr, beta1, beta2, eps), params in calls.items():
-        state = [opt.state[p] for p in params]
-        steps = [s["step"] for s in state]
-        torch._foreach_add_(steps, 1)
-        torch._fused_adam_(params, [p.grad for p in params], [s["exp_avg"] for s in state],
-                           [s["exp_avg_sq"] for s in state], [], steps, amsgrad=False, lr=lr,
-                           beta1=beta1, beta2=beta2, weight_decay=0.0, eps=eps,
-                           maximize=False, grad_scale=None, found_inf=None)
-
-
-def set_grads(params: list[Tensor], grads: list[Tensor]) -> None:
-    for p, g in zip(params, grads):
-        p.grad = g.view_as(p)
-
-
 def critic_layers(critic: torch.nn.Module) -> Layers:
     return [(getattr(critic, f"weight_{i}").detach(), getattr(critic, f"bias_{i}").detach())
             for i in range(critic.n_layers)]
@@ -277,39 +207,3 @@ def actor_layers(actor: torch.nn.Module) -> list[torch.nn.Linear]:
 def actor_weights(linears: list[torch.nn.Linear]) -> Layers:
     """The detached (weight, bias) of :func:`actor_layers`."""
     return [(m.weight.detach(), m.bias.detach()) for m in linears]
-
-
-@torch.no_grad()
-def manual_update(sac, batch: dict[str, Tensor], dtype: torch.dtype, compiled: bool = False
-                  ) -> dict[str, Tensor]:
-    """The critic and actor + temperature Adam steps of one SAC update of ``sac`` (a ``sac.SAC``,
-    not imported here: sac.py imports this module) with hand-derived gradients; the caller
-    (:meth:`SAC.update`) then moves the targets."""
-    fns = gradient_fns(compiled)
-    critic_fn, actor_fn = fns["critic"], fns["actor"]
-    x = sac.inputs(batch["obs"], batch["goal"])
-    x_next = sac.inputs(batch["next_obs"], batch["goal"])
-    alpha = sac.alpha
-    bounds = (sac.actor.log_std_min, sac.actor.log_std_max)
-    linears = actor_layers(sac.actor)
-    actor = actor_weights(linears)
-    shape = (x.shape[0], sac.action_dim)
-    eps_next, eps = torch.randn(shape), torch.randn(shape)  # the autograd path's draws, in its order
-
-    dw, db, q_loss, y, policy = critic_fn(actor, critic_layers(sac.critic_target), critic_layers(sac.critic), x, x_next,
-                                  batch["action"], batch["reward"], batch.get("discount", sac.gamma), alpha,
-                                  eps_next, bounds, sac.clip_return, dtype)
-    critic = sac.critic
-    set_grads([getattr(critic, f"weight_{i}") for i in range(critic.n_layers)], dw)
-    set_grads([getattr(critic, f"bias_{i}") for i in range(critic.n_layers)], db)
-    adam_step(sac.critic_opt)
-
-    dw, db, d_log_alpha, pi_loss, logp = actor_fn(actor, critic_layers(critic), x, policy, alpha, eps,
-                                                  sac.target_entropy, bounds, dtype)
-    set_grads([m.weight for m in linears], dw)
-    set_grads([m.bias for m in linears], db)
-    if sac.learn_alpha:
-        sac.log_alpha.grad = d_log_alpha
-    adam_step(sac.actor_opt)
-    return {"critic_loss": q_loss, "actor_loss": pi_loss, "alpha": alpha,
-            "entropy": -logp.mean(), "td_target": y.mean()}
