@@ -13,7 +13,6 @@ test_experiment_runner.py. Everything started is stopped: the driver by the
 """
 from __future__ import annotations
 
-import csv
 import json
 import os
 import signal
@@ -24,6 +23,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+
+from train_support import EXPERIMENT_CLI, csv_rows, run_experiment
 
 ray = pytest.importorskip("ray")
 
@@ -52,7 +53,6 @@ TINY = ["--preset", "fast", "--epochs", "1", "--set", "episodes_per_epoch=4", "-
 # 3 epochs of sac_her: long enough to kill a node after the first (test_experiment_runner.py's killed sweep)
 LONGER = ["--algos", "sac_her", "--preset", "fast", "--epochs", "3", "--set", "episodes_per_epoch=4",
           "--set", "gradient_updates=40", "--set", "eval_episodes=2", "--allow-dirty", "--in-process", "--no-report"]
-CLI = [sys.executable, "-m", "gargaml_learner.cli", "experiment"]
 TIME_COLUMNS = ("wall_time_s",)
 
 
@@ -87,22 +87,6 @@ def cluster():
         c.shutdown()
 
 
-def _experiment(children, *args, timeout=240, env=None) -> tuple[int, str]:
-    proc = children.start([*CLI, *args], env=env)
-    try:
-        out, _ = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        children.stop_all()
-        out, _ = proc.communicate()
-        pytest.fail(f"gargaml experiment {' '.join(args)} did not finish in {timeout} s:\n{out}")
-    return proc.returncode, out
-
-
-def _rows(path: Path) -> list[dict]:
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def _dirs(tmp_path: Path, tag: str) -> list[str]:
     return ["--sweep-dir", str(tmp_path / tag / "work"), "--results-dir", str(tmp_path / tag / "results")]
 
@@ -119,9 +103,9 @@ def _attempts(path: Path) -> list[dict]:
 @in_own_netns
 def test_ray_sweep_gives_the_local_runners_results(cluster, tmp_path, children):
     args = ["goals", "--tasks", "FetchReach", "--seeds", "1", "2", *TINY, "--name", "reach-tiny"]
-    rc, out = _experiment(children, *args, "--jobs", "2", *_dirs(tmp_path, "local"))
+    rc, out = run_experiment(children, *args, "--jobs", "2", *_dirs(tmp_path, "local"))
     assert rc == 0, out
-    rc, out = _experiment(children, *args, "--ray", cluster.address, *_dirs(tmp_path, "ray"))
+    rc, out = run_experiment(children, *args, "--ray", cluster.address, *_dirs(tmp_path, "ray"))
     assert rc == 0, out
     assert "on Ray: 4 CPUs, 2 runs at a time" in out and out.count("done ") == 4, out
     names = [f"{a}-Reach-s{s}" for s in (1, 2) for a in ("sac_her", "gargaml")]
@@ -130,7 +114,7 @@ def test_ray_sweep_gives_the_local_runners_results(cluster, tmp_path, children):
         local, remote = tmp_path / "local" / "results" / name, tmp_path / "ray" / "results" / name
         assert sorted(p.name for p in remote.iterdir()) == sorted(p.name for p in local.iterdir()) == \
             ["config.yaml", "metrics.csv", "policy.pt", "run.json"]
-        a, b = _rows(local / "metrics.csv"), _rows(remote / "metrics.csv")
+        a, b = csv_rows(local / "metrics.csv"), csv_rows(remote / "metrics.csv")
         assert [r["epoch"] for r in b] == ["1"]
         assert [{k: v for k, v in r.items() if k not in TIME_COLUMNS} for r in a] == \
             [{k: v for k, v in r.items() if k not in TIME_COLUMNS} for r in b], name
@@ -155,7 +139,7 @@ def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster
     head = cluster.head_node.node_id
     [worker] = [n for n in cluster.worker_nodes]
     work, results = tmp_path / "k" / "work", tmp_path / "k" / "results"
-    driver = children.start([*CLI, "goals", "--tasks", "FetchReach", "--seeds", "1", "2", *LONGER,
+    driver = children.start([*EXPERIMENT_CLI, "goals", "--tasks", "FetchReach", "--seeds", "1", "2", *LONGER,
                              "--ray", cluster.address, *_dirs(tmp_path, "k")])
     deadline, victim = time.monotonic() + 180, None
     while victim is None:      # the run on the worker node has its first checkpoint
@@ -177,7 +161,7 @@ def test_a_run_on_a_killed_node_resumes_on_the_other_from_its_checkpoint(cluster
     first, second = info["attempts"]
     assert (first["node"], first["mode"]) == (worker.node_id, "new")
     assert (second["node"], second["mode"], second["exit"]) == (head, "resume", 0) and second["from_epoch"] >= 1
-    rows = _rows(results / victim / "metrics.csv")
+    rows = csv_rows(results / victim / "metrics.csv")
     assert [r["epoch"] for r in rows] == ["1", "2", "3"]                  # contiguous, none repeated
     assert [int(r["env_steps"]) for r in rows] == [400, 800, 1200]
     log = (work / "logs" / f"{victim}.log").read_text()
@@ -195,7 +179,7 @@ def test_a_killed_driver_is_continued_by_rerunning_the_command(cluster, tmp_path
     results = tmp_path / "d" / "results"
     args = ["goals", "--tasks", "FetchReach", "--algos", "sac_her", "--seeds", "1", "2", "3", *TINY,
             "--ray", cluster.address, *_dirs(tmp_path, "d")]     # 2 runs at once: the third waits
-    driver = children.start([*CLI, *args])
+    driver = children.start([*EXPERIMENT_CLI, *args])
     deadline = time.monotonic() + 180
     while not list(results.glob("*/run.json")):          # one run finished and published
         assert driver.poll() is None and time.monotonic() < deadline, driver.communicate()[0]
@@ -206,14 +190,14 @@ def test_a_killed_driver_is_continued_by_rerunning_the_command(cluster, tmp_path
     finished = sorted(p.parent.name for p in results.glob("*/run.json"))
     assert finished and len(finished) < 3, first
     before = {n: (results / n / "metrics.csv").read_bytes() for n in finished}
-    rc, out = _experiment(children, *args)
+    rc, out = run_experiment(children, *args)
     assert rc == 0, out
     for n in finished:
         assert f"skip {n} (finished)" in out and f"start {n} " not in out
         assert (results / n / "metrics.csv").read_bytes() == before[n]
         assert len(json.loads((results / n / "run.json").read_text())["attempts"]) == 1
     for n in ("sac_her-Reach-s1", "sac_her-Reach-s2", "sac_her-Reach-s3"):
-        assert [r["epoch"] for r in _rows(results / n / "metrics.csv")] == ["1"], n
+        assert [r["epoch"] for r in csv_rows(results / n / "metrics.csv")] == ["1"], n
         ids = [a["id"] for a in json.loads((results / n / "run.json").read_text())["attempts"]]
         assert len(ids) == len(set(ids))
 
@@ -229,17 +213,17 @@ def _one_error(rc: int, out: str, *words: str) -> None:
 def test_errors_bad_address_no_ray_too_few_cpus_change_nothing(tmp_path, children):
     from ray.cluster_utils import Cluster
     args = ["goals", "--tasks", "FetchReach", "--seeds", "1", *TINY, *_dirs(tmp_path, "e")]
-    rc, out = _experiment(children, *args, "--ray", "127.0.0.1:1")          # nothing listens there
+    rc, out = run_experiment(children, *args, "--ray", "127.0.0.1:1")          # nothing listens there
     _one_error(rc, out, "127.0.0.1:1")
     fake = tmp_path / "no-ray"       # Ray not installed: an import of ray fails as it would
     (fake / "ray").mkdir(parents=True)
     (fake / "ray" / "__init__.py").write_text("raise ModuleNotFoundError(\"No module named 'ray'\", name='ray')\n")
     env = dict(os.environ, PYTHONPATH=f"{fake}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
-    rc, out = _experiment(children, *args, "--ray", env=env)
+    rc, out = run_experiment(children, *args, "--ray", env=env)
     _one_error(rc, out, "--ray needs Ray", "requirements.txt")
     small = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
     try:
-        rc, out = _experiment(children, *args, "--ray", small.address)
+        rc, out = run_experiment(children, *args, "--ray", small.address)
     finally:
         small.shutdown()
     _one_error(rc, out, "2 CPUs")

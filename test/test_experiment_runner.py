@@ -6,7 +6,6 @@ SIGKILLing the runner. Runs are in-process (no ROS) except in the ROS test.
 """
 from __future__ import annotations
 
-import csv
 import json
 import os
 import shutil
@@ -20,29 +19,13 @@ import pytest
 import yaml
 
 from conftest import ChildProcesses
+from train_support import EXPERIMENT_CLI, csv_rows, run_experiment
 from gargaml_learner.experiment.stats import GRID_POINTS
 
 # --allow-dirty: these tests run the code under test, the working tree as is, not a pinned worktree of
 # this repository (test_experiment_pin.py tests the pinning, in a scratch repository)
 TINY = ["--preset", "fast", "--epochs", "1", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=5",
         "--set", "eval_episodes=2", "--reps", "200", "--allow-dirty"]
-CLI = [sys.executable, "-m", "gargaml_learner.cli", "experiment"]
-
-
-def _experiment(children, *args, timeout=300) -> tuple[int, str]:
-    proc = children.start([*CLI, *args])
-    try:
-        out, _ = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        children.stop_all()
-        out, _ = proc.communicate()
-        pytest.fail(f"gargaml experiment {' '.join(args)} did not finish in {timeout} s:\n{out}")
-    return proc.returncode, out
-
-
-def _rows(path: Path) -> list[dict]:
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def _manifest(work: Path) -> dict:
@@ -67,7 +50,7 @@ def reach_sweep(tmp_path_factory):
     group = ChildProcesses()
     try:
         t0 = time.monotonic()
-        rc, out = _experiment(group, *args)
+        rc, out = run_experiment(group, *args)
         wall = time.monotonic() - t0
     finally:
         group.stop_all()
@@ -84,18 +67,18 @@ def test_evaluate_recomputes_the_final_table_from_the_committed_policies(reach_s
     results, work = reach_sweep["results"], reach_sweep["work"]
     outs = []
     for _ in range(2):
-        rc, out = _experiment(children, "evaluate", str(results), "--episodes", "4", "--reps", "200")
+        rc, out = run_experiment(children, "evaluate", str(results), "--episodes", "4", "--reps", "200")
         assert rc == 0, out
         outs.append((out.split("Final success", 1)[1], (results / "final_eval.csv").read_text()))
     assert outs[0] == outs[1]
-    rows = _rows(results / "final_eval.csv")
+    rows = csv_rows(results / "final_eval.csv")
     assert sorted(r["run"] for r in rows) == sorted(f"{a}-Reach-s{s}" for s in (1, 2) for a in ("sac_her", "gargaml"))
     for r in rows:
         full = resume_in_process(work / "runs" / r["run"], write_metrics=False)
         assert float(r["success"]) == full.evaluate(task="FetchReach", episodes=4, seed=int(r["eval_seed"]))
         assert int(r["env_steps"]) == full.env_steps and r["episodes"] == "4"
     assert "| fig2 | Reach | SAC+HER |" in outs[0][0] and "s1 " in outs[0][0] and "s2 " in outs[0][0]
-    rc, out = _experiment(children, "evaluate", str(work / "nothing"))
+    rc, out = run_experiment(children, "evaluate", str(work / "nothing"))
     assert rc == 2 and out.strip().startswith("error:") and "Traceback" not in out
 
 
@@ -104,7 +87,7 @@ def test_goals_sweep_produces_runs_table_plots_and_summary(reach_sweep):
     results, work = reach_sweep["results"], reach_sweep["work"]
     names = [f"{a}-Reach-s{s}" for s in (1, 2) for a in ("sac_her", "gargaml")]
     for name in names:
-        rows = _rows(results / name / "metrics.csv")
+        rows = csv_rows(results / name / "metrics.csv")
         assert [r["epoch"] for r in rows] == ["1"], name
         cfg = yaml.safe_load((results / name / "config.yaml").read_text())
         assert cfg["algorithm"] == name.split("-")[0] and cfg["seed"] == int(name[-1])
@@ -121,13 +104,13 @@ def test_goals_sweep_produces_runs_table_plots_and_summary(reach_sweep):
         # TensorBoard events next to the run's metrics.csv
         assert list((work / "runs" / name).glob("events.out.tfevents.*")), name
     assert cfg["algorithm"] == "gargaml" and cfg["train_tasks"] == ["FetchReach"]
-    stats = {(r["figure"], r["panel"], r["method"]): r for r in _rows(results / "stats.csv")}
+    stats = {(r["figure"], r["panel"], r["method"]): r for r in csv_rows(results / "stats.csv")}
     assert set(stats) == {("fig2", "FetchReach", "sac_her"), ("fig2", "FetchReach", "gargaml")}
     for r in stats.values():
         assert r["n_runs"] == "2" and 0 <= float(r["final_ci_low"]) <= float(r["final_iqm"]) <= float(r["final_ci_high"]) <= 1
-    imp = _rows(results / "improvement.csv")
+    imp = csv_rows(results / "improvement.csv")
     assert {(r["x"], r["y"], r["metric"]) for r in imp} == {("gargaml", "sac_her", "final"), ("gargaml", "sac_her", "auc")}
-    assert len(_rows(results / "curves.csv")) == 2 * GRID_POINTS   # 2 methods x the panel's env-step grid
+    assert len(csv_rows(results / "curves.csv")) == 2 * GRID_POINTS   # 2 methods x the panel's env-step grid
     assert (results / "fig2.png").stat().st_size > 10_000 and (results / "fig2_iqm.png").is_file()
     summary = (results / "summary.md").read_text()
     assert "4 of 4 runs finished" in summary and "| FetchReach | SAC+HER | 2 |" in summary
@@ -144,7 +127,7 @@ def test_rerun_skips_finished_runs_also_from_committed_results_only(reach_sweep,
     work, results = reach_sweep["work"], reach_sweep["results"]
     metrics = results / "sac_her-Reach-s1" / "metrics.csv"
     before = metrics.stat().st_mtime_ns
-    rc, out = _experiment(children, *reach_sweep["args"], "--no-report")
+    rc, out = run_experiment(children, *reach_sweep["args"], "--no-report")
     assert rc == 0, out
     assert "4 finished, 0 to run" in out and out.count("skip ") == 4 and "start " not in out
     assert all(len(s["attempts"]) == 1 for s in _manifest(work)["state"].values())
@@ -153,14 +136,14 @@ def test_rerun_skips_finished_runs_also_from_committed_results_only(reach_sweep,
     moved = work.with_name("work-gone")
     work.rename(moved)
     try:
-        rc, out = _experiment(children, *reach_sweep["args"], "--no-report")
+        rc, out = run_experiment(children, *reach_sweep["args"], "--no-report")
         assert rc == 0 and "4 finished, 0 to run" in out and "start " not in out, out
     finally:
         shutil.rmtree(work)
         moved.rename(work)
     # the same sweep name with other settings is refused, nothing started
     other = [a if a != "gradient_updates=5" else "gradient_updates=6" for a in reach_sweep["args"]]
-    rc, out = _experiment(children, *other)
+    rc, out = run_experiment(children, *other)
     assert rc == 2 and "defined with other settings" in out and "start " not in out, out
 
 
@@ -170,7 +153,7 @@ def test_killed_sweep_continues_without_repeating_finished_runs(tmp_path, childr
             "--epochs", "3", "--set", "episodes_per_epoch=4", "--set", "gradient_updates=100",
             "--set", "eval_episodes=2", "--jobs", "1", "--in-process", "--no-report", "--allow-dirty",
             "--sweep-dir", str(work), "--results-dir", str(results)]
-    runner = children.start([*CLI, *args])
+    runner = children.start([*EXPERIMENT_CLI, *args])
     ckpt = work / "runs" / "sac_her-Reach-s2" / "checkpoints" / "last.pt"
     deadline = time.monotonic() + 180
     while not ckpt.is_file():          # run 1 finished, run 2 has finished its first epoch
@@ -186,17 +169,17 @@ def test_killed_sweep_continues_without_repeating_finished_runs(tmp_path, childr
     while _alive(attempt["pid"]):
         assert time.monotonic() - t0 < 30, "the killed runner's train process is still running"
         time.sleep(0.1)
-    done_epochs = len(_rows(work / "runs" / "sac_her-Reach-s2" / "metrics.csv"))
+    done_epochs = len(csv_rows(work / "runs" / "sac_her-Reach-s2" / "metrics.csv"))
     assert 1 <= done_epochs < 3
     # the manifest still says "running" (its runner had no chance to say otherwise); status
     # looks at the run's lock, which nobody holds now
-    rc, out = _experiment(children, "status", str(work))
+    rc, out = run_experiment(children, "status", str(work))
     assert rc == 0 and "sac_her-Reach-s2" in out, out
     assert "running" not in out and "1 interrupted" in out, out
     s1 = results / "sac_her-Reach-s1" / "metrics.csv"
     s1_before = (s1.read_bytes(), s1.stat().st_mtime_ns)
 
-    rc, out = _experiment(children, *args)
+    rc, out = run_experiment(children, *args)
     assert rc == 0, out
     assert "skip sac_her-Reach-s1 (finished)" in out and "start sac_her-Reach-s1" not in out
     assert "start sac_her-Reach-s2 (resume at epoch" in out and "done sac_her-Reach-s2" in out
@@ -206,7 +189,7 @@ def test_killed_sweep_continues_without_repeating_finished_runs(tmp_path, childr
     tries = state["sac_her-Reach-s2"]["attempts"]
     assert [t["mode"] for t in tries] == ["new", "resume"] and tries[1]["from_epoch"] >= 1
     assert "--resume" in tries[1]["command"]
-    rows = _rows(results / "sac_her-Reach-s2" / "metrics.csv")
+    rows = csv_rows(results / "sac_her-Reach-s2" / "metrics.csv")
     assert [r["epoch"] for r in rows] == ["1", "2", "3"]                  # none lost, none repeated
     assert [int(r["env_steps"]) for r in rows] == [400, 800, 1200]
     log = (work / "logs" / "sac_her-Reach-s2.log").read_text()
@@ -229,7 +212,7 @@ def test_tasks_sweep_fine_tunes_from_each_init_and_commits(tmp_path, children):
     base = ["tasks", "--train-tasks", "FetchReach", "FetchPush", "--inits", "gargaml", "scratch", "--seeds", "1",
             *TINY, "--jobs", "2", "--in-process", "--commit", "--sweep-dir", str(work), "--results-dir", str(results),
             "--name", "tasks-tiny"]
-    rc, out = _experiment(children, *base, "--finetune-tasks")
+    rc, out = run_experiment(children, *base, "--finetune-tasks")
     assert rc == 0, out
     state = _manifest(work)["state"]
     pre_end = state["pretrain-gargaml-s1"]["attempts"][0]["end"]
@@ -240,11 +223,11 @@ def test_tasks_sweep_fine_tunes_from_each_init_and_commits(tmp_path, children):
     assert yaml.safe_load((results / "finetune-Slide-scratch-s1" / "config.yaml").read_text())["init_checkpoint"] is None
     pre = yaml.safe_load((results / "pretrain-gargaml-s1" / "config.yaml").read_text())
     assert pre["algorithm"] == "gargaml" and pre["train_tasks"] == ["FetchReach", "FetchPush"]
-    stats = {(r["figure"], r["panel"], r["method"]) for r in _rows(results / "stats.csv")}
+    stats = {(r["figure"], r["panel"], r["method"]) for r in csv_rows(results / "stats.csv")}
     assert {("fig3", "FetchSlide", "gargaml"), ("fig3", "FetchSlide", "scratch"),
             ("fig3_pretrain", "FetchReach", "gargaml")} <= stats
     assert any(r["panel"] == "FetchSlide" and (r["x"], r["y"]) == ("gargaml", "scratch")
-               for r in _rows(results / "improvement.csv"))
+               for r in csv_rows(results / "improvement.csv"))
     assert (results / "fig3.png").is_file() and (results / "fig3_pretrain.png").is_file()
     # --commit: one commit per finished run (its small files) and one for the statistics; nothing else
     log = _git(repo, "log", "--format=%s")
@@ -261,7 +244,7 @@ def test_tasks_sweep_fine_tunes_from_each_init_and_commits(tmp_path, children):
     # another session (only the committed results) asks for fine-tuning on Reach too: the
     # GARGAML init is finished but its checkpoint is gone, so it is run again first
     shutil.rmtree(work)
-    rc, out = _experiment(children, *base, "--finetune-tasks", "FetchReach", "--no-report")
+    rc, out = run_experiment(children, *base, "--finetune-tasks", "FetchReach", "--no-report")
     assert rc == 0, out
     assert "skip finetune-Slide-scratch-s1 (finished)" in out and "start finetune-Slide" not in out
     assert "pretrain-gargaml-s1 is finished but its checkpoint is not here" in out
@@ -274,7 +257,7 @@ def test_tasks_sweep_fine_tunes_from_each_init_and_commits(tmp_path, children):
 def test_goals_sweep_over_ros_isolates_each_run(tmp_path, children):
     pytest.importorskip("rclpy")
     work, results = tmp_path / "work", tmp_path / "results"
-    rc, out = _experiment(children, "goals", "--tasks", "FetchReach", "--seeds", "3", *TINY, "--jobs", "2",
+    rc, out = run_experiment(children, "goals", "--tasks", "FetchReach", "--seeds", "3", *TINY, "--jobs", "2",
                           "--sweep-dir", str(work), "--results-dir", str(results), "--name", "ros-tiny",
                           "--no-report")
     assert rc == 0, out
@@ -299,7 +282,7 @@ def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path, suffix):
     backend, reasons = probe_offscreen_gl()
     ckpt = reach_sweep["work"] / "runs" / "sac_her-Reach-s1" / "checkpoints" / "last.pt"
     out = tmp_path / f"reach{suffix}"
-    proc = children.start([*CLI, "video", str(ckpt), "--out", str(out), "--episodes", "1", "--width", "160",
+    proc = children.start([*EXPERIMENT_CLI, "video", str(ckpt), "--out", str(out), "--episodes", "1", "--width", "160",
                            "--height", "120"])
     text, _ = proc.communicate(timeout=180)
     if backend is None:
@@ -322,8 +305,8 @@ def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path, suffix):
     (["evaluate", "results/goals-fair", "--episodes", "0"], "--episodes and --reps must be >= 1")])
 def test_bad_sweep_arguments_are_one_error_line(children, tmp_path, args, needle):
     """Refused before anything is trained or written: exit 2, one short `error:` line."""
-    rc, out = _experiment(children, *args, "--sweep-dir", str(tmp_path / "w"), "--results-dir",
-                          str(tmp_path / "r")) if args[0] == "goals" else _experiment(children, *args)
+    rc, out = run_experiment(children, *args, "--sweep-dir", str(tmp_path / "w"), "--results-dir",
+                          str(tmp_path / "r")) if args[0] == "goals" else run_experiment(children, *args)
     lines = out.strip().splitlines()
     assert rc == 2 and len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], out
     assert len(lines[0]) < 200 and not (tmp_path / "w").exists() and not (tmp_path / "r").exists()

@@ -168,12 +168,31 @@ def write_string_bag(path: Path, topic: str, n: int = 5, text: str = "hello") ->
     return path
 
 
-def metrics_rows(run_dir: Path) -> list[dict]:
-    path = Path(run_dir) / "metrics.csv"
-    if not path.is_file():
+def csv_rows(path: Path) -> list[dict]:
+    """The rows of a CSV file with a header ([] when it does not exist)."""
+    if not Path(path).is_file():
         return []
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
+
+
+def metrics_rows(run_dir: Path) -> list[dict]:
+    return csv_rows(Path(run_dir) / "metrics.csv")
+
+
+EXPERIMENT_CLI = [sys.executable, "-m", "gargaml_learner.cli", "experiment"]
+
+
+def run_experiment(children, *args: str, timeout: float = 300, env: dict | None = None) -> tuple[int, str]:
+    """`gargaml experiment ARGS` as a child of the test (stopped by `children`): (exit code, output)."""
+    proc = children.start([*EXPERIMENT_CLI, *args], env=env)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        children.stop_all()
+        out, _ = proc.communicate()
+        pytest.fail(f"gargaml experiment {' '.join(args)} did not finish in {timeout} s:\n{out}")
+    return proc.returncode, out
 
 
 def file_hashes(*dirs: Path) -> dict[str, str]:
