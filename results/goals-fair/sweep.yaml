@@ -7,7 +7,7 @@ options:
   in_process: true
   bags: false
   jobs: 1
-  updated: '2026-12-17T22:22:13Z'
+  updated: '2026-12-18T01:36:45Z'
 runs:
 - name: sac_her-Reach-s101
   algo: sac_her
