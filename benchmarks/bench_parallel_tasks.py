@@ -6,7 +6,7 @@
 
 One RosSimClient over --sims simulator processes (num_envs split evenly) and two
 trainers on it, identical but for ``parallel_tasks``: sequential (each task on all
-simulators in turn, ``Trainer.collect``) and parallel (``Trainer.collect_tasks`` on
+simulators in turn, ``Collector.collect``) and parallel (``Collector.collect_tasks`` on
 the client's task groups). After a warm-up epoch each, they alternate epoch by epoch
 for --repeats rounds; medians are reported, with the collection time (inside
 ``collect_tasks``) and the env steps of an epoch (equal unless episodes_per_cycle or
@@ -32,8 +32,8 @@ TINY = ["algorithm=gargaml", "episodes_per_epoch=4", "gradient_updates=5", "eval
 
 
 def timed_collection(trainer, totals: dict) -> None:
-    """Accumulate the time spent inside trainer.collect_tasks (not in the caller's loop body)."""
-    original = trainer.collect_tasks
+    """Accumulate the time spent inside trainer.collector.collect_tasks (not in the caller's loop body)."""
+    original = trainer.collector.collect_tasks
 
     def collect_tasks(*args, **kwargs):
         it = original(*args, **kwargs)
@@ -46,7 +46,7 @@ def timed_collection(trainer, totals: dict) -> None:
                 return
             totals["collect_s"] += time.perf_counter() - t0
             yield item
-    trainer.collect_tasks = collect_tasks
+    trainer.collector.collect_tasks = collect_tasks
 
 
 def main(argv=None) -> int:

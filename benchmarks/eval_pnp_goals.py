@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
         if task != "FetchPickAndPlace":
             print(f"{run}: evaluates {task}, not FetchPickAndPlace", file=sys.stderr)
             return 2
-        eps = trainer.collect(task, trainer.cfg.eval_goal_split, args.episodes,
+        eps = trainer.collector.collect(task, trainer.cfg.eval_goal_split, args.episodes,
                               trainer.algo.policy(None, deterministic=True), phase="eval", seed=args.seed)
         rest = eps.ag[:, 0, 2].min()  # the block's height at reset, on the table
         air = eps.goal[:, 2] > rest + AIR_MARGIN

@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
             policies.append(("scripted", batch_policy_for(task)))
         for name, policy in policies:
             for split, n in (("train", args.train_episodes), ("test", args.test_episodes)):
-                eps = trainer.collect(task, split, n, policy, phase="eval", seed=args.seed)
+                eps = trainer.collector.collect(task, split, n, policy, phase="eval", seed=args.seed)
                 for row in zone_breakdown(eps.goal, eps.ag[:, 0], eps.ag[:, -1], eps.success, centre):
                     print(format_row(name, split, row), flush=True)
     return 0

@@ -1,4 +1,4 @@
-"""Several tasks collected side by side (Trainer.collect_tasks on a TaskGroupedEnv), ROS-free:
+"""Several tasks collected side by side (Collector.collect_tasks on a TaskGroupedEnv), ROS-free:
 the point-mass grouped env plays two simulator nodes that run different tasks at once."""
 from __future__ import annotations
 
@@ -51,19 +51,19 @@ def test_two_tasks_collected_in_one_pass_with_the_sequential_seeds():
     env = PointMassGroupedEnv(2, envs_per_unit=2, max_episode_steps=T)  # two "nodes" of 2 instances
     seen = []
     t = make_trainer(env, on_transition=seen.append, on_episode_end=lambda e: seen.append(("end", e.task, e.phase)))
-    collections = t.collections
+    collections = t.collector.collections
     seeds = []
     for _ in TASKS:  # the seeds two collect() calls would use
-        seeds.append(t._env_seed("train"))
-        t.collections += 1
-    t.collections = collections
+        seeds.append(t.collector.env_seed("train"))
+        t.collector.collections += 1
+    t.collector.collections = collections
     env.step_rounds = 0
-    out = list(t.collect_tasks([TaskRequest(task, 2, towards_goal) for task in TASKS], goal_split="train"))
+    out = list(t.collector.collect_tasks([TaskRequest(task, 2, towards_goal) for task in TASKS], goal_split="train"))
 
     # one batch of 2 episodes per task, both groups stepped by the same T step calls
     assert env.step_rounds == T
     assert [e.task for e in out] == list(TASKS) and all(e.phase == "train" and len(e.success) == 2 for e in out)
-    assert t.env_steps == 2 * 2 * T and t.episodes == 4 and t.collections == collections + 2
+    assert t.env_steps == 2 * 2 * T and t.episodes == 4 and t.collector.collections == collections + 2
     steps = [s for s in seen if isinstance(s, dict)]
     assert [s["task"] for s in steps[:4]] == ["PointReach", "PointSlow"] * 2  # interleaved: side by side
     assert [s["t"] for s in steps[:4]] == [0, 0, 1, 1]
@@ -78,7 +78,7 @@ def test_two_tasks_collected_in_one_pass_with_the_sequential_seeds():
     # each task's episodes are those of its own env seeded as collect() would have seeded it
     for task, seed, eps in zip(TASKS, seeds, out):
         alone = make_trainer(PointMassVecEnv(2, max_episode_steps=T))
-        ref = alone.collect(task, "train", 2, towards_goal, seed=seed)
+        ref = alone.collector.collect(task, "train", 2, towards_goal, seed=seed)
         np.testing.assert_array_equal(eps.goal, ref.goal)
         np.testing.assert_array_equal(eps.obs, ref.obs)
         np.testing.assert_array_equal(eps.actions, ref.actions)
@@ -86,8 +86,8 @@ def test_two_tasks_collected_in_one_pass_with_the_sequential_seeds():
     # one task after the other on the same env: 2 x T step calls (and N = 4 episodes per task)
     seq = make_trainer(env, parallel_tasks=False)
     env.step_rounds = 0
-    assert [len(e.success) for e in seq.collect_tasks([TaskRequest(task, 2, towards_goal) for task in TASKS],
-                                                       goal_split="train")] == [4, 4]
+    requests = [TaskRequest(task, 2, towards_goal) for task in TASKS]
+    assert [len(e.success) for e in seq.collector.collect_tasks(requests, goal_split="train")] == [4, 4]
     assert env.step_rounds == 2 * T
 
 
@@ -96,8 +96,8 @@ def test_uneven_requests_and_idle_groups():
     env = PointMassGroupedEnv(2, max_episode_steps=T)
     t = make_trainer(env)
     env.step_rounds = 0
-    out = list(t.collect_tasks([TaskRequest("PointReach", 3, towards_goal), TaskRequest("PointSlow", 1, towards_goal)],
-                               goal_split="train"))
+    requests = [TaskRequest("PointReach", 3, towards_goal), TaskRequest("PointSlow", 1, towards_goal)]
+    out = list(t.collector.collect_tasks(requests, goal_split="train"))
     assert [len(e.success) for e in out] == [3, 1]
     assert env.step_rounds == 3 * T and t.env_steps == 4 * T
 
@@ -105,12 +105,13 @@ def test_uneven_requests_and_idle_groups():
 def test_fewer_groups_than_tasks_falls_back_to_one_task_after_the_other():
     env = PointMassGroupedEnv(1, envs_per_unit=2, max_episode_steps=T)
     t = make_trainer(env)
-    assert not t.collects_in_parallel(2)
+    assert not t.collector.collects_in_parallel(2)
     env.step_rounds = 0
-    out = list(t.collect_tasks([TaskRequest(task, 2, towards_goal) for task in TASKS], goal_split="train"))
+    out = list(t.collector.collect_tasks([TaskRequest(task, 2, towards_goal) for task in TASKS], goal_split="train"))
     assert [e.task for e in out] == list(TASKS) and env.step_rounds == 2 * T  # one batch of 2 per task, in turn
-    assert make_trainer(PointMassGroupedEnv(2, max_episode_steps=T)).collects_in_parallel(2)
-    assert not make_trainer(PointMassGroupedEnv(2, max_episode_steps=T), parallel_tasks=False).collects_in_parallel(2)
+    assert make_trainer(PointMassGroupedEnv(2, max_episode_steps=T)).collector.collects_in_parallel(2)
+    sequential = make_trainer(PointMassGroupedEnv(2, max_episode_steps=T), parallel_tasks=False)
+    assert not sequential.collector.collects_in_parallel(2)
 
 
 def buffer_tasks(buffer) -> set[str]:
@@ -137,7 +138,7 @@ def test_gargaml_collects_each_cycle_in_parallel_into_the_right_buffers():
         assert len(t.algo.meta_buffer_for(task)) == len(s.algo.meta_buffer_for(task)) == 2 * 2
     # with 1 instance per group and the episode counts multiples of N, the same counts and step
     # calls as one task after the other: the cycle's tasks side by side instead of in turn
-    assert (t.env_steps, t.episodes, t.collections) == (s.env_steps, s.episodes, s.collections)
+    assert (t.env_steps, t.episodes, t.collector.collections) == (s.env_steps, s.episodes, s.collector.collections)
     assert env.step_rounds == seq_env.step_rounds == 2 * (2 + 2) * T + T  # + evaluation (flat)
     kinds = {("train", "PointReach"), ("train", "PointSlow"), ("meta", "PointReach"), ("meta", "PointSlow")}
     assert set(phases) == set(seq_phases) == kinds | {("eval", "PointReach")}

@@ -283,7 +283,7 @@ def test_post_adaptation_rollouts_act_with_the_adapted_actors(tmp_path):
         return a
 
     state = {}
-    orig_sample_tasks, orig_inner_adapt, orig_collect = algo.sample_tasks, algo.inner_adapt, t.collect
+    orig_sample_tasks, orig_inner_adapt, orig_collect = algo.sample_tasks, algo.inner_adapt, t.collector.collect
 
     def sample_tasks():
         state["tasks"] = orig_sample_tasks()
@@ -308,8 +308,8 @@ def test_post_adaptation_rollouts_act_with_the_adapted_actors(tmp_path):
         checked.append(phase)
         return orig_collect(task, goal_split, n, policy, phase)
 
-    algo.sample_tasks, algo.inner_adapt, t.collect = sample_tasks, inner_adapt, collect
-    row = algo.train_epoch(t)
+    algo.sample_tasks, algo.inner_adapt, t.collector.collect = sample_tasks, inner_adapt, collect
+    row = algo.train_epoch(t.collector)
     assert checked.count("meta") == 2 * cfg.cycles and checked.count("train") == 2 * cfg.cycles
     assert np.isfinite(row["post_adapt_success"])
     assert all(len(algo.meta_buffer_for(task)) > 0 for task in cfg.train_tasks)

@@ -11,6 +11,7 @@ import torch
 from gargaml_learner.core import (METRIC_COLUMNS, CheckpointError, ConfigError, Trainer, load_checkpoint,
                                   load_config)
 from toy_env import PointMassVecEnv, toy_goal_reward
+from gargaml_learner.core.run_dir import metric_columns
 from gargaml_learner.envs import from_policy, make_env, resume_in_process
 
 torch.set_num_threads(1)
@@ -70,7 +71,7 @@ def test_metrics_csv_columns_and_config_saved(tmp_path):
 def test_offline_epochs_train_on_filled_buffers_without_stepping(tmp_path, algorithm):
     src = trainer(tmp_path, "src", f"algorithm={algorithm}", "epochs=1")
     recorded = []
-    src.on_episode_end = lambda eps: recorded.extend(
+    src.collector.on_episode_end = lambda eps: recorded.extend(
         {"obs": eps.obs[i, :, :src.task_obs_dims[eps.task]], "ag": eps.ag[i], "g": eps.goal[i],
          "actions": eps.actions[i], "task": eps.task} for i in range(len(eps.success)) if eps.phase == "train")
     src.train()
@@ -212,7 +213,7 @@ def test_eval_tasks_add_one_success_column_per_task(tmp_path):
         assert len(list(reader)) == 2
     resumed = resume_in_process(tmp_path / "run")  # the rewritten CSV keeps the columns
     with open(tmp_path / "run" / "metrics.csv") as f:
-        assert csv.DictReader(f).fieldnames == list(resumed.metric_columns)
+        assert csv.DictReader(f).fieldnames == list(metric_columns(resumed.cfg))
 
 
 def test_scripted_envs_act_with_the_controller_and_stay_out_of_train_success():
@@ -227,13 +228,13 @@ def test_scripted_envs_act_with_the_controller_and_stay_out_of_train_success():
                                "buffer_size=500", "epochs=1"])
     trainer = Trainer(cfg, make_env(cfg))
     train, greedy = trainer.algo.policy(scripted_task="FetchPickAndPlace"), trainer.algo.policy(deterministic=True)
-    eps = trainer.collect("FetchPickAndPlace", "train", 2, train)
+    eps = trainer.collector.collect("FetchPickAndPlace", "train", 2, train)
     for t in (0, 10, 30):
         obs = {"observation": eps.obs[0, t], "desired_goal": eps.goal[0]}
         np.testing.assert_allclose(eps.actions[0, t], pick_and_place(obs), atol=1e-6)
         assert not np.allclose(eps.actions[1, t], pick_and_place({"observation": eps.obs[1, t],
                                                                   "desired_goal": eps.goal[1]}), atol=1e-3)
-    evaluated = trainer.collect("FetchPickAndPlace", "test", 2, greedy, phase="eval")
+    evaluated = trainer.collector.collect("FetchPickAndPlace", "test", 2, greedy, phase="eval")
     assert not np.allclose(evaluated.actions[0, 0], pick_and_place(
         {"observation": evaluated.obs[0, 0], "desired_goal": evaluated.goal[0]}), atol=1e-3)
     from gargaml_learner.core.algorithms import policy_rows
@@ -252,13 +253,13 @@ def test_gargaml_pre_adaptation_episodes_get_the_same_scripted_share_and_post_ad
                                "hidden_sizes=[8]", "eval_episodes=0", "progress=false", "buffer_size=500",
                                "epochs=1"])
     trainer = Trainer(cfg, make_env(cfg))
-    seen, collect = [], trainer.collect
+    seen, collect = [], trainer.collector.collect
 
     def recording_collect(*args, **kwargs):
         eps = collect(*args, **kwargs)
         seen.append(eps)
         return eps
-    trainer.collect = recording_collect
+    trainer.collector.collect = recording_collect
     row = trainer.train_epoch()
 
     def scripted(eps, i, t):
@@ -349,3 +350,82 @@ def test_the_simulators_expose_their_scripted_policies():
     ag, g = np.zeros((2, 3)), np.array([[0.0, 0.0, 0.01], [0.0, 0.0, 0.5]])
     np.testing.assert_array_equal(OfflineEnv("FetchPush", 50, "negative").compute_reward(ag, g, {}), [0.0, -1.0])
     np.testing.assert_array_equal(make_env(load_config("fast", ["num_envs=1"])).compute_reward(ag, g), [1.0, 0.0])
+
+
+def _stored_episodes(n: int, obs_size: int = 6) -> list[dict]:
+    rng = np.random.default_rng(0)
+    return [{"obs": rng.normal(size=(8, obs_size)), "ag": rng.normal(size=(8, 3)), "g": rng.normal(size=3),
+             "actions": rng.uniform(-1, 1, (7, 4)), "task": "PointReach"} for _ in range(n)]
+
+
+def test_the_one_loop_runs_offline_epochs_checks_before_each_and_drives_the_reporter(tmp_path, capsys):
+    """Trainer.train is the only epoch loop (issue 24): `gargaml train` hands it offline epochs,
+    its stop check (before each epoch) and its progress reporter; the reporter prints one line
+    per epoch and its bar is closed however the loop ends."""
+    from gargaml_learner.core import ProgressReporter
+    cfg = load_config("fast", [*TINY, "algorithm=sac_her", "epochs=3", "eval_episodes=0"])
+    reporter = ProgressReporter(cfg, enabled=False)
+    before = []
+
+    def stop_at_epoch_2() -> None:
+        before.append(t.epoch)
+        if t.epoch == 2:
+            raise KeyboardInterrupt
+
+    t = Trainer(cfg, PointMassVecEnv(2, max_episode_steps=10), run_dir=tmp_path / "run", reward_fn=toy_goal_reward,
+                before_epoch=stop_at_epoch_2, progress=reporter)
+    assert t.progress is reporter and t.fill_buffer_from_transitions(_stored_episodes(3)) == 3
+    with pytest.raises(KeyboardInterrupt):
+        t.train(offline=True, offline_updates=2)
+    assert before == [0, 1, 2] and t.epoch == 2 and t.algo.grad_updates == 4 and t.env_steps == 0
+    assert [r["epoch"] for r in read_csv(tmp_path / "run" / "metrics.csv")] == ["1", "2"]
+    lines = capsys.readouterr().out.splitlines()
+    assert [line[:11] for line in lines] == ["epoch   1/3", "epoch   2/3"] and reporter.bar is None
+    # progress=True: a reporter of the run's config; False: none
+    assert isinstance(Trainer(cfg, PointMassVecEnv(2, max_episode_steps=10), progress=True).progress, ProgressReporter)
+    assert Trainer(cfg, PointMassVecEnv(2, max_episode_steps=10)).progress is None  # cfg.progress is false
+
+
+def test_no_epoch_loop_or_progress_bar_outside_the_core():
+    """One epoch loop and one progress reporter in the code base (issue 24): no module outside
+    core/ runs epochs itself (train_epoch / train_offline_epoch) or imports tqdm but core/progress.py."""
+    import ast
+    from pathlib import Path
+    import gargaml_learner
+    root = Path(gargaml_learner.__file__).parent
+    loops, bars = [], []
+    for f in sorted(root.rglob("*.py")):
+        tree = ast.parse(f.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and node.attr in ("train_epoch", "train_offline_epoch"):
+                loops.append(f.relative_to(root).as_posix())
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            if any(n.split(".")[0] == "tqdm" for n in names):
+                bars.append(f.relative_to(root).as_posix())
+    assert set(loops) <= {"core/trainer.py"} and "core/trainer.py" in loops
+    assert bars == ["core/progress.py"]
+
+
+def test_load_policy_acts_as_the_trainer_with_no_env(tmp_path):
+    """core.load_policy (`gargaml run`, videos): the run's evaluation task and the deterministic
+    action of its policy file or checkpoint, smaller observations zero-padded; a damaged file is
+    a CheckpointError naming it."""
+    from gargaml_learner.core import CHECKPOINT_NAME, POLICY_NAME, load_policy
+    t = trainer(tmp_path, "run", "algorithm=mtl", "epochs=1")
+    t.train()
+    assert t.obs_dim == 9  # PointReach's 6, PointSlow's 9
+    obs, goal = np.random.default_rng(1).normal(size=6).astype(np.float32), np.array([0.1, -0.2, 0.3])
+    padded = np.zeros((1, 9), np.float32)
+    padded[0, :6] = obs
+    expected = t.algo.policy(deterministic=True)(padded, goal[None].astype(np.float32))[0]
+    for name in (POLICY_NAME, CHECKPOINT_NAME):
+        task, act = load_policy(tmp_path / "run" / name, goal_size=3, action_size=4)
+        assert task == "PointReach"
+        np.testing.assert_array_equal(act(obs, goal), expected)
+    damaged = tmp_path / "damaged.pt"
+    damaged.write_bytes((tmp_path / "run" / POLICY_NAME).read_bytes()[:2000])
+    with pytest.raises(CheckpointError, match="damaged.pt"):
+        load_policy(damaged, goal_size=3, action_size=4)
+    with pytest.raises(CheckpointError, match="not a usable gargaml policy"):
+        load_policy(tmp_path / "run" / POLICY_NAME, goal_size=3, action_size=7)  # another network's shapes

@@ -30,10 +30,7 @@ def resume_in_process(run_dir: str | os.PathLike, cfg: Config | None = None, **k
 
 def from_policy(path: str | os.PathLike):
     """``Trainer.from_policy`` of ``path`` on an in-process ``FetchVecEnv`` of the policy's config."""
-    from .core.checkpoint import CheckpointError, read_policy
+    from .core.checkpoint import read_policy
+    from .core.run_dir import acting_config
     from .core.trainer import Trainer
-    try:
-        cfg = Config.from_dict(read_policy(path).config)
-    except (KeyError, TypeError, ValueError) as e:
-        raise CheckpointError(f"{path}: not a usable gargaml policy ({type(e).__name__}: {e})") from None
-    return Trainer.from_policy(path, make_env(cfg))
+    return Trainer.from_policy(path, make_env(acting_config(read_policy(path), path)))

@@ -5,9 +5,11 @@ Public API (what the ROS layer uses)::
     from gargaml_learner.core import load_config, Trainer, CheckpointError
     cfg = load_config("fast", ["epochs=5"])          # preset + key=value overrides
     trainer = Trainer(cfg, env, run_dir="runs/x", on_transition=..., on_episode_end=...)
-    trainer.train()                                  # epochs -> metrics.csv, checkpoints/last.pt
+    trainer.train()                                  # the epoch loop -> metrics.csv, checkpoints/last.pt
     trainer = Trainer.resume("runs/x", env)          # continue exactly
     trainer.fill_buffer_from_transitions(episodes)   # offline data (e.g. from bags)
+    trainer.collector.collect(task, goal_split, n, policy)  # episodes (trainer.collector: core.collector)
+    task, act = load_policy("runs/x/policy.pt", goal_size=3, action_size=4)  # acting only, no env
 """
 import importlib
 from typing import TYPE_CHECKING
@@ -18,6 +20,7 @@ _EXPORTS = {
     "algorithms": ("MTL", "OffPolicyAlgorithm", "SacHer"),
     "buffer": ("EpisodeReplayBuffer", "TransitionBatch"),
     "checkpoint": ("POLICY_FORMAT", "CheckpointError", "load_checkpoint", "save_checkpoint"),
+    "collector": ("Collector", "episode_success"),
     "config": ("ALGORITHMS", "Config", "ConfigError", "available_presets", "load_config", "load_run_config",
                "parse_overrides"),
     "env": ("ObsDict", "TaskGroupedEnv", "VecGoalEnv"),
@@ -26,10 +29,11 @@ _EXPORTS = {
                 "second_order_meta_gradient"),
     "networks": ("SquashedGaussianActor", "TwinQ"),
     "normalizer": ("GoalObsNormalizer", "RunningNormalizer"),
+    "progress": ("ProgressReporter",),
     "registry": ("ALGORITHM_CLASSES", "make_algorithm"),
+    "run_dir": ("CHECKPOINT_NAME", "METRIC_COLUMNS", "POLICY_NAME", "RunDirectory", "load_policy"),
     "sac": ("SAC", "critic_td_loss", "td_target"),
-    "trainer": ("CHECKPOINT_NAME", "METRIC_COLUMNS", "POLICY_NAME", "Trainer",
-                "episode_success", "fill_buffer_from_transitions"),
+    "trainer": ("Trainer", "fill_buffer_from_transitions"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_MODULE_OF)

@@ -1,9 +1,9 @@
 """The learning algorithms, selectable by name: ``sac_her``, ``mtl``, ``gargaml``.
 
 All share :class:`OffPolicyAlgorithm` (normaliser, SAC agent, episode buffers
-with HER, sampling). Each implements ``train_epoch(trainer)``, using the
-trainer only to collect episodes (``trainer.collect``, typed by
-:class:`~.episodes.EpisodeCollector`); the trainer owns the environment,
+with HER, sampling). Each implements ``train_epoch(collector)``, running
+episodes with the trainer's collector only (``collector.collect``, typed by
+:class:`~.episodes.EpisodeCollector`); the trainer owns the epoch loop,
 evaluation, logging and checkpoints. ``registry.make_algorithm`` picks one by name.
 """
 from __future__ import annotations
@@ -120,7 +120,7 @@ class OffPolicyAlgorithm:
         self.grad_updates += n
         return stats
 
-    def train_epoch(self, trainer: EpisodeCollector) -> dict[str, float]:
+    def train_epoch(self, collector: EpisodeCollector) -> dict[str, float]:
         raise NotImplementedError
 
     def train_offline_epoch(self, n_updates: int) -> dict[str, float]:
@@ -197,11 +197,11 @@ class SacHer(OffPolicyAlgorithm):
     def epoch_task(self) -> str:
         return self.cfg.task
 
-    def train_epoch(self, trainer: EpisodeCollector) -> dict[str, float]:
+    def train_epoch(self, collector: EpisodeCollector) -> dict[str, float]:
         task, stats, successes = self.epoch_task(), [], []
         buffer = self.buffer_for(task)
         for _ in range(self.cfg.cycles):
-            episodes = trainer.collect(task, self.cfg.train_goal_split, self.cfg.episodes_per_cycle,
+            episodes = collector.collect(task, self.cfg.train_goal_split, self.cfg.episodes_per_cycle,
                                        self.policy(scripted_task=task), phase="train")
             self.store(buffer, episodes)
             successes.append(policy_success(episodes, self.cfg.scripted_envs))  # the policy's: scripted left out

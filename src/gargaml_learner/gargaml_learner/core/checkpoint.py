@@ -16,7 +16,7 @@ from ..files import atomic_output
 from ..safe_yaml import short
 
 FORMAT = "gargaml-checkpoint"
-POLICY_FORMAT = "gargaml-policy"   # a run's actor and normaliser only (``Trainer.policy_state``)
+POLICY_FORMAT = "gargaml-policy"   # a run's actor and normaliser only (``run_dir.policy_state``)
 VERSION = 1
 
 

@@ -16,7 +16,7 @@ structural, so core imports none of them and stays free of ROS and MuJoCo;
 :class:`TaskGroupedEnv` is an optional capability on top: the instances split into
 disjoint groups that are stepped together (one lockstep round) while each group runs
 its own task. ``RosSimClient`` has it (a group is one or more simulator nodes); the
-trainer's ``collect_tasks`` uses it to collect several tasks at once and falls back to
+collector's ``collect_tasks`` uses it to collect several tasks at once and falls back to
 one task after the other where an env lacks it (``FetchVecEnv``) or has too few groups.
 """
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """What the trainer collects and what an algorithm asks of it.
 
-:class:`CollectedEpisodes` is a batch of whole episodes from ``Trainer.collect``;
-:class:`EpisodeCollector` is the one service the algorithms use from the trainer
-(typed structurally, so ``algorithms`` and ``gargaml`` need not import ``trainer``).
+:class:`CollectedEpisodes` is a batch of whole episodes from ``Collector.collect``;
+:class:`EpisodeCollector` is the one service the algorithms are handed (the trainer's
+:class:`~.collector.Collector`; typed structurally, so ``algorithms`` and ``gargaml`` need not
+import ``collector``).
 """
 from __future__ import annotations
 
@@ -55,7 +56,7 @@ class TaskRequest(NamedTuple):
 
 
 class EpisodeCollector(Protocol):
-    """The trainer as an algorithm sees it: an environment and a way to run episodes on it."""
+    """The collector as an algorithm sees it: an environment and a way to run episodes on it."""
 
     env: VecGoalEnv
 

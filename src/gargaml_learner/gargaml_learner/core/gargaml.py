@@ -4,7 +4,7 @@ initial parameters on top of SAC + GCP + HER.
 Per cycle, for the sampled train tasks T_i:
   1. collect episodes with the meta actor pi_phi into each task buffer R_i (all tasks side
      by side on an env with enough task groups, e.g. one simulator per task: see
-     ``Trainer.collect_tasks``; else one task after the other);
+     ``Collector.collect_tasks``; else one task after the other);
   2. ``inner_adapt``: task-specific copies theta_i (critics: ``inner_updates`` plain
      SGD steps on the TD loss, a pure differentiable function of theta) and phi_i
      (actor: Adam steps against the adapted critics) on HER batches of R_i;
@@ -380,9 +380,9 @@ class Gargaml(OffPolicyAlgorithm):
         self.grad_updates += 1
         return stats, meta_stats
 
-    def train_epoch(self, trainer: EpisodeCollector) -> dict[str, float]:
+    def train_epoch(self, collector: EpisodeCollector) -> dict[str, float]:
         c = self.cfg
-        meta_episodes = c.meta_episodes or int(trainer.env.num_envs)
+        meta_episodes = c.meta_episodes or int(collector.env.num_envs)
         stats, meta_stats, successes, post_successes = [], [], [], []
         for _ in range(c.cycles):
             tasks = self.sample_tasks()
@@ -391,15 +391,15 @@ class Gargaml(OffPolicyAlgorithm):
             # The first scripted_envs instances act with the task's controller, as in SAC+HER's and
             # MTL's collection (the same data for every arm); the post-adaptation ones never do.
             requests = [TaskRequest(task, c.episodes_per_cycle, self.policy(scripted_task=task)) for task in tasks]
-            for task, eps in zip(tasks, trainer.collect_tasks(requests, goal_split=c.train_goal_split)):
+            for task, eps in zip(tasks, collector.collect_tasks(requests, goal_split=c.train_goal_split)):
                 self.store(self.buffer_for(task), eps)
                 successes.append(policy_success(eps, c.scripted_envs))
 
             def post_adaptation_rollouts(actors: list[SquashedGaussianActor], tasks=tasks) -> None:
                 # rollouts of each pi_phi_i into R_meta_i, side by side like the ones above
                 requests = [TaskRequest(task, meta_episodes, self.policy(a)) for task, a in zip(tasks, actors)]
-                for task, eps in zip(tasks, trainer.collect_tasks(requests, goal_split=c.train_goal_split,
-                                                                  phase="meta")):
+                for task, eps in zip(tasks, collector.collect_tasks(requests, goal_split=c.train_goal_split,
+                                                                    phase="meta")):
                     self.store(self.meta_buffer_for(task), eps)
                     post_successes.append(eps.success)
             # The first meta-iteration of a cycle rolls its adapted actors out into R_meta_i

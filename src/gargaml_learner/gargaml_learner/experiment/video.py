@@ -50,11 +50,11 @@ def render_episodes(checkpoint: str | Path, out: str | Path, task: str | None = 
     """Run `episodes` deterministic episodes of the checkpoint's policy on `task` and write them to
     `out` (.gif or .mp4); returns {path, task, frames, success, seconds, render_fps}."""
     backend = ensure_gl()
-    from ..ros.run_cli import load_policy
+    from ..core import load_policy
     from fetch_sim_node.sim import FetchEnv
     from fetch_sim_node.sim.render import TableRenderer
 
-    default_task, policy = load_policy(str(checkpoint))
+    default_task, policy = load_policy(checkpoint, FetchEnv.goal_size, FetchEnv.action_size)
     task = task or default_task
     env = FetchEnv(task, goal_split=goal_split)
     frames, successes = [], []

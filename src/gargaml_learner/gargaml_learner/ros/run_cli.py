@@ -12,7 +12,6 @@ goal is reached or changes.
 from __future__ import annotations
 
 import argparse
-import functools
 import math
 import sys
 import time
@@ -45,33 +44,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def load_policy(checkpoint: str):
-    """(task, act(obs [obs_dim], goal [3]) -> action [4]) from a policy file (``policy.pt``) or a
-    training checkpoint."""
-    from ..core import CheckpointError, Config, make_algorithm
-    from ..core.checkpoint import read_policy
-    from fetch_sim_node.sim.reward import goal_reward
-
-    state = read_policy(checkpoint)  # raises CheckpointError with a clear message
-    obs_dim = state.obs_dim
-    try:
-        cfg = Config.from_dict({**state.config, "buffer_size": state.config.get("max_episode_steps", 50)})
-        reward_fn = functools.partial(goal_reward, reward_type=cfg.reward_type)
-        algo = make_algorithm(cfg, obs_dim, iface.GOAL_SIZE, iface.ACTION_SIZE, reward_fn,
-                              np.random.default_rng(0))
-        algo.sac.actor.load_state_dict(state.actor)
-        algo.normalizer.load_state_dict(state.normalizer)
-    except (KeyError, TypeError, ValueError, RuntimeError) as e:  # RuntimeError: state_dict mismatch
-        raise CheckpointError(f"{checkpoint}: not a usable gargaml policy ({e})") from None
-    act = algo.policy(deterministic=True)
-
-    def policy(obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        padded = np.zeros((1, obs_dim), np.float32)
-        padded[0, :obs.shape[-1]] = obs
-        return act(padded, np.asarray(goal, np.float32)[None])[0]
-    return cfg.evaluation_task, policy
-
-
 def check_args(args: argparse.Namespace) -> str | None:
     """What is wrong with the command line (None: nothing), found before a simulator starts."""
     if not (math.isfinite(args.duration) and args.duration >= 0):
@@ -86,14 +58,14 @@ def check_args(args: argparse.Namespace) -> str | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..core import CheckpointError
+    from ..core import CheckpointError, load_policy
 
     problem = check_args(args)
     if problem:
         print(f"error: {problem}", file=sys.stderr)
         return 2
     try:
-        default_task, policy = load_policy(args.checkpoint)
+        default_task, policy = load_policy(args.checkpoint, iface.GOAL_SIZE, iface.ACTION_SIZE)
     except (CheckpointError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

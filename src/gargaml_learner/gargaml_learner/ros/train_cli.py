@@ -159,7 +159,7 @@ def _train_with_restarts(args: argparse.Namespace, plan) -> int:
 def _train(plan) -> int:
     """One attempt: the parts in the order they are used, all stopped when it ends."""
     from ..core import CheckpointError, ConfigError
-    from .progress import ProgressReporter
+    from ..core.progress import ProgressReporter
     from .train_session import (build_trainer, fill_from_bags, open_env, open_recorder, stop_on_signals,
                                 train_loop)
 
@@ -174,4 +174,4 @@ def _train(plan) -> int:
         except (CheckpointError, ConfigError, ValueError) as e:
             raise TrainError(str(e)) from None
         fill_from_bags(plan, trainer)
-        return train_loop(plan, trainer, recorder, progress, stop)
+        return train_loop(plan, trainer, recorder)

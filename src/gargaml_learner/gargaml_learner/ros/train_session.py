@@ -2,7 +2,9 @@
 
 open_env -> open_recorder -> build_trainer -> fill_from_bags -> train_loop -> print_summary.
 Each builder registers its clean-up on the caller's ExitStack, so whatever was
-started is stopped on every way out (Ctrl-C, a simulator failure, an error).
+started is stopped on every way out (Ctrl-C, a simulator failure, an error). The epochs
+are the core's loop (``Trainer.train``): the recorder, TensorBoard, the progress reporter
+and the stop signals reach it as callbacks.
 """
 from __future__ import annotations
 
@@ -15,9 +17,10 @@ import yaml
 
 from fetch_sim_node.stop_signals import StopSignals
 
+from ..core.collector import chain_callbacks
 from ..core.config import read_yaml_mapping
+from ..core.progress import ProgressReporter, format_pct
 from ..files import write_atomic
-from .progress import ProgressReporter, format_pct
 from .train_plan import RUN_FILE, TrainError, TrainPlan
 
 
@@ -53,7 +56,7 @@ def open_env(stack: ExitStack, plan: TrainPlan, stop: StopSignals):
           f"({'attached' if plan.attach else 'started as child processes'})")
     env = RosSimClient(list(plan.namespaces), timeout=plan.sim_timeout,
                        connect_timeout=max(30.0, plan.sim_timeout),
-                       interrupt=_chain(stop.check, watch))
+                       interrupt=chain_callbacks(stop.check, watch))
     stack.callback(env.close)
     if env.num_envs != plan.cfg.num_envs:
         print(f"[train] note: the simulators host {env.num_envs} environments; num_envs={env.num_envs}")
@@ -99,18 +102,6 @@ def open_recorder(stack: ExitStack, plan: TrainPlan, env) -> Recorder:
 
 
 # ---------------------------------------------------------------------------- the trainer
-def _chain(*fns):
-    """One callback calling each given one in turn (None when there are none)."""
-    fns = [f for f in fns if f is not None]
-    if len(fns) <= 1:
-        return fns[0] if fns else None
-
-    def call(*args):
-        for f in fns:
-            f(*args)
-    return call
-
-
 class TensorBoardEpochs:
     """After each epoch, that epoch's metrics.csv row as TensorBoard scalars in the run directory.
 
@@ -135,15 +126,17 @@ class TensorBoardEpochs:
 
 def build_trainer(stack: ExitStack, plan: TrainPlan, env, rec: Recorder, progress: ProgressReporter,
                   stop: StopSignals):
-    """A new trainer (and run.yaml), or the resumed one, with the recorder's and progress callbacks."""
+    """A new trainer (and run.yaml), or the resumed one, with the recorder's, TensorBoard's,
+    progress and stop callbacks (the stop signals are checked after every env step and
+    episode and before every epoch)."""
     from ..core import Trainer
     node = rec.node
     tensorboard = TensorBoardEpochs(stack, plan.run_dir) if plan.tensorboard else None
-    callbacks = dict(on_transition=_chain(node and node.on_transition, stop.check),
-                     on_episode_end=_chain(node and node.on_episode_end, progress.on_episode_end, stop.check),
-                     on_epoch_end=_chain(node and node.on_epoch_end, progress.on_epoch_end,
-                                         tensorboard and tensorboard.on_epoch_end),
-                     progress=False)
+    callbacks = dict(on_transition=chain_callbacks(node and node.on_transition, stop.check),
+                     on_episode_end=chain_callbacks(node and node.on_episode_end, stop.check),
+                     on_epoch_end=chain_callbacks(node and node.on_epoch_end,
+                                                  tensorboard and tensorboard.on_epoch_end),
+                     before_epoch=stop.check, progress=progress)
     if plan.resuming:
         trainer = Trainer.resume(plan.run_dir, env, cfg=plan.cfg, **callbacks)
         print(f"[train] resuming {plan.run_dir} at epoch {trainer.epoch}/{plan.cfg.epochs}")
@@ -191,12 +184,11 @@ def precision_label(requested: str, resolved: str) -> str:
     return f"{resolved} (auto: {why})"
 
 
-def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReporter, stop: StopSignals) -> int:
-    """Epochs until the plan's count. Ctrl-C ends with a resume hint (130); a simulator
-    failure propagates to the caller, which may restart the simulators and resume."""
+def train_loop(plan: TrainPlan, trainer, rec: Recorder) -> int:
+    """Epochs until the plan's count (``Trainer.train``). Ctrl-C ends with a resume hint (130); a
+    simulator failure propagates to the caller, which may restart the simulators and resume."""
     if rec.node is not None:
         rec.node.start(trainer)
-    progress.start(trainer)
     cfg = plan.cfg
     line = parallel_tasks_line(cfg, trainer, plan.namespaces if plan.use_ros else ())
     if line:
@@ -205,14 +197,8 @@ def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReport
     print(f"[train] {cfg.algorithm} on {','.join(cfg.tasks)} -> {plan.run_dir}"
           + (f", bag {plan.bag_dir}" if plan.bag_dir else "") + f" ({cfg.epochs} epochs, {cfg.num_envs} envs, {precision})")
     try:
-        while trainer.epoch < cfg.epochs:
-            stop.check()
-            if plan.offline:
-                trainer.train_offline_epoch(plan.offline_updates)
-            else:
-                trainer.train_epoch()
-    except BaseException as e:
-        progress.close()
+        trainer.train(offline=plan.offline, offline_updates=plan.offline_updates)
+    except BaseException as e:  # the progress bar is closed already: the interrupt line is not glued to it
         _publish_failed(rec)
         if isinstance(e, KeyboardInterrupt):
             print(f"\n[train] interrupted at epoch {trainer.epoch}/{cfg.epochs}; {resume_hint(plan, trainer.epoch)}",
@@ -220,20 +206,19 @@ def train_loop(plan: TrainPlan, trainer, rec: Recorder, progress: ProgressReport
             return 130
         raise
     rec.publish_status("finished")
-    progress.close()
     print_summary(plan, trainer, rec)
     return 0
 
 
 def parallel_tasks_line(cfg, trainer, namespaces) -> str | None:
     """The line saying which simulators collect which of a GARGAML cycle's tasks side by side
-    (``Trainer.collect_tasks``: when there are at least as many simulators as tasks per cycle);
+    (``Collector.collect_tasks``: when there are at least as many simulators as tasks per cycle);
     None when the tasks are collected one after the other. MTL trains one task per epoch."""
     if cfg.algorithm != "gargaml" or not namespaces:
         return None
     tasks = list(cfg.train_tasks)
     k = len(tasks) if cfg.meta_tasks is None else min(cfg.meta_tasks, len(tasks))
-    if not trainer.collects_in_parallel(k):
+    if not trainer.collector.collects_in_parallel(k):
         return None
     from ..core.env import split_evenly
     groups = [", ".join(namespaces[i] for i in run) for run in split_evenly(len(namespaces), k)]

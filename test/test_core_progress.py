@@ -9,7 +9,7 @@ import termios
 from types import SimpleNamespace
 
 from gargaml_learner.core.config import load_config
-from gargaml_learner.ros.progress import ProgressReporter
+from gargaml_learner.core.progress import ProgressReporter
 
 ROW = {"epoch": 1, "task": "FetchReach", "train_success": 0.5, "test_success": 1.0, "env_steps": 100,
        "grad_updates": 10, "critic_loss": 0.1, "alpha": 0.2}

@@ -1,4 +1,8 @@
-"""What `gargaml train` shows while it runs: a tqdm bar over episodes and one line per epoch."""
+"""What a training run shows while it runs: a tqdm bar over episodes and one line per epoch.
+
+The one reporter of the code base: ``Trainer.train`` drives it (``Trainer(progress=...)``), for
+`gargaml train` over ROS and for in-process runs alike.
+"""
 from __future__ import annotations
 
 import math
@@ -31,7 +35,14 @@ def _is_terminal(stream) -> bool:
 
 
 class ProgressReporter:
-    """A tqdm bar over episodes (live success and env steps/s) and one line per epoch."""
+    """A tqdm bar over episodes (live success and env steps/s) and one line per epoch.
+
+    Args:
+        cfg: the run's config (algorithm, tasks, episodes and epochs: the bar's length).
+        enabled: show the bar (only where ``stream`` is a terminal); the epoch lines are
+            printed either way, to the bar or, without one, to stdout.
+        stream: where the bar goes (default stderr).
+    """
 
     def __init__(self, cfg, enabled: bool, stream=None) -> None:
         self.stream = sys.stderr if stream is None else stream
@@ -43,7 +54,9 @@ class ProgressReporter:
         self._recent: list[float] = []
         self.trainer = None
 
-    def start(self, trainer) -> None:
+    def start(self, trainer, end_epoch: int | None = None) -> None:
+        """Training (``trainer``: epoch and env_steps so far) goes on until ``end_epoch``
+        (default ``cfg.epochs``): the bar starts where the run stands."""
         self._steps0, self._t0 = trainer.env_steps, time.perf_counter()
         self._epoch_t0 = time.perf_counter()
         self.trainer = trainer
@@ -51,7 +64,8 @@ class ProgressReporter:
             from tqdm import tqdm
             tasks_per_cycle = max(1, len(self.cfg.tasks)) if self.cfg.algorithm == "gargaml" else 1
             per_epoch = self.cfg.episodes_per_cycle * self.cfg.cycles * tasks_per_cycle
-            self.bar = tqdm(total=per_epoch * self.cfg.epochs, initial=per_epoch * trainer.epoch,
+            end = self.cfg.epochs if end_epoch is None else end_epoch
+            self.bar = tqdm(total=per_epoch * end, initial=per_epoch * trainer.epoch,
                             desc=self.cfg.algorithm, unit="ep", dynamic_ncols=True, file=self.stream)
 
     def on_episode_end(self, episodes) -> None:
