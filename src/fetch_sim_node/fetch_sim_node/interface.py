@@ -60,7 +60,8 @@ SESSION_KEY = "gargaml_session"
 #: GripperCommandArray.op of a session's set_task (the .msg names STEP=0, RESET=1, QUERY=2; this
 #: travels in the same uint8): task and goal split in the session frame, `seed` as for RESET
 OP_SET_TASK = 3
-#: how a refusal's `message` starts when another session owns the node
+#: how a refusal's `message` starts when another session owns the node: text for people; a client
+#: tells that refusal by its code (ERROR_OWNED of ObservationArray, SetTask and Reset)
 OWNED_REFUSAL = "simulator owned by another learner"
 _FRAME_FORBIDDEN = (";", "=")
 

@@ -32,7 +32,7 @@ from . import interface as iface
 from .host import CommandRejected, SimHost
 from .ownership import NotOwner, Ownership
 from .ros_convert import fill_observation, fill_observation_array
-from .sim import GOAL_SPLITS, REWARD_TYPES, TASKS
+from .sim import GOAL_SPLITS, REWARD_TYPES, TASKS, SimError, UnknownGoalSplitError, UnknownTaskError
 from .offscreen_gl import NO_GL_HINT
 from .sim.render import table_camera
 from .stop_signals import StopSignals
@@ -55,6 +55,20 @@ PARAMETERS = {
     "image_camera": ("", "a camera of the model (e.g. head_camera_rgb); empty: a fixed view of the table"),
 }
 TASK_PARAMETERS = ("task", "goal_split")
+
+
+def error_code(exc: BaseException) -> int:
+    """The ERROR_* value (ObservationArray, SetTask and Reset share the numbers) of a refusal,
+    from the exception's type: a client tells why from it, never by parsing `message`."""
+    if isinstance(exc, NotOwner):
+        return ObservationArray.ERROR_OWNED
+    if isinstance(exc, UnknownTaskError):
+        return ObservationArray.ERROR_UNKNOWN_TASK
+    if isinstance(exc, UnknownGoalSplitError):
+        return ObservationArray.ERROR_UNKNOWN_GOAL_SPLIT
+    if isinstance(exc, (CommandRejected, SimError)):
+        return ObservationArray.ERROR_BAD_REQUEST
+    return ObservationArray.ERROR_INTERNAL
 
 
 def _guarded(func):
@@ -172,17 +186,19 @@ class FetchSimNode(Node):
         header.stamp = self.get_clock().now().to_msg()
         header.frame_id = iface.WORLD_FRAME
 
-    def publish_observations(self, idx, command_seq: int | None = None, accepted: bool = True,
-                             message: str = "", per_env: bool = True, reply_to: str = iface.WORLD_FRAME) -> None:
+    def publish_observations(self, idx, command_seq: int | None = None, refusal: BaseException | None = None,
+                             per_env: bool = True, reply_to: str = iface.WORLD_FRAME) -> None:
         """The batch (a lockstep reply when command_seq is given) and, when someone
-        listens, one Observation per addressed instance. `reply_to` (header.frame_id) is the
+        listens, one Observation per addressed instance. `refusal`: why the command was not
+        applied (the reply's error code and message). `reply_to` (header.frame_id) is the
         session id of the sender it answers, so each learner tells its replies from others'."""
         batch = self._batch_msg             # reused: publish() serialises at once
         self._stamp(batch.header)
         batch.header.frame_id = reply_to
         batch.command_seq = int(command_seq or 0)
-        batch.accepted = accepted
-        batch.message = message
+        batch.accepted = refusal is None
+        batch.error = ObservationArray.ERROR_NONE if refusal is None else error_code(refusal)
+        batch.message = "" if refusal is None else self._refusal_text(refusal)
         fill_observation_array(batch, self.host, idx)
         self.batch_pub.publish(batch)
         self._last_reply = (reply_to, batch.command_seq) if reply_to != iface.WORLD_FRAME else None
@@ -192,6 +208,11 @@ class FetchSimNode(Node):
                 msg.header = batch.header
                 fill_observation(msg, self.host, int(i))
                 self.obs_pub.publish(msg)
+
+    @staticmethod
+    def _refusal_text(exc: BaseException) -> str:
+        """The human text of a refusal (an unexpected exception says it was one)."""
+        return f"internal error: {exc!r}" if error_code(exc) == ObservationArray.ERROR_INTERNAL else str(exc)
 
     def _rejected(self, text: str) -> None:
         self.host.reject()
@@ -223,7 +244,7 @@ class FetchSimNode(Node):
         fields = self.owner.sender(frame_id)
         return fields[iface.SESSION_KEY] if fields else iface.WORLD_FRAME
 
-    def _refused_service(self, what: str) -> str | None:
+    def _refused_service(self, what: str) -> NotOwner | None:
         """None when an (anonymous) service call may change the node now, else the refusal
         (counted in commands_rejected and logged)."""
         try:
@@ -232,7 +253,7 @@ class FetchSimNode(Node):
             self.host.reject()
             self._status_dirty = True
             self._warn(f"{what} refused: {exc} ({self.owner.refused} foreign requests refused so far)")
-            return str(exc)
+            return exc
         return None
 
     # ------------------------------------------------------------ commands
@@ -266,15 +287,13 @@ class FetchSimNode(Node):
             return
         try:
             idx = self._apply_batch(msg, self._admit(msg.header.frame_id))
-        except CommandRejected as exc:
+        except (CommandRejected, UnknownTaskError, UnknownGoalSplitError) as exc:
             self._rejected(str(exc))
-            self.publish_observations(everyone, msg.seq, accepted=False, message=str(exc), per_env=False,
-                                      reply_to=reply_to)
+            self.publish_observations(everyone, msg.seq, refusal=exc, per_env=False, reply_to=reply_to)
             return
         except Exception as exc:  # noqa: BLE001 - still answer
             self._internal_error("command_batch", exc)
-            self.publish_observations(everyone, msg.seq, accepted=False,
-                                      message=f"internal error: {exc!r}", per_env=False, reply_to=reply_to)
+            self.publish_observations(everyone, msg.seq, refusal=exc, per_env=False, reply_to=reply_to)
             return
         if idx is not None:
             self.publish_observations(idx, msg.seq, reply_to=reply_to)
@@ -308,7 +327,9 @@ class FetchSimNode(Node):
                                   "(and goal_split=) in header.frame_id")
         try:
             self._switch_task(fields["task"], fields.get("goal_split", ""), seed)
-        except ValueError as exc:      # unknown task / split: nothing changed
+        except (UnknownTaskError, UnknownGoalSplitError):
+            raise                      # nothing changed; the reply's error code says which
+        except ValueError as exc:      # any other refusal of the host: nothing changed either
             raise CommandRejected(str(exc)) from None
         return np.arange(self.host.num_envs)
 
@@ -370,21 +391,19 @@ class FetchSimNode(Node):
         try:
             refusal = self._refused_service("set_task")
             if refusal:
-                response.success = False
-                response.message = refusal
+                self._refuse(response, refusal)
             else:
                 self._switch_task(request.task, request.goal_split, request.seed)
                 response.success = True
+                response.error = SetTask.Response.ERROR_NONE
                 response.message = f"{self.host.task} ({self.host.goal_split})"
                 self.publish_observations(np.arange(self.host.num_envs))
         except ValueError as exc:
-            response.success = False
-            response.message = str(exc)
+            self._refuse(response, exc)
             self._warn(f"set_task refused: {exc}")
         except Exception as exc:  # noqa: BLE001
             self._internal_error("set_task", exc)
-            response.success = False
-            response.message = f"internal error: {exc!r}"
+            self._refuse(response, exc)
         self._status_dirty = True
         response.observation_size = self.host.observation_size
         response.goal_size = iface.GOAL_SIZE
@@ -396,8 +415,7 @@ class FetchSimNode(Node):
         try:
             refusal = self._refused_service("reset")
             if refusal:
-                response.success = False
-                response.message = refusal
+                self._refuse(response, refusal)
                 return response
             indices = None if request.env_index < 0 else [request.env_index]
             idx = self.host.reset(indices, seed=request.seed if request.seed >= 0 else None)
@@ -410,13 +428,19 @@ class FetchSimNode(Node):
                 msg.header.frame_id = iface.WORLD_FRAME
                 response.observations.append(fill_observation(msg, self.host, int(i)))
             response.success = True
+            response.error = Reset.Response.ERROR_NONE
             response.message = f"reset {len(idx)} instance(s)"
             self.publish_observations(idx)
         except Exception as exc:  # noqa: BLE001 - includes CommandRejected (bad index)
-            response.success = False
-            response.message = str(exc)
+            self._refuse(response, exc)
             self._warn(f"reset refused: {exc}")
         return response
+
+    def _refuse(self, response, exc: BaseException) -> None:
+        """Fill a SetTask / Reset response that refuses: success false, the error code, the text."""
+        response.success = False
+        response.error = error_code(exc)
+        response.message = self._refusal_text(exc)
 
     # ------------------------------------------------------------ parameters
     def on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:

@@ -3,10 +3,18 @@
 # timer). Arrays are row-major, one row per entry of env_index. float64 so the
 # values are bit-identical to the in-process simulator. Layout, frames and units
 # of each row: as in Observation.msg.
+# Values of `error` (why a command was rejected; SetTask.srv and Reset.srv use the same numbers):
+uint8 ERROR_NONE=0               # accepted
+uint8 ERROR_BAD_REQUEST=1        # a field out of range: action, env index, seq, op, SET_TASK frame
+uint8 ERROR_OWNED=2              # another learner's lockstep session owns the node
+uint8 ERROR_UNKNOWN_TASK=3       # SET_TASK: not one of the simulator's tasks
+uint8 ERROR_UNKNOWN_GOAL_SPLIT=4 # SET_TASK: not one of train | test | all
+uint8 ERROR_INTERNAL=5           # the node failed applying it (a bug: see its log)
 std_msgs/Header header
 uint64 command_seq               # seq of the GripperCommandArray answered (0: unsolicited)
-bool accepted                    # false: the command was rejected (nothing changed); see message
-string message                   # why a command was rejected
+bool accepted                    # false: the command was rejected (nothing changed); see error
+uint8 error                      # ERROR_* above (ERROR_NONE when accepted)
+string message                   # why a command was rejected, for people (match `error`, not this)
 string task
 string goal_split
 string reward_type               # binary (0/1) | negative (-1/0)

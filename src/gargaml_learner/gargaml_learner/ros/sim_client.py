@@ -356,7 +356,7 @@ class RosSimClient:
                 reply = self._query_until_answered(link, deadline, timeout)
                 if reply.accepted:
                     break
-                if not reply.message.startswith(iface.OWNED_REFUSAL):
+                if reply.error != reply.ERROR_OWNED:
                     raise _rejection(link, reply)
                 now = time.monotonic()
                 busy_until = busy_until or min(deadline, now + OWNER_GRACE_S)
@@ -687,15 +687,21 @@ def _changed_the_node(msg) -> bool:
 
 
 def _rejection(link: _Link, reply) -> Exception:
-    """The exception for a refused command: the node's reason, typed."""
-    text = reply.message
-    if text.startswith(iface.OWNED_REFUSAL):
+    """The exception for a refused command, typed by the reply's error code (ObservationArray's
+    ERROR_*); the node's `message` is only the human text."""
+    text, code = reply.message, reply.error
+    if code == reply.ERROR_OWNED:
         return SimulatorBusy(f"{link.ns}: {text}")
-    if text.startswith("unknown task"):
+    if code == reply.ERROR_UNKNOWN_TASK:
         return UnknownTaskError(f"simulator {link.ns}: {text}")
-    if text.startswith("unknown goal split"):
+    if code == reply.ERROR_UNKNOWN_GOAL_SPLIT:
         return UnknownGoalSplitError(f"simulator {link.ns}: {text}")
-    return InvalidActionError(f"simulator {link.ns} rejected the command: {text}")
+    if code == reply.ERROR_BAD_REQUEST:
+        return InvalidActionError(f"simulator {link.ns} rejected the command: {text}")
+    if code == reply.ERROR_INTERNAL:
+        return SimulatorError(f"simulator {link.ns} failed applying the command: {text}")
+    return SimulatorError(f"simulator {link.ns} refused the command with error code {code}, unknown to this "
+                          f"learner (a newer simulator?): {text}")
 
 
 # ---------------------------------------------------------------- child processes
