@@ -510,6 +510,43 @@ def test_ros_sim_client_equals_in_process_vec_env():
             assert stop_sim_process(p) == 0
 
 
+def test_ros_set_task_of_the_running_task_is_a_seeded_reset():
+    """A trainer's per-collection set_task with the task and split the nodes run: one RESET
+    round with set_task's seeds (no task switch on the nodes), the same episodes as in process;
+    another split, or nodes left in task groups, still switch with SET_TASK."""
+    from fetch_sim_node import interface as iface
+    from gargaml_msgs.msg import GripperCommandArray
+    G_RESET = GripperCommandArray.RESET
+    namespaces = [_ns("reseed"), _ns("reseed")]
+    procs = [start_sim_process(ns, task="FetchPush", num_envs=2, seed=2 * k) for k, ns in enumerate(namespaces)]
+    try:
+        with RosSimClient(namespaces, connect_timeout=30) as env:
+            ref = FetchVecEnv(4, "FetchPush", seed=0)
+            ops = []
+            env.on_message = lambda topic, msg: ops.append(msg.op) if topic.endswith("command_batch") else None
+            rng = np.random.default_rng(3)
+            for seed, split, op in ((5, "train", iface.OP_SET_TASK), (6, "train", G_RESET), (7, None, G_RESET),
+                                    (8, "test", iface.OP_SET_TASK)):
+                ops.clear()
+                o1, o2 = env.set_task("FetchPush", split, seed=seed), ref.set_task("FetchPush", split, seed=seed)
+                assert ops == [op, op], (seed, ops)
+                for k in o2:
+                    np.testing.assert_array_equal(o1[k], o2[k])
+                for _ in range(3):
+                    a = rng.uniform(-1, 1, (4, 4))
+                    (s1, r1, _), (s2, r2, _) = env.step(a), ref.step(a)
+                    np.testing.assert_array_equal(s1["observation"], s2["observation"])
+                    np.testing.assert_array_equal(r1, r2)
+            assert env.goal_split == "test"
+            env.set_group_tasks([("FetchPush", "test", 1), ("FetchReach", "test", 2)])
+            ops.clear()
+            env.set_task("FetchPush", "test", seed=3)    # nodes on two tasks: a real switch
+            assert ops == [iface.OP_SET_TASK] * 2 and env.step(np.zeros((4, 4)))[0]["observation"].shape == (4, 25)
+    finally:
+        for p in procs:
+            assert stop_sim_process(p) == 0
+
+
 def test_ros_sim_client_groups_run_different_tasks_side_by_side():
     """set_group_tasks / step_groups (core TaskGroupedEnv) over 3 nodes: Reach on one node and Push
     on the other two, each group == an in-process FetchVecEnv of its task seeded alike; the nodes

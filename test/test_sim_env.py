@@ -324,6 +324,41 @@ def test_set_task():
 
 
 @pytest.mark.parametrize("task", TASKS)
+def test_set_task_of_the_running_task_reseeds_without_rebuilding(task):
+    """A trainer's per-collection set_task with the task and split running: the instances keep
+    their MjData and Task (nothing rebuilt), and what follows is bit-identical to a rebuilt
+    simulation's (a fresh FetchVecEnv seeded alike), full integration state included."""
+    n, seed = 2, 31
+    rng = np.random.default_rng(5)
+    venv = FetchVecEnv(n, task=task, goal_split="train", seed=0)
+    venv.reset()
+    for _ in range(25):                  # leave velocities, contacts and warmstarts behind
+        venv.step(rng.uniform(-1, 1, (n, 4)))
+    kept = [(e.physics, e.physics.data, e._task) for e in venv.envs]
+    got = venv.set_task(task, goal_split="train", seed=seed)
+    assert [(e.physics, e.physics.data, e._task) for e in venv.envs] == kept
+    np.testing.assert_array_equal(venv.episode_step, np.zeros(n))
+    fresh = FetchVecEnv(n, task=task, goal_split="train", seed=seed)
+    want = fresh.reset()
+    for episode in range(2):
+        for k in want:
+            assert got[k].tobytes() == want[k].tobytes(), (episode, k)
+        for _ in range(30):
+            a = rng.uniform(-1.2, 1.2, (n, 4))
+            (got, r1, s1), (want, r2, s2) = venv.step(a), fresh.step(a)
+            for k in want:
+                assert got[k].tobytes() == want[k].tobytes(), k
+            assert r1.tobytes() == r2.tobytes() and np.array_equal(s1, s2)
+        for mine, theirs in zip(venv.envs, fresh.envs):
+            assert mine.get_state()["physics"].tobytes() == theirs.get_state()["physics"].tobytes()
+        fresh = FetchVecEnv(n, task=task, goal_split="train", seed=seed + 1)
+        got, want = venv.set_task(task, seed=seed + 1), fresh.reset()    # the split kept: a reseed again
+    assert venv.envs[0].physics is kept[0][0]
+    venv.set_task(task, goal_split="test", seed=seed)    # another split: rebuilt
+    assert venv.envs[0].physics is not kept[0][0] and venv.goal_split == "test"
+
+
+@pytest.mark.parametrize("task", TASKS)
 def test_set_goal_workspace(task):
     env = FetchEnv(task, seed=0)
     env.reset()

@@ -183,7 +183,8 @@ class SimHost:
         self.counters.resets += len(idx)
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> None:
-        """Switch every instance to `task` (FetchVecEnv.set_task resets them).
+        """Switch every instance to `task` (FetchVecEnv.set_task resets them; the task and split
+        they run already are only reseeded, nothing rebuilt).
         UnknownTaskError / UnknownGoalSplitError (ValueErrors) leave everything untouched."""
         obs = self.vec.set_task(task, goal_split=goal_split or None, seed=seed)
         self.obs = {}

@@ -113,9 +113,16 @@ class FetchEnv:
         self.episode_step += 1
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
-        """Switch task (and optionally goal split / seed); resets and returns the obs."""
+        """Switch task (and optionally goal split / seed); resets and returns the obs.
+
+        The task and split it already runs only reseed and reset (``reset(seed)``): the Task and
+        the MjData are kept, and what follows is bit-identical to a rebuild's, since
+        mj_resetData restores all the integration state (warmstart included) a fresh MjData has.
+        Trainers call this at every collection, mostly with the task they ran last."""
         check_task(task)
         split = self.goal_split if goal_split is None else check_goal_split(goal_split)
+        if (task, split) == (self.task, self.goal_split):
+            return self.reset(seed)
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         self._build(task, split)
@@ -219,9 +226,14 @@ class FetchVecEnv:
         return obs, rewards, successes
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
+        """Every instance to `task` (and goal split), instance i seeded `seed + i`, and reset; the
+        obs dict. The task and split they run already: only reseeded and reset (`reset(seed)`,
+        bit-identical to a rebuild; see FetchEnv.set_task)."""
         check_task(task)
         if goal_split is not None:
             check_goal_split(goal_split)
+        if (task, goal_split or self.goal_split) == (self.task, self.goal_split):
+            return self.reset(seed)
         for i, e in enumerate(self.envs):
             e.set_task(task, goal_split, None if seed is None else seed + i)
         self._alloc()

@@ -55,7 +55,12 @@ class VecGoalEnv(Protocol):
         ...
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> ObsDict:
-        """Switch every instance to ``task`` (and goal split; reseeded if ``seed``); they are reset."""
+        """Switch every instance to ``task`` (and goal split; reseeded if ``seed``); they are reset.
+
+        Also the reseed of a trainer's every collection, mostly with the task the instances run
+        already: then only ``reset(seed)`` happens (``FetchVecEnv`` keeps its Task and MjData,
+        ``RosSimClient`` sends the nodes a RESET), and the episodes after it are the same as
+        after a rebuild, bit for bit."""
         ...
 
     def set_goal(self, xyz) -> ObsDict:

@@ -509,8 +509,13 @@ class RosSimClient:
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
         """Switch every node to `task` (all instances reset); returns the obs dict.
-        Unknown task / split: UnknownTaskError / UnknownGoalSplitError listing the valid values."""
+        Unknown task / split: UnknownTaskError / UnknownGoalSplitError listing the valid values.
+        Nodes that all run `task` on that split already are only reseeded and reset (op RESET
+        with the same seeds: the same episodes, nothing rebuilt, no task switch on the nodes)."""
         self._groups = None
+        if self._mixed is None and all(link.task_split == (task, goal_split or link.task_split[1])
+                                       for link in self.links):
+            return self.reset(seed)
         replies = self._set_tasks([(link, task, goal_split, None if seed is None else int(seed) + link.offset)
                                    for link in self.links])
         self._refresh_layout()
