@@ -29,13 +29,16 @@ def rebuild(vec: FetchVecEnv, task: str, goal_split: str, seed: int) -> dict:
     return vec._gather()
 
 
-def median_ms(fn, reps: int) -> float:
-    times = []
+def median_ms(fns, reps: int) -> list[float]:
+    """Median ms of each of `fns`, timed in turn (interleaved, so that a change of the machine's
+    load during the run weighs on all of them alike)."""
+    times: list[list[float]] = [[] for _ in fns]
     for _ in range(reps):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
+        for fn, out in zip(fns, times):
+            start = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - start)
+    return [1e3 * statistics.median(t) for t in times]
 
 
 def main() -> None:
@@ -55,9 +58,8 @@ def main() -> None:
                 vec.reset()
                 for _ in range(50):
                     vec.step(zero)
-            set_old, set_new = median_ms(old, args.reps), median_ms(new, args.reps)
-            reps = max(1, args.reps // 5)
-            col_old, col_new = median_ms(lambda: collection(old), reps), median_ms(lambda: collection(new), reps)
+            set_old, set_new = median_ms([old, new], args.reps)
+            col_old, col_new = median_ms([lambda: collection(old), lambda: collection(new)], max(1, args.reps // 5))
             print(f"{task:18s} N={n}: set_task {set_old:7.3f} -> {set_new:6.3f} ms; "
                   f"collection (set_task + reset + 50 steps) {col_old:7.2f} -> {col_new:7.2f} ms")
 
