@@ -356,7 +356,7 @@ class RosSimClient:
                 reply = self._query_until_answered(link, deadline, timeout)
                 if reply.accepted:
                     break
-                if not reply.message.startswith(iface.OWNED_REFUSAL):
+                if reply.error != reply.ERROR_OWNED:
                     raise _rejection(link, reply)
                 now = time.monotonic()
                 busy_until = busy_until or min(deadline, now + OWNER_GRACE_S)
@@ -509,8 +509,13 @@ class RosSimClient:
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
         """Switch every node to `task` (all instances reset); returns the obs dict.
-        Unknown task / split: UnknownTaskError / UnknownGoalSplitError listing the valid values."""
+        Unknown task / split: UnknownTaskError / UnknownGoalSplitError listing the valid values.
+        Nodes that all run `task` on that split already are only reseeded and reset (op RESET
+        with the same seeds: the same episodes, nothing rebuilt, no task switch on the nodes)."""
         self._groups = None
+        if self._mixed is None and all(link.task_split == (task, goal_split or link.task_split[1])
+                                       for link in self.links):
+            return self.reset(seed)
         replies = self._set_tasks([(link, task, goal_split, None if seed is None else int(seed) + link.offset)
                                    for link in self.links])
         self._refresh_layout()
@@ -687,15 +692,21 @@ def _changed_the_node(msg) -> bool:
 
 
 def _rejection(link: _Link, reply) -> Exception:
-    """The exception for a refused command: the node's reason, typed."""
-    text = reply.message
-    if text.startswith(iface.OWNED_REFUSAL):
+    """The exception for a refused command, typed by the reply's error code (ObservationArray's
+    ERROR_*); the node's `message` is only the human text."""
+    text, code = reply.message, reply.error
+    if code == reply.ERROR_OWNED:
         return SimulatorBusy(f"{link.ns}: {text}")
-    if text.startswith("unknown task"):
+    if code == reply.ERROR_UNKNOWN_TASK:
         return UnknownTaskError(f"simulator {link.ns}: {text}")
-    if text.startswith("unknown goal split"):
+    if code == reply.ERROR_UNKNOWN_GOAL_SPLIT:
         return UnknownGoalSplitError(f"simulator {link.ns}: {text}")
-    return InvalidActionError(f"simulator {link.ns} rejected the command: {text}")
+    if code == reply.ERROR_BAD_REQUEST:
+        return InvalidActionError(f"simulator {link.ns} rejected the command: {text}")
+    if code == reply.ERROR_INTERNAL:
+        return SimulatorError(f"simulator {link.ns} failed applying the command: {text}")
+    return SimulatorError(f"simulator {link.ns} refused the command with error code {code}, unknown to this "
+                          f"learner (a newer simulator?): {text}")
 
 
 # ---------------------------------------------------------------- child processes
