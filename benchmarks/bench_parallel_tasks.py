@@ -58,7 +58,8 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
 
     from gargaml_learner.core import Trainer, load_config
-    from gargaml_learner.ros.sim_client import RosSimClient, start_sim_process, stop_process_groups
+    from gargaml_learner.ros.sim_client import RosSimClient
+    from gargaml_learner.ros.sim_processes import start_sim_process, stop_process_groups
 
     cfg = load_config("fast", [*TINY, f"train_tasks=[{', '.join(args.tasks)}]", f"task={args.tasks[0]}",
                                *args.overrides])

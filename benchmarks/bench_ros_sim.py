@@ -67,7 +67,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     from fetch_sim_node.sim import FetchVecEnv
-    from gargaml_learner.ros.sim_client import RosSimClient, start_sim_process, stop_sim_process
+    from gargaml_learner.ros.sim_client import RosSimClient
+    from gargaml_learner.ros.sim_processes import start_sim_process, stop_sim_process
 
     print(f"# {args.task}, {args.steps} vector steps x {args.repeats} rounds, client {args.executor}/{args.spin}, "
           f"node {args.node_executor}, ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}, {os.cpu_count()} CPUs, "

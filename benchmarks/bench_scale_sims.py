@@ -46,7 +46,8 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args(argv)
 
-    from gargaml_learner.ros.sim_client import RosSimClient, start_sim_process, stop_process_groups
+    from gargaml_learner.ros.sim_client import RosSimClient
+    from gargaml_learner.ros.sim_processes import start_sim_process, stop_process_groups
 
     print(f"# {args.task}, {args.envs_per_sim} envs per simulator, {args.steps} steps x {args.repeats} rounds, "
           f"{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}, ROS_DOMAIN_ID {os.environ['ROS_DOMAIN_ID']}",

@@ -37,7 +37,7 @@ class ChildProcesses:
         return self.start([sys.executable, *args], **kwargs)
 
     def stop_all(self, timeout: float = 10.0) -> None:
-        from gargaml_learner.ros.sim_client import stop_process_groups
+        from gargaml_learner.ros.sim_processes import stop_process_groups
         stop_process_groups(self.procs, timeout)
 
 

@@ -295,7 +295,7 @@ def test_goals_sweep_over_ros_isolates_each_run(tmp_path, children):
 # ---------------------------------------------------------------------------- videos
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
 def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path, suffix):
-    from fetch_sim_node.offscreen_gl import explain_no_gl, probe_offscreen_gl
+    from fetch_sim_node.sim.offscreen_gl import explain_no_gl, probe_offscreen_gl
     backend, reasons = probe_offscreen_gl()
     ckpt = reach_sweep["work"] / "runs" / "sac_her-Reach-s1" / "checkpoints" / "last.pt"
     out = tmp_path / f"reach{suffix}"

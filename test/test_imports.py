@@ -2,7 +2,8 @@
 packages; the learner's packages import only their own layer and lower ones (no edge from
 ros/ to experiment/) and experiment/ has no import cycle; the ROS interface module
 (fetch_sim_node.interface) loads neither rclpy nor MuJoCo; the learner's ROS side never
-loads MuJoCo (the simulator's physics)."""
+loads MuJoCo (the simulator's physics); gargaml_common, what the node and the learner share,
+is the lowest layer: it imports neither of them, nor the simulator."""
 from __future__ import annotations
 
 from import_scan import imported_modules, package_imports, top_level_imports
@@ -151,9 +152,8 @@ import gargaml_learner.ros as learner_ros  # noqa: E402
 INTERFACE = Path(interface.__file__).resolve()
 LEARNER_ROS = Path(learner_ros.__file__).resolve().parent
 #: the parts of fetch_sim_node the learner's ROS side may use: none of them loads MuJoCo
-MUJOCO_FREE = ("fetch_sim_node.interface", "fetch_sim_node.ros_convert", "fetch_sim_node.stop_signals",
-               "fetch_sim_node.sim.actions", "fetch_sim_node.sim.errors", "fetch_sim_node.sim.reward",
-               "fetch_sim_node.sim.scripted")
+MUJOCO_FREE = ("fetch_sim_node.interface", "fetch_sim_node.sim.actions", "fetch_sim_node.sim.errors",
+               "fetch_sim_node.sim.reward", "fetch_sim_node.sim.scripted")
 
 
 def _loaded_after(imports: str, prefixes: tuple[str, ...]) -> list[str]:
@@ -201,7 +201,7 @@ def test_learner_ros_client_uses_only_mujoco_free_simulator_modules():
 
 def test_importing_the_learner_ros_client_loads_no_mujoco():
     imports = ("import gargaml_learner.ros.sim_client, gargaml_learner.ros.learner_node, "
-               "fetch_sim_node.ros_convert; from gargaml_learner.ros import RosSimClient")
+               "gargaml_common.ros_convert; from gargaml_learner.ros import RosSimClient")
     assert _loaded_after(imports, ("mujoco",)) == []
 
 
@@ -211,3 +211,49 @@ def test_reading_a_config_imports_no_torch():
                            ("torch",))
     assert loaded == []
     assert _loaded_after("from gargaml_learner.core import Trainer", ("torch",))  # the check can fail
+
+
+import gargaml_common  # noqa: E402
+
+COMMON = Path(gargaml_common.__file__).resolve().parent
+#: what the common layer must never import: the two packages above it, and the simulator
+ABOVE_COMMON = ("fetch_sim_node", "gargaml_learner", "mujoco")
+
+
+def test_the_common_package_imports_neither_the_node_nor_the_learner():
+    """gargaml_common is the lowest shared layer (issue 24): the node and the learner import it,
+    never the other way round, also inside functions."""
+    files = sorted(COMMON.rglob("*.py"))
+    assert {"stop_signals.py", "ros_session.py", "ros_convert.py"} <= {f.name for f in files}
+    for f in files:
+        for n in imported_modules(f):
+            assert not n.startswith(ABOVE_COMMON), f"gargaml_common/{f.name} imports {n}"
+
+
+def test_importing_the_common_package_loads_neither_the_node_nor_the_learner():
+    imports = "import gargaml_common.ros_session, gargaml_common.ros_convert, gargaml_common.stop_signals"
+    assert _loaded_after(imports, ABOVE_COMMON) == []
+    # the check sees an upward import
+    assert _loaded_after("import gargaml_common.ros_convert, fetch_sim_node.interface", ABOVE_COMMON)
+
+
+def test_stop_signals_load_no_rclpy():
+    """The experiment driver stops on signals without ROS: StopSignals is standard library only."""
+    assert _loaded_after("import gargaml_common.stop_signals", ("rclpy", "gargaml_msgs", "numpy")) == []
+
+
+def test_shared_utilities_live_in_the_common_package_only():
+    """No copy of them is left in the node's package (they moved, issue 24)."""
+    node_pkg = INTERFACE.parent
+    assert not (node_pkg / "stop_signals.py").exists() and not (node_pkg / "ros_convert.py").exists()
+    for package in (node_pkg, LEARNER):
+        for f in sorted(package.rglob("*.py")):
+            for n in imported_modules(f):
+                assert not n.startswith(("fetch_sim_node.stop_signals", "fetch_sim_node.ros_convert")), \
+                    f"{f} imports {n}"
+
+
+def test_the_offscreen_gl_probe_loads_no_mujoco():
+    """MuJoCo fixes its GL backend when first imported: the probe (in sim/, next to the renderer)
+    must be importable before it, and importing fetch_sim_node.sim on its way loads no MuJoCo."""
+    assert _loaded_after("import fetch_sim_node.sim.offscreen_gl", ("mujoco",)) == []

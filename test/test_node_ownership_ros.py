@@ -23,8 +23,8 @@ from gargaml_learner.ros.sim_client import (  # noqa: E402
     ForeignTrafficError,
     RosSimClient,
     SimulatorBusy,
-    sim_command,
 )
+from gargaml_learner.ros.sim_processes import sim_command  # noqa: E402
 from test_node_ros import Probe  # noqa: E402
 from train_support import (TINY, assert_clean_error, child_env, gargaml_argv, metrics_rows,  # noqa: E402
                                 run_gargaml, unique_ns)

@@ -20,14 +20,10 @@ from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E
 
 rclpy = pytest.importorskip("rclpy")
 
+from fetch_sim_node.interface import GOAL_SIZE  # noqa: E402
 from fetch_sim_node.sim import TASKS, FetchVecEnv  # noqa: E402
-from gargaml_learner.ros.sim_client import (  # noqa: E402
-    RosSimClient,
-    SimulatorTimeout,
-    sim_command,
-    start_sim_process,
-    stop_sim_process,
-)
+from gargaml_learner.ros.sim_client import RosSimClient, SimulatorTimeout  # noqa: E402
+from gargaml_learner.ros.sim_processes import sim_command, start_sim_process, stop_sim_process  # noqa: E402
 
 _counter = [0]
 
@@ -136,8 +132,8 @@ def _start(children, ns, **params):
 
 
 def _arrays(msg):
-    from fetch_sim_node.ros_convert import observation_array_to_numpy
-    return observation_array_to_numpy(msg)
+    from gargaml_common.ros_convert import observation_array_to_numpy
+    return observation_array_to_numpy(msg, goal_size=GOAL_SIZE)
 
 
 # ---------------------------------------------------------------- lockstep
@@ -406,7 +402,7 @@ def test_realtime_mode_steps_at_25_hz_with_the_held_command(children, probe_fact
 @pytest.fixture(scope="module")
 def offscreen_gl():
     """(a MUJOCO_GL backend that renders here or None, {backend: why it does not})."""
-    from fetch_sim_node.offscreen_gl import probe_offscreen_gl
+    from fetch_sim_node.sim.offscreen_gl import probe_offscreen_gl
     return probe_offscreen_gl()
 
 
@@ -414,7 +410,7 @@ def test_publish_images_works_or_fails_cleanly(children, probe_factory, offscree
     """With an offscreen OpenGL (scripts/setup.sh installs OSMesa as root), real frames of the
     table; without one the test is skipped and says why (the off branch is the next test)."""
     import os
-    from fetch_sim_node.offscreen_gl import explain_no_gl
+    from fetch_sim_node.sim.offscreen_gl import explain_no_gl
     backend, reasons = offscreen_gl
     if backend is None:
         pytest.skip(f"cannot test images: {explain_no_gl(reasons)}")
@@ -449,7 +445,7 @@ def test_publish_images_works_or_fails_cleanly(children, probe_factory, offscree
 def test_publish_images_off_cleanly_without_gl(children, probe_factory):
     """No usable OpenGL (EGL with no vendor library): images stay off with the reason, the node works."""
     import os
-    from fetch_sim_node.offscreen_gl import probe_backend
+    from fetch_sim_node.sim.offscreen_gl import probe_backend
     no_gl = dict(os.environ, MUJOCO_GL="egl", __EGL_VENDOR_LIBRARY_FILENAMES="/nonexistent/egl_vendor.json")
     if probe_backend("egl", env=no_gl) is None:
         pytest.skip("EGL renders even without a vendor library here: no failing backend to test")
@@ -598,7 +594,7 @@ def test_simulator_exits_when_its_parent_dies(children):
     import os
     import sys
     ns = _ns("orphan")
-    code = ("import time; from gargaml_learner.ros.sim_client import start_sim_process; "
+    code = ("import time; from gargaml_learner.ros.sim_processes import start_sim_process; "
             f"p = start_sim_process({ns!r}, task='FetchReach'); print(p.pid, flush=True); time.sleep(120)")
     parent = children.start([sys.executable, "-c", code])
     sim_pid = int(parent.stdout.readline())
@@ -740,7 +736,7 @@ def test_an_internal_error_after_a_rejection_is_answered(inproc, monkeypatch):
     """Issue 9 item 1's second half: the error path logged at error severity from the call
     site that had logged the rejection's warning, and rclpy's logger raised ValueError out
     of the callback (no reply; with the real executor, the node died)."""
-    from fetch_sim_node.ros_convert import make_command_array
+    from gargaml_common.ros_convert import make_command_array
     from gargaml_msgs.msg import GripperCommandArray as Cmd
     errors = inproc.node.host.counters.callback_errors
     inproc.node.on_command_batch(make_command_array(1, Cmd.STEP, actions=[float("nan")] * 12))

@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-PYTHON_PACKAGES = ("fetch_sim_node", "gargaml_learner")
+PYTHON_PACKAGES = ("gargaml_common", "fetch_sim_node", "gargaml_learner")
 
 # import (top level, or a dotted prefix) -> the rosdep keys it needs
 ROSDEP_KEYS = {
@@ -64,7 +64,8 @@ def needed_keys(module: str) -> list[str] | None:
             for k in ks]
     if keys:
         return keys
-    if top.endswith("_msgs") or top in {"rclpy", "rcl_interfaces", "ament_index_python", "fetch_sim_node"}:
+    if top.endswith("_msgs") or top in {"rclpy", "rcl_interfaces", "ament_index_python", "fetch_sim_node",
+                                        "gargaml_common"}:
         return [top]  # ROS packages are their own rosdep keys
     return None
 
@@ -112,3 +113,22 @@ def test_the_check_catches_an_undeclared_import(tmp_path):
     assert modules == {"rliable", "scipy"}
     assert needed_keys("rliable") == ["python3-rliable-pip"] and needed_keys("scipy") is None
     assert needed_keys("torch.utils.tensorboard") == ["python3-torch", "python3-tensorboard-pip"]
+
+
+@pytest.mark.parametrize("package", PYTHON_PACKAGES)
+def test_each_python_package_is_a_complete_ament_python_package(package):
+    """What colcon and `ros2 run` need of an ament_python package: the build type, the ament
+    resource marker that setup.py installs, and setup.cfg's script directory."""
+    src = ROOT / "src" / package
+    root = ET.parse(src / "package.xml").getroot()
+    assert root.findtext("name") == package
+    assert root.find("export").findtext("build_type") == "ament_python"
+    assert (src / "resource" / package).is_file()
+    assert f'package_name = "{package}"' in (src / "setup.py").read_text()
+    assert f"$base/lib/{package}" in (src / "setup.cfg").read_text()
+    assert (src / package / "__init__.py").is_file()
+
+
+def test_the_node_and_the_learner_depend_on_the_common_package():
+    for package in ("fetch_sim_node", "gargaml_learner"):
+        assert "gargaml_common" in declared(package), package

@@ -19,9 +19,11 @@ import json, sys, time
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from gargaml_msgs.msg import TrainingStatus
+from gargaml_common.ros_session import RosSession
 from gargaml_learner.ros.learner_node import LearnerNode
 
-learner = LearnerNode("run_a", "sac_her", 3, namespace=sys.argv[1])
+ros = RosSession(signals=False, executor=None).open()   # as `gargaml train` opens it
+learner = LearnerNode("run_a", "sac_her", 3, namespace=sys.argv[1], context=ros.context)
 listener = rclpy.create_node("status_listener")
 got = []
 latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -39,6 +41,7 @@ topics = sorted(n for n, _ in learner.node.get_publisher_names_and_types_by_node
 print("RESULT " + json.dumps({"run_ids": [m.run_id for m in got], "topics": topics}), flush=True)
 listener.destroy_node()
 learner.close()
+ros.close()
 """
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 import time
 from contextlib import ExitStack
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
@@ -49,3 +50,28 @@ def test_uneven_env_split_is_refused(tmp_path):
     cfg = SimpleNamespace(num_envs=3, tasks=["FetchReach"], seed=1, train_goal_split="train", reward_type="binary")
     with ExitStack() as stack, pytest.raises(ValueError, match="does not split evenly over 2"):
         SimProcesses(stack, ["/a", "/b"], cfg, tmp_path)
+
+
+def test_process_management_lives_here_and_the_client_is_the_protocol():
+    """Starting, stopping and watching simulator processes is this module's (issue 24): the
+    client module neither defines nor imports any of it, nor the process modules it needs."""
+    from import_scan import imported_modules
+
+    from gargaml_learner.ros import sim_client
+    for name in ("sim_command", "start_sim_process", "stop_sim_process", "stop_process_groups"):
+        assert callable(getattr(sim_processes, name))
+        assert not hasattr(sim_client, name), name
+    assert not {"subprocess", "signal"} & set(imported_modules(Path(sim_client.__file__)))
+
+
+def test_stop_process_groups_stops_a_child_that_ignores_sigint(tmp_path):
+    """SIGINT first; a group still running after the timeout is SIGKILLed (exit -9)."""
+    import subprocess
+    code = "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); print('up', flush=True); time.sleep(60)"
+    stubborn = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True,
+                                start_new_session=True)
+    polite = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], start_new_session=True)
+    assert stubborn.stdout.readline().strip() == "up"
+    t0 = time.monotonic()
+    codes = sim_processes.stop_process_groups([stubborn, polite], timeout=1.0)
+    assert codes[0] == -9 and codes[1] != 0 and time.monotonic() - t0 < 10

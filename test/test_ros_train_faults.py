@@ -271,7 +271,8 @@ def test_a_stall_inside_the_wait_for_a_reply_is_not_a_timeout_and_a_lost_reply_i
     states stay equal to an in-process FetchVecEnv's."""
     import numpy as np
     from fetch_sim_node.sim import FetchVecEnv
-    from gargaml_learner.ros.sim_client import RosSimClient, start_sim_process, stop_sim_process
+    from gargaml_learner.ros.sim_client import RosSimClient
+    from gargaml_learner.ros.sim_processes import start_sim_process, stop_sim_process
 
     ns = unique_ns("stallwait")
     proc = start_sim_process(ns, task="FetchReach", num_envs=1, seed=0)

@@ -111,7 +111,7 @@ def kill_sims(namespace: str, timeout: float = 10.0) -> list[int]:
 
 def stop_group(proc: subprocess.Popen, timeout: float = 10.0) -> None:
     """SIGINT the process group, SIGKILL it after timeout."""
-    from gargaml_learner.ros.sim_client import stop_process_groups
+    from gargaml_learner.ros.sim_processes import stop_process_groups
     stop_process_groups([proc], timeout)
 
 

@@ -13,6 +13,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>gargaml_msgs</exec_depend>
+  <exec_depend>gargaml_common</exec_depend>
   <!-- Python libraries: rosdep keys (rosdistro's rosdep/python.yaml) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>

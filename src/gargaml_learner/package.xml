@@ -12,6 +12,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>gargaml_msgs</exec_depend>
+  <exec_depend>gargaml_common</exec_depend>
   <exec_depend>fetch_sim_node</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <!-- Python libraries: rosdep keys from rosdistro's rosdep/python.yaml; the *-pip keys that

@@ -8,7 +8,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .interface import EXECUTORS, MODES, SIM_NAMESPACE, check_node_options
+from gargaml_common.ros_session import EXECUTORS
+
+from .interface import MODES, SIM_NAMESPACE, check_node_options
 from .sim import GOAL_SPLITS, REWARD_TYPES, TASKS
 
 

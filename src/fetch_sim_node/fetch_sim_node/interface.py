@@ -221,18 +221,3 @@ def check_node_options(namespace: str, seed: int | None = None) -> str:
     check_ros_domain()
     return ns
 
-
-# ------------------------------------------------------------------ executors
-EXECUTORS = ("events", "single")
-
-
-def make_executor(kind: str = "events", context=None):
-    """`events` (rclpy.experimental.EventsExecutor, the fastest here) or `single`
-    (imports rclpy when called, not when this module is imported)."""
-    if kind == "events":
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    if kind == "single":
-        from rclpy.executors import SingleThreadedExecutor
-        return SingleThreadedExecutor(context=context)
-    raise ValueError(f"unknown executor {kind!r}; valid: {', '.join(EXECUTORS)}")

@@ -18,24 +18,23 @@ import time
 import traceback
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 
+from gargaml_common.ros_session import EXECUTORS, RosSession
 from gargaml_msgs.msg import GripperCommand, GripperCommandArray, Observation, ObservationArray, SimStatus
 from gargaml_msgs.srv import Reset, SetTask
 
 from . import interface as iface
 from .host import CommandRejected, SimHost
 from .ownership import NotOwner, Ownership
-from .ros_convert import fill_observation, fill_observation_array
+from .observation_messages import fill_observation, fill_observation_array
 from .sim import GOAL_SPLITS, REWARD_TYPES, TASKS
-from .offscreen_gl import NO_GL_HINT
+from .sim.offscreen_gl import NO_GL_HINT
 from .sim.render import table_camera
-from .stop_signals import StopSignals
 
 # parameter -> (default, description). Only `task` and `goal_split` change after
 # start-up, and only through the set_task service (the parameters follow it); the
@@ -555,43 +554,31 @@ def run(parameter_overrides: dict | None = None, namespace: str | None = None,
 
     The executor's spin() is not used: EventsExecutor.spin() busy-loops and
     ignores signals in these wheels, so the loop is `spin_once(0.1)` with our
-    own signal handlers (StopSignals) setting a flag."""
-    from rclpy.signals import SignalHandlerOptions
-
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    with StopSignals() as stop:       # kept through the clean-up below, too
-        node = ex = None
+    own signal handlers (StopSignals, kept through the clean-up too) setting a flag."""
+    with RosSession(args, executor=executor) as ros:
         try:
-            try:
-                node = FetchSimNode(parameter_overrides, namespace)
-            except Exception as exc:  # noqa: BLE001 - bad parameters: a message, not a traceback
-                print(f"fetch_sim_node: cannot start: {exc}", file=sys.stderr)
-                return 2
-            ex = iface.make_executor(executor)
-            ex.add_node(node)
-            _spin_until_stopped(node, ex, stop)
-            return 0
-        finally:
-            if ex is not None:
-                ex.shutdown(timeout_sec=1.0)
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+            node = FetchSimNode(parameter_overrides, namespace)
+        except Exception as exc:  # noqa: BLE001 - bad parameters: a message, not a traceback
+            print(f"fetch_sim_node: cannot start: {exc}", file=sys.stderr)
+            return 2
+        ros.add_node(node)
+        _spin_until_stopped(node, ros)
+        return 0
 
 
-def _spin_until_stopped(node: FetchSimNode, ex, stop: StopSignals) -> None:
+def _spin_until_stopped(node: FetchSimNode, ros: RosSession) -> None:
     """Spin until a stop signal, rclpy's shutdown, or (when watched) the parent's exit."""
     parent = _watched_parent()
     next_check = time.monotonic() + 0.5
-    while not stop.requested and rclpy.ok():
-        ex.spin_once(timeout_sec=0.1)
+    while ros.ok():
+        ros.spin_once(timeout_sec=0.1)
         if parent is not None and time.monotonic() >= next_check:
             next_check = time.monotonic() + 0.5
             if os.getppid() != parent:
                 node.get_logger().warning(f"parent process {parent} is gone: shutting down")
                 return
-    if stop.requested:
-        node.get_logger().info(f"signal {stop.name}: shutting down")
+    if ros.stop.requested:
+        node.get_logger().info(f"signal {ros.stop.name}: shutting down")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -600,7 +587,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.utilities import remove_ros_args
     argv = sys.argv if argv is None else argv
     parser = argparse.ArgumentParser(prog="fetch_sim_node sim", description=__doc__.splitlines()[0])
-    parser.add_argument("--executor", choices=iface.EXECUTORS, default="events")
+    parser.add_argument("--executor", choices=EXECUTORS, default="events")
     opts = parser.parse_args(remove_ros_args(argv)[1:])
     return run(args=argv, executor=opts.executor)
 

@@ -3,8 +3,8 @@
     renderer = TableRenderer(env, width=320, height=240)
     frame = renderer.render(env)                      # uint8 [240, 320, 3], goal marker at env.goal
 
-Whether offscreen OpenGL works here is `fetch_sim_node.offscreen_gl.probe_offscreen_gl()`
-(outside this package: importing it must not import mujoco, which fixes MUJOCO_GL).
+Whether offscreen OpenGL works here is `offscreen_gl.probe_offscreen_gl()` (that module imports no
+mujoco, which fixes MUJOCO_GL when imported; importing `fetch_sim_node.sim` loads no MuJoCo either).
 """
 from __future__ import annotations
 

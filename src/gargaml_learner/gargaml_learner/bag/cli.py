@@ -15,7 +15,7 @@ from datetime import datetime
 from pathlib import Path
 
 from fetch_sim_node.interface import CLOCK_TOPIC, RELIABLE_10, check_ros_domain
-from fetch_sim_node.stop_signals import StopSignals
+from gargaml_common.stop_signals import StopSignals
 
 from .errors import BagError, BagNotEmpty
 
@@ -167,14 +167,6 @@ def import_message_class(msgtype: str):
                        f"({exc}); source the workspace that provides {pkg}") from None
 
 
-def _init_rclpy():
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    return rclpy
-
-
 # --- record ------------------------------------------------------------------------------
 class _Recorder:
     """Subscribes to the wanted topics as they appear and writes what arrives to the bag."""
@@ -223,25 +215,25 @@ class _Recorder:
             print(f"Subscribed to {name} [{msgtype}] ({len(offers)} publishers)", flush=True)
 
 
-def _record_until_stopped(recorder: _Recorder, executor, args) -> None:
+def _record_until_stopped(recorder: _Recorder, ros, args) -> None:
+    """Discover, record and split until a stop signal (ros.stop) or --max-duration."""
     start = time.monotonic()
     last_split = start
     last_discovery = 0.0
-    with StopSignals() as stop:
-        while not stop.requested:
-            now = time.monotonic()
-            if now - last_discovery >= 0.2:
-                recorder.subscribe_new()
-                last_discovery = now
-            executor.spin_once(timeout_sec=0.05)
-            if args.max_bag_duration and now - last_split >= args.max_bag_duration:
-                recorder.writer.split()
-                last_split = now
-            if args.max_duration and now - start >= args.max_duration:
-                break
-        # drain what is already queued, then stop
-        for _ in range(100):
-            executor.spin_once(timeout_sec=0)
+    while not ros.stop.requested:
+        now = time.monotonic()
+        if now - last_discovery >= 0.2:
+            recorder.subscribe_new()
+            last_discovery = now
+        ros.spin_once(timeout_sec=0.05)
+        if args.max_bag_duration and now - last_split >= args.max_bag_duration:
+            recorder.writer.split()
+            last_split = now
+        if args.max_duration and now - start >= args.max_duration:
+            break
+    # drain what is already queued, then stop
+    for _ in range(100):
+        ros.spin_once(timeout_sec=0)
 
 
 def cmd_record(args) -> int:
@@ -267,23 +259,16 @@ def cmd_record(args) -> int:
     except BagError as exc:
         return _error(str(exc))
 
-    rclpy = _init_rclpy()
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
+    from gargaml_common.ros_session import RosSession
 
-    node = Node("gargaml_bag_recorder")
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    recorder = _Recorder(node, writer, args)
-    print(f"Recording to {output} ({'all topics' if args.all else ', '.join(args.topics)}); "
-          f"Ctrl-C stops", flush=True)
-    try:
-        _record_until_stopped(recorder, executor, args)
-    finally:
-        writer.close()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with RosSession() as ros:   # Ctrl-C / SIGTERM / SIGHUP stop at the next turn: the bag is closed
+        try:
+            recorder = _Recorder(ros.create_node("gargaml_bag_recorder"), writer, args)
+            print(f"Recording to {output} ({'all topics' if args.all else ', '.join(args.topics)}); "
+                  f"Ctrl-C stops", flush=True)
+            _record_until_stopped(recorder, ros, args)
+        finally:
+            writer.close()
     counts = recorder.counts
     print(f"Recorded {sum(counts.values())} messages on {len(counts)} topics to {output}"
           + "".join(f"\n  {k}: {v}" for k, v in sorted(counts.items())), flush=True)
@@ -343,25 +328,24 @@ def _play_once(bag, topics, pubs, clock: _Clock | None, args, stop: StopSignals)
     return played, time.monotonic() - wall0
 
 
-def _play(bag, topics, pubs, clock: _Clock | None, args) -> tuple[int, float, bool]:
+def _play(bag, topics, pubs, clock: _Clock | None, args, stop: StopSignals) -> tuple[int, float, bool]:
     """Play (looping if asked) until done or stopped; (played, seconds, interrupted)."""
     played, t_play = 0, 0.0
-    with StopSignals() as stop:
-        if args.wait_for_subscribers:
-            deadline = time.monotonic() + args.wait_for_subscribers
-            while time.monotonic() < deadline and not stop.requested and \
-                    not all(p.get_subscription_count() > 0 for p in pubs.values()):
-                time.sleep(0.02)
-        while not stop.requested:
-            if args.delay:
-                time.sleep(args.delay)
-            n, seconds = _play_once(bag, topics, pubs, clock, args, stop)
-            played, t_play = played + n, t_play + seconds
-            if not args.loop:
-                break
-        if not stop.requested:
-            time.sleep(0.2)  # let the middleware deliver the last messages
-        return played, t_play, stop.requested
+    if args.wait_for_subscribers:
+        deadline = time.monotonic() + args.wait_for_subscribers
+        while time.monotonic() < deadline and not stop.requested and \
+                not all(p.get_subscription_count() > 0 for p in pubs.values()):
+            time.sleep(0.02)
+    while not stop.requested:
+        if args.delay:
+            time.sleep(args.delay)
+        n, seconds = _play_once(bag, topics, pubs, clock, args, stop)
+        played, t_play = played + n, t_play + seconds
+        if not args.loop:
+            break
+    if not stop.requested:
+        time.sleep(0.2)  # let the middleware deliver the last messages
+    return played, t_play, stop.requested
 
 
 def cmd_play(args) -> int:
@@ -391,20 +375,17 @@ def cmd_play(args) -> int:
     if bag.message_count == 0:
         return _error(f"{bag.path}: the bag holds no messages")
 
-    rclpy = _init_rclpy()
-    from rclpy.node import Node
+    from gargaml_common.ros_session import RosSession
 
-    node = Node("gargaml_bag_player")
-    pubs = {t: node.create_publisher(classes[t], t, to_rclpy_qos(bag.topics[t].qos)) for t in topics}
-    clock = _Clock(node, args.clock) if args.clock else None
-    t_start = time.monotonic()
-    try:
-        played, t_play, interrupted = _play(bag, topics, pubs, clock, args)
-    except BagError as exc:
-        return _error(str(exc))
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with RosSession(executor=None) as ros:   # publishers only: nothing to spin
+        node = ros.create_node("gargaml_bag_player")
+        pubs = {t: node.create_publisher(classes[t], t, to_rclpy_qos(bag.topics[t].qos)) for t in topics}
+        clock = _Clock(node, args.clock) if args.clock else None
+        t_start = time.monotonic()
+        try:
+            played, t_play, interrupted = _play(bag, topics, pubs, clock, args, ros.stop)
+        except BagError as exc:
+            return _error(str(exc))
     print(f"Played {played} messages in {t_play:.3f} s of playback "
           f"({time.monotonic() - t_start:.2f} s in all)"
           + (" (interrupted)" if interrupted else ""), flush=True)

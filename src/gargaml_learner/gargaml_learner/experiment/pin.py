@@ -28,7 +28,7 @@ from .sweep import short_commit as short
 # set for the re-exec'd driver: the pin its parent settled (the child does not settle it again,
 # and refuses to run if it still does not import the pinned code, instead of exec'ing in a loop)
 CODE_ENV = "GARGAML_EXPERIMENT_CODE"
-PACKAGES = ("gargaml_learner", "fetch_sim_node")   # src/<package>: the Python code a run imports
+PACKAGES = ("gargaml_learner", "fetch_sim_node", "gargaml_common")   # src/<package>: the Python code a run imports
 PACKAGE_DIR = Path(__file__).resolve().parents[1]  # the running gargaml_learner package
 
 
@@ -116,10 +116,12 @@ def ensure_worktree(repo: Path, tree: Path, commit: str) -> Path:
 
 
 def runs_from(tree: Path) -> bool:
-    """Whether this process imports its Python code from `tree`."""
-    import fetch_sim_node
-    return all(Path(f).resolve().is_relative_to(tree.resolve())
-               for f in (PACKAGE_DIR, Path(fetch_sim_node.__file__).parent))
+    """Whether this process imports its Python code from `tree` (each of PACKAGES that `tree`
+    has: a commit from before gargaml_common has two)."""
+    import importlib
+    dirs = [PACKAGE_DIR] + [Path(importlib.import_module(p).__file__).parent for p in PACKAGES[1:]
+                            if (tree / "src" / p).is_dir()]
+    return all(d.resolve().is_relative_to(tree.resolve()) for d in dirs)
 
 
 def reexec(tree: Path, commit: str) -> None:

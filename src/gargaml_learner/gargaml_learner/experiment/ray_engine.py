@@ -83,9 +83,10 @@ def code_paths() -> list[str]:
     """src/<package> of the code this process imports: the pinned worktree's (pin.py re-execs the
     driver from it), or the working tree with --allow-dirty."""
     import fetch_sim_node
+    import gargaml_common
 
     import gargaml_learner
-    return [str(Path(m.__file__).resolve().parents[1]) for m in (gargaml_learner, fetch_sim_node)]
+    return [str(Path(m.__file__).resolve().parents[1]) for m in (gargaml_learner, fetch_sim_node, gargaml_common)]
 
 
 def runtime_env() -> dict:
@@ -229,7 +230,7 @@ def execute(job: dict) -> dict:
             try:
                 rc = proc.wait()
             except BaseException:        # ray.cancel (KeyboardInterrupt): stop at a safe point
-                from ..ros.sim_client import stop_process_groups
+                from ..ros.sim_processes import stop_process_groups
                 rc = stop_process_groups([proc], job.get("stop_timeout", 60.0))[0]
                 _append(Path(job["attempts"]), {"id": attempt["id"], "end": utc_now(), "exit": rc,
                                                 "wall_s": round(time.monotonic() - t0, 2)})

@@ -37,7 +37,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fetch_sim_node.stop_signals import StopSignals
+from gargaml_common.stop_signals import StopSignals
 
 from .spec import RunSpec
 from .sweep import Sweep, completed_epochs, git_commit, load_yaml, short_commit, utc_now
@@ -363,7 +363,7 @@ class Runner:
         if not self.running:
             return
         log(f"stopping {len(self.running)} run(s) at a safe point ...")
-        from ..ros.sim_client import stop_process_groups
+        from ..ros.sim_processes import stop_process_groups
         jobs = list(self.running.items())
         self._stopping = True
         codes = stop_process_groups([j.proc for _, j in jobs], self.opt.stop_timeout)

@@ -30,7 +30,7 @@ class VideoOff(RuntimeError):
 
 def ensure_gl() -> str:
     """Select a working MUJOCO_GL backend before mujoco is imported; VideoOff if there is none."""
-    from fetch_sim_node.offscreen_gl import explain_no_gl, probe_offscreen_gl
+    from fetch_sim_node.sim.offscreen_gl import explain_no_gl, probe_offscreen_gl
     if "mujoco" in sys.modules and os.environ.get("MUJOCO_GL"):
         return os.environ["MUJOCO_GL"]     # already chosen at import: try it in place
     backend, reasons = probe_offscreen_gl()

@@ -3,7 +3,8 @@
 Publishes one geometry_msgs/PointStamped on `<namespace>/goal` (the same as
 `ros2 topic pub --once /fetch_sim/goal geometry_msgs/msg/PointStamped ...` on a
 ROS install) and waits for the simulator's next observation to confirm that
-the goal was taken, or reports that it was refused.
+the goal was taken, or reports that it was refused. Ctrl-C / SIGTERM / SIGHUP while it
+waits: exit 130.
 """
 from __future__ import annotations
 
@@ -40,12 +41,23 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
 
-    import rclpy
+    from gargaml_common.ros_session import RosSession
+
+    with RosSession() as ros:
+        rc = _publish_and_confirm(ros, ros.create_node("gargaml_goal"), goal, ns, args.timeout)
+        if rc is None:   # a stop signal ended a wait
+            print("interrupted", file=sys.stderr)
+            return 130
+        return rc
+
+
+def _publish_and_confirm(ros, node, goal: tuple[float, float, float], ns: str, timeout: float) -> int | None:
+    """Publish the goal once a simulator subscribes and wait for its answer: 0 taken, 1 refused
+    or unanswered (said why), None when a stop signal ended a wait."""
     from geometry_msgs.msg import PointStamped
+
     from gargaml_msgs.msg import Observation, SimStatus
 
-    rclpy.init()
-    node = rclpy.create_node("gargaml_goal")
     seen: list[Observation] = []
     node.create_subscription(Observation, iface.sim_topic(ns, iface.SIM_OBSERVATION), seen.append,
                              iface.RELIABLE_10.to_rclpy())
@@ -56,42 +68,40 @@ def run(args: argparse.Namespace) -> int:
                              iface.LATCHED_1.to_rclpy())
     goal_topic = iface.sim_topic(ns, iface.SIM_GOAL)
     pub = node.create_publisher(PointStamped, goal_topic, iface.RELIABLE_10.to_rclpy())
-    try:
-        deadline = time.monotonic() + args.timeout
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        if pub.get_subscription_count() == 0:
-            print(f"error: no simulator subscribes to {goal_topic} (is `gargaml sim` running in this ROS_DOMAIN_ID?)")
-            return 1
-        settle = min(deadline, time.monotonic() + 0.5)  # the latched status arrives soon after matching
-        while not statuses and time.monotonic() < settle:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        baseline = int(statuses[-1].goals_refused) if statuses else None
-        msg = PointStamped()
-        now = node.get_clock().now()
-        msg.header.stamp = now.to_msg()
-        msg.header.frame_id = iface.WORLD_FRAME
-        msg.point.x, msg.point.y, msg.point.z = goal
-        seen.clear()
-        statuses.clear()
-        pub.publish(msg)
-        rc = _await_answer(rclpy, node, goal, ns, seen, statuses, baseline, now.nanoseconds, deadline)
-        if rc is not None:
-            return rc
-        print(f"goal published to {goal_topic} but no observation confirmed it within {args.timeout:.0f} s: "
-              "the simulator refused it (outside the workspace?) or is not stepping; see its log")
+    deadline = time.monotonic() + timeout
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline and ros.ok():
+        ros.spin_once(timeout_sec=0.05)
+    if not ros.ok():
+        return None
+    if pub.get_subscription_count() == 0:
+        print(f"error: no simulator subscribes to {goal_topic} (is `gargaml sim` running in this ROS_DOMAIN_ID?)")
         return 1
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    settle = min(deadline, time.monotonic() + 0.5)  # the latched status arrives soon after matching
+    while not statuses and time.monotonic() < settle and ros.ok():
+        ros.spin_once(timeout_sec=0.05)
+    baseline = int(statuses[-1].goals_refused) if statuses else None
+    msg = PointStamped()
+    now = node.get_clock().now()
+    msg.header.stamp = now.to_msg()
+    msg.header.frame_id = iface.WORLD_FRAME
+    msg.point.x, msg.point.y, msg.point.z = goal
+    seen.clear()
+    statuses.clear()
+    pub.publish(msg)
+    rc = _await_answer(ros, goal, ns, seen, statuses, baseline, now.nanoseconds, deadline)
+    if rc is not None or not ros.ok():
+        return rc
+    print(f"goal published to {goal_topic} but no observation confirmed it within {timeout:.0f} s: "
+          "the simulator refused it (outside the workspace?) or is not stepping; see its log")
+    return 1
 
 
-def _await_answer(rclpy, node, goal, ns: str, seen: list, statuses: list, baseline, sent_ns: int,
+def _await_answer(ros, goal, ns: str, seen: list, statuses: list, baseline, sent_ns: int,
                   deadline: float) -> int | None:
     """Spin until an observation shows the goal (0) or the status reports its refusal (1),
-    printing which; None at the deadline."""
-    while time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
+    printing which; None at the deadline or on a stop signal."""
+    while time.monotonic() < deadline and ros.ok():
+        ros.spin_once(timeout_sec=0.05)
         for obs in seen:
             if all(abs(a - b) < 1e-4 for a, b in zip(obs.desired_goal, goal)):
                 print(f"goal set: {goal} (task {obs.task}, distance {_distance(obs):.3f} m)")

@@ -81,23 +81,18 @@ class LearnerNode:
 
     Wraps an rclpy node (topics <namespace>/episode and <namespace>/status, by default
     /gargaml/...) and an optional `ExperienceBag`. Its `on_*` methods are the Trainer's callbacks.
+    The rclpy context is the caller's (`context`, default rclpy's default one), initialised
+    and shut down by its RosSession; `close()` destroys the node only.
     """
 
     def __init__(self, run_id: str, algo: str, epochs: int, bag: ExperienceBag | None = None,
-                 node_name: str = "gargaml_learner", namespace: str = LEARNER_NAMESPACE) -> None:
+                 node_name: str = "gargaml_learner", namespace: str = LEARNER_NAMESPACE, context=None) -> None:
         import rclpy
         from rclpy.serialization import serialize_message
 
         from gargaml_msgs.msg import EpisodeResult, TrainingStatus
 
-        if not rclpy.ok():
-            # no rclpy signal handlers: they would shut the context down on Ctrl-C / SIGTERM
-            # before `gargaml train` publishes its final status and closes the bag; the
-            # process's own handlers (KeyboardInterrupt) govern
-            from rclpy.signals import SignalHandlerOptions
-            rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        self._rclpy = rclpy
-        self.node = rclpy.create_node(node_name, namespace=namespace)
+        self.node = rclpy.create_node(node_name, namespace=namespace, context=context)
         self.status_topic = learner_topic(namespace, STATUS_TOPIC)
         self._collision_checked = False
         self.run_id, self.algo, self.epochs = run_id, algo, epochs
@@ -236,7 +231,4 @@ class LearnerNode:
         return self._train_episode_base
 
     def close(self) -> None:
-        try:
-            self.node.destroy_node()
-        finally:
-            self._rclpy.try_shutdown()
+        self.node.destroy_node()

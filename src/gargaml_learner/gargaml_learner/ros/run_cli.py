@@ -99,10 +99,8 @@ def run(args: argparse.Namespace) -> int:
         return 2
     task = args.task or default_task
 
-    import rclpy
-
-    from fetch_sim_node.stop_signals import StopSignals
-    from .sim_client import start_sim_process, stop_sim_process
+    from gargaml_common.ros_session import RosSession
+    from .sim_processes import start_sim_process, stop_sim_process
 
     ns = iface.normalize_namespace(args.namespace)
     with ExitStack() as stack:
@@ -110,22 +108,19 @@ def run(args: argparse.Namespace) -> int:
             proc = start_sim_process(ns, task=task, goal_split=args.goal_split, seed=args.seed, mode="realtime",
                                      num_envs=1, publish_images=bool(args.publish_images))
             stack.callback(stop_sim_process, proc)
-        # the default init: with SignalHandlerOptions.NO the first observation arrived ~2.7 s
-        # later here (measured, cause unknown; test_run_policy_of_trained_checkpoint_live).
-        # StopSignals then takes SIGINT/SIGTERM over, so the summary is still printed.
-        rclpy.init()
-        stack.callback(rclpy.try_shutdown)
-        stop = stack.enter_context(StopSignals())
-        node = rclpy.create_node("gargaml_run")
-        stack.callback(node.destroy_node)
+        # rclpy's own handlers installed: with SignalHandlerOptions.NO the first observation
+        # arrived ~2.7 s later here (measured, cause unknown; test_run_policy_of_trained_checkpoint_live).
+        # StopSignals then takes SIGINT/SIGTERM/SIGHUP over, so the summary is still printed.
+        ros = stack.enter_context(RosSession(rclpy_signal_handlers=True))
+        node = ros.create_node("gargaml_run")
         driver = _make_driver(node, ns, policy, args)
         print(f"[run] policy of {args.checkpoint} on {task} via {ns} (realtime 25 Hz); "
               f"set goals with `gargaml goal X Y Z --namespace {ns}`; Ctrl-C stops")
         # --duration counts from the first observation: a simulator still starting (seconds on
         # a loaded machine) would otherwise eat the time the policy was meant to run
         t_end, first_deadline = math.inf, time.monotonic() + FIRST_OBSERVATION_TIMEOUT_S
-        while rclpy.ok() and not stop.requested and time.monotonic() < t_end:
-            rclpy.spin_once(node, timeout_sec=0.1)
+        while ros.ok() and time.monotonic() < t_end:
+            ros.spin_once(timeout_sec=0.1)
             if not driver.last_obs_time and driver.sim_mode == "lockstep":
                 print(f"error: the simulator at {ns} runs in lockstep mode (it steps only for a training "
                       f"learner); `gargaml run --attach` needs one in realtime mode: "

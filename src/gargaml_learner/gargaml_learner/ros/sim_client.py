@@ -1,6 +1,7 @@
 """Learner-side client of one or more simulator nodes, with the FetchVecEnv API.
 
-    from gargaml_learner.ros.sim_client import RosSimClient, start_sim_process, stop_sim_process
+    from gargaml_learner.ros.sim_client import RosSimClient
+    from gargaml_learner.ros.sim_processes import start_sim_process, stop_process_groups
     procs = [start_sim_process("/sim0", task="FetchPush", num_envs=4, seed=0),
              start_sim_process("/sim1", task="FetchPush", num_envs=4, seed=4)]
     with RosSimClient(["/sim0", "/sim1"]) as env:        # env.num_envs == 8
@@ -14,7 +15,8 @@ the seq. All nodes are sent their command before any reply is awaited, so
 several nodes step in parallel, on one task (`step`) or each group of nodes on its
 own (`set_group_tasks`, `step_groups`). The waiting spins a private executor on a
 private rclpy context (no `spin_until_future_complete`), so the client never
-touches the process's default context or signal handlers.
+touches the process's default context or signal handlers. Starting and stopping
+simulator processes is `sim_processes.py`'s.
 """
 from __future__ import annotations
 
@@ -22,9 +24,6 @@ import array
 import math
 import os
 import secrets
-import signal
-import subprocess
-import sys
 import threading
 import time
 from typing import Iterable
@@ -119,7 +118,7 @@ class _Link:
         return iface.sim_topic(self.ns, name)
 
     def command(self, op: int, seed: int = -1, actions=None, frame: str | None = None):
-        from fetch_sim_node.ros_convert import f64
+        from gargaml_common.ros_convert import f64
         msg = self.cmd
         msg.header.frame_id = frame or self.frame
         msg.op = op
@@ -162,10 +161,9 @@ class RosSimClient:
     def __init__(self, namespaces: str | Iterable[str] = iface.SIM_NAMESPACE, *, timeout: float = 10.0,
                  connect_timeout: float = 30.0, executor: str = "events", spin: str = "inline",
                  node_name: str | None = None, interrupt=None, session: str | None = None):
-        import rclpy
         from rclpy.context import Context
-        from rclpy.signals import SignalHandlerOptions
 
+        from gargaml_common.ros_session import RosSession
         from gargaml_msgs.msg import GripperCommandArray, ObservationArray
 
         if isinstance(namespaces, str):
@@ -194,12 +192,12 @@ class RosSimClient:
         self._groups: list[list[_Link]] | None = None  # the task groups of set_group_tasks
 
         _start_stall_watcher()
-        self._context = Context()
-        rclpy.init(context=self._context, signal_handler_options=SignalHandlerOptions.NO)
+        # a private context, its executor, no signal handlers (the owner's StopSignals govern)
+        self._ros = RosSession(context=Context(), executor=executor, signals=False).open()
+        self._executor = self._ros.executor
         try:
             _CLIENTS[0] += 1
-            self._node = rclpy.create_node(node_name or f"sim_client_{os.getpid()}_{_CLIENTS[0]}",
-                                           context=self._context)
+            self._node = self._ros.create_node(node_name or f"sim_client_{os.getpid()}_{_CLIENTS[0]}")
             self.links = [_Link(ns) for ns in names]
             reliable = iface.RELIABLE_10.to_rclpy()
             self._node_name = self._node.get_fully_qualified_name()   # the node checks it is alive
@@ -211,8 +209,6 @@ class RosSimClient:
                                                        reliable)
                 self._node.create_subscription(ObservationArray, link.topic(iface.SIM_OBSERVATION_BATCH),
                                                self._make_callback(link), reliable)
-            self._executor = iface.make_executor(executor, context=self._context)
-            self._executor.add_node(self._node)
             self._thread = None
             if spin == "thread":
                 self._thread = threading.Thread(target=self._spin_forever, name="sim_client_spin", daemon=True)
@@ -422,8 +418,8 @@ class RosSimClient:
 
     @staticmethod
     def _gather(replies) -> tuple[dict, np.ndarray, np.ndarray]:
-        from fetch_sim_node.ros_convert import observation_array_to_numpy
-        parts = [observation_array_to_numpy(r) for r in replies]
+        from gargaml_common.ros_convert import observation_array_to_numpy
+        parts = [observation_array_to_numpy(r, goal_size=iface.GOAL_SIZE) for r in replies]
         if len(parts) == 1:
             p = parts[0]
             obs = {k: p[k].copy() for k in ("observation", "achieved_goal", "desired_goal")}
@@ -503,8 +499,8 @@ class RosSimClient:
         """The current observations without stepping (obs dict plus step/episode/is_first)."""
         op = self._GripperCommandArray.QUERY
         replies = self._send(self.links, lambda link: link.command(op))
-        from fetch_sim_node.ros_convert import observation_array_to_numpy
-        parts = [observation_array_to_numpy(r) for r in replies]
+        from gargaml_common.ros_convert import observation_array_to_numpy
+        parts = [observation_array_to_numpy(r, goal_size=iface.GOAL_SIZE) for r in replies]
         return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
     def set_task(self, task: str, goal_split: str | None = None, seed: int | None = None) -> dict:
@@ -641,31 +637,8 @@ class RosSimClient:
         self._closed = True
         if getattr(self, "_thread", None) is not None:
             self._thread.join(timeout=2.0)
-        ex = getattr(self, "_executor", None)
-        node = getattr(self, "_node", None)
-        if ex is not None:
-            # remove the node before destroying it, so the EventsExecutor lets go of its entities
-            # first: destroy_node after a plain shutdown segfaulted once in CI (2026-12-17,
-            # test_run_heals_from_simulator_killed_twice, just after a simulator was SIGKILLed);
-            # the suspected cause is rmw events still reaching the executor (cf. ros2/rclpy#1644)
-            if node is not None:
-                try:
-                    ex.remove_node(node)
-                except Exception:  # noqa: BLE001
-                    pass
-            try:
-                ex.shutdown(timeout_sec=1.0)
-            except Exception:  # noqa: BLE001
-                pass
-        if node is not None:
-            try:
-                node.destroy_node()
-            except Exception:  # noqa: BLE001
-                pass
-        try:
-            self._context.try_shutdown()
-        except Exception:  # noqa: BLE001
-            pass
+        if getattr(self, "_ros", None) is not None:
+            self._ros.close()   # the node out of the executor, then destroyed; the context shut down
 
     def __enter__(self) -> "RosSimClient":
         return self
@@ -697,63 +670,3 @@ def _rejection(link: _Link, reply) -> Exception:
         return UnknownGoalSplitError(f"simulator {link.ns}: {text}")
     return InvalidActionError(f"simulator {link.ns} rejected the command: {text}")
 
-
-# ---------------------------------------------------------------- child processes
-def _param_text(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
-
-
-def sim_command(namespace: str = iface.SIM_NAMESPACE, executor: str = "events", **params) -> list[str]:
-    """The argv that starts a simulator node: python -m fetch_sim_node.node --ros-args ..."""
-    argv = [sys.executable, "-m", "fetch_sim_node.node", "--executor", executor,
-            "--ros-args", "-r", f"__ns:={iface.normalize_namespace(namespace)}"]
-    for key, value in params.items():
-        if value is None:
-            continue
-        argv += ["-p", f"{key}:={_param_text(value)}"]
-    return argv
-
-
-def start_sim_process(namespace: str = iface.SIM_NAMESPACE, *, executor: str = "events", env: dict | None = None,
-                      stdout=None, stderr=None, **params) -> subprocess.Popen:
-    """Start a simulator node as a child process in its own process group.
-
-    params are node parameters (task, seed, goal_split, reward_type, mode,
-    num_envs, ...). Stop it with stop_sim_process (SIGINT, then SIGKILL). The
-    node also exits by itself within ~0.5 s if this process dies (it watches
-    its parent pid, passed in $GARGAML_SIM_PARENT_PID), so no orphan is left."""
-    full_env = dict(os.environ if env is None else env)
-    full_env.setdefault("OMP_NUM_THREADS", "1")
-    full_env[iface.SIM_PARENT_PID_ENV] = str(os.getpid())   # the node exits if we die
-    return subprocess.Popen(sim_command(namespace, executor, **params), env=full_env,
-                            stdout=stdout, stderr=stderr, start_new_session=True)
-
-
-def stop_process_groups(procs: Iterable[subprocess.Popen], timeout: float = 5.0) -> list[int]:
-    """SIGINT the process groups of `procs` (started with start_new_session), wait up to
-    `timeout` s for all of them, SIGKILL the groups still running; returns the exit codes."""
-    procs = list(procs)
-    for proc in procs:
-        if proc.poll() is None:
-            try:
-                os.killpg(proc.pid, signal.SIGINT)
-            except ProcessLookupError:
-                pass
-    deadline = time.monotonic() + timeout
-    for proc in procs:
-        try:
-            proc.wait(timeout=max(0.05, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            try:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            proc.wait()
-    return [proc.returncode for proc in procs]
-
-
-def stop_sim_process(proc: subprocess.Popen, timeout: float = 5.0) -> int:
-    """SIGINT the node's process group, SIGKILL it after `timeout` s; returns the exit code."""
-    return stop_process_groups([proc], timeout)[0]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import yaml
 
-from fetch_sim_node.stop_signals import StopSignals
+from gargaml_common.stop_signals import StopSignals
 
 from ..core.config import read_yaml_mapping
 from ..files import write_atomic
@@ -87,9 +87,12 @@ def open_recorder(stack: ExitStack, plan: TrainPlan, env) -> Recorder:
             raise TrainError(f"bag {plan.bag_dir}: {e}") from None
         stack.callback(rec.bag.close)
     if plan.use_ros or rec.bag is not None:
+        from gargaml_common.ros_session import RosSession
         from .learner_node import LearnerNode
+        # signals stay with stop_on_signals; publishers only, so no executor
+        ros = stack.enter_context(RosSession(signals=False, executor=None))
         rec.node = LearnerNode(plan.run_id, plan.cfg.algorithm, plan.cfg.epochs, rec.bag,
-                               namespace=plan.learner_namespace)
+                               namespace=plan.learner_namespace, context=ros.context)
         stack.callback(rec.node.close)
         if rec.bag is not None and plan.use_ros:
             for ns in env.namespaces:

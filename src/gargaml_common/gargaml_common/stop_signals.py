@@ -8,7 +8,8 @@ The handler only records the signal. Code in plain Python then looks at
 itself could land inside rclpy's C++ executor, where pybind11 turns it into an
 unrelated RuntimeError, and rclpy's own handlers would shut the context down
 before a node has published its last message. So the rclpy context is always
-initialised with `SignalHandlerOptions.NO` next to this.
+initialised with `SignalHandlerOptions.NO` next to this: `ros_session.RosSession` does
+both for an entry point. Standard library only (the experiment driver uses it without ROS).
 
     with StopSignals() as stop:
         while not stop.requested:

@@ -1,30 +1,14 @@
-"""Conversions between the simulator's numpy state and gargaml_msgs messages.
+"""The simulator host's state into Observation / ObservationArray messages (the node's replies).
 
-Shared by the node (fills messages) and the learner-side client (reads them).
-Sequence fields are filled through `array.array` from raw bytes and read with
-`np.frombuffer`, which is ~1 us per field instead of a per-element Python loop.
+The packers and the reading side are shared with the learner (`gargaml_common.ros_convert`);
+these two fill functions know the `SimHost` and are the node's own.
 """
 from __future__ import annotations
 
-import array
-
 import numpy as np
 
-from gargaml_msgs.msg import GripperCommandArray, Observation, ObservationArray
-
-from .interface import GOAL_SIZE
-
-
-def f64(values) -> array.array:
-    return array.array("d", np.ascontiguousarray(values, dtype=np.float64).tobytes())
-
-
-def f32(values) -> array.array:
-    return array.array("f", np.ascontiguousarray(values, dtype=np.float32).tobytes())
-
-
-def u32(values) -> array.array:
-    return array.array("I", np.ascontiguousarray(values, dtype=np.uint32).tobytes())
+from gargaml_common.ros_convert import f32, f64, u32
+from gargaml_msgs.msg import Observation, ObservationArray
 
 
 def fill_observation_array(msg: ObservationArray, host, idx: np.ndarray) -> ObservationArray:
@@ -75,35 +59,4 @@ def fill_observation(msg: Observation, host, i: int) -> Observation:
     msg.episode = int(max(host.episode[i], 0))
     msg.step = int(host.step_count[i])
     msg.command_seq = int(host.command_seq[i])
-    return msg
-
-
-def observation_array_to_numpy(msg: ObservationArray) -> dict:
-    """An ObservationArray as numpy arrays: observation [n, obs], achieved_goal /
-    desired_goal [n, 3], reward [n], success / is_first [n] bool, episode / step /
-    env_index [n]."""
-    n = len(msg.env_index)
-    return {
-        "env_index": np.frombuffer(msg.env_index, dtype=np.uint32).astype(np.int64),
-        "observation": np.frombuffer(msg.observation, dtype=np.float64).reshape(n, -1),
-        "achieved_goal": np.frombuffer(msg.achieved_goal, dtype=np.float64).reshape(n, GOAL_SIZE),
-        "desired_goal": np.frombuffer(msg.desired_goal, dtype=np.float64).reshape(n, GOAL_SIZE),
-        "reward": np.frombuffer(msg.reward, dtype=np.float64),
-        "success": np.array(msg.success, dtype=bool),
-        "is_first": np.array(msg.is_first, dtype=bool),
-        "episode": np.frombuffer(msg.episode, dtype=np.uint32).astype(np.int64),
-        "step": np.frombuffer(msg.step, dtype=np.uint32).astype(np.int64),
-    }
-
-
-def make_command_array(seq: int, op: int, actions=None, env_indices=None,
-                       seed: int | None = None) -> GripperCommandArray:
-    msg = GripperCommandArray()
-    msg.seq = int(seq)
-    msg.op = int(op)
-    msg.seed = -1 if seed is None else int(seed)
-    if env_indices is not None:
-        msg.env_indices = u32(env_indices)
-    if actions is not None:
-        msg.actions = f64(actions)
     return msg
