@@ -143,7 +143,7 @@ def code_repo(tmp_path):
     """A scratch git repository holding a copy of the Python packages, committed (commit A), and
     the environment that runs `gargaml` from it."""
     repo = tmp_path / "repo"
-    for package in ("gargaml_learner", "fetch_sim_node"):
+    for package in ("gargaml_learner", "fetch_sim_node", "gargaml_common"):
         shutil.copytree(SRC / package, repo / "src" / package,
                         ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     _git(repo, "init", "-q")
@@ -151,6 +151,7 @@ def code_repo(tmp_path):
     _git(repo, "commit", "-q", "-m", "A")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(repo / "src" / "gargaml_learner"),
                                                        str(repo / "src" / "fetch_sim_node"),
+                                                       str(repo / "src" / "gargaml_common"),
                                                        os.environ.get("PYTHONPATH", "")]))
     env.pop("GARGAML_EXPERIMENT_CODE", None)
     return repo, env
@@ -223,3 +224,22 @@ def test_dirty_src_or_an_unknown_pinned_commit_is_refused(tmp_path, children, co
                                                         "code_commit": "f" * 40, "runs": []}))
     rc, out = _run(children, code_repo, *args, "--dry-run")
     assert rc == 2 and "ffffffffffff, which is not in the history of" in out and "--repin" in out, out
+
+
+def test_the_pinned_code_includes_the_common_package_where_the_commit_has_one(tmp_path, monkeypatch):
+    """runs_from(tree): gargaml_common must come from the pinned tree too, unless the pinned
+    commit predates the package (then the tree has no src/gargaml_common to run it from)."""
+    import types
+
+    from gargaml_learner.experiment import pin
+    tree = tmp_path / "tree"
+    for package in ("gargaml_learner", "fetch_sim_node"):
+        (tree / "src" / package / package).mkdir(parents=True)
+    monkeypatch.setattr(pin, "PACKAGE_DIR", tree / "src" / "gargaml_learner" / "gargaml_learner")
+    fake_node = types.ModuleType("fetch_sim_node")
+    fake_node.__file__ = str(tree / "src" / "fetch_sim_node" / "fetch_sim_node" / "__init__.py")
+    monkeypatch.setitem(sys.modules, "fetch_sim_node", fake_node)
+    assert "gargaml_common" in pin.PACKAGES
+    assert pin.runs_from(tree)                       # an old commit: two packages, both from the tree
+    (tree / "src" / "gargaml_common").mkdir()
+    assert not pin.runs_from(tree)                   # the tree has it, this process imports another copy

@@ -7,6 +7,7 @@
     with RosSimClient(["/sim0", "/sim1"]) as env:        # env.num_envs == 8
         obs = env.reset()
         obs, rewards, successes = env.step(actions)      # actions [8, 4]
+    stop_process_groups(procs)                           # SIGINT, SIGKILL after 5 s
 
 Lockstep protocol (docs/ROS_INTERFACE.md): one `GripperCommandArray` per node
 on `<ns>/command_batch` (seq, op STEP/RESET/QUERY, all of the node's actions),
