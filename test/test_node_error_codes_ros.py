@@ -16,7 +16,8 @@ pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip("rclpy")
 
 from fetch_sim_node.sim import UnknownGoalSplitError, UnknownTaskError  # noqa: E402
-from gargaml_learner.ros.sim_client import RosSimClient, SimulatorBusy, SimulatorError, sim_command  # noqa: E402
+from gargaml_learner.ros.sim_client import RosSimClient, SimulatorBusy, SimulatorError  # noqa: E402
+from gargaml_learner.ros.sim_processes import sim_command  # noqa: E402
 from test_node_ros import Probe  # noqa: E402
 from train_support import unique_ns  # noqa: E402
 
