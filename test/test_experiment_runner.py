@@ -301,12 +301,21 @@ def test_video_of_a_sweep_checkpoint(reach_sweep, children, tmp_path, suffix):
 @pytest.mark.parametrize("args, needle", [
     (["goals", "--tasks", "FetchReach", "--reps", "0", "--dry-run"], "--reps must be >= 1"),
     (["goals", "--tasks", "FetchReach", "--name", "x" * 300, "--dry-run"], "--name is 300 characters long"),
+    (["goals", "--tasks", "FetchReach", "--name", "a/b", "--dry-run"], "--name 'a/b': use letters, digits"),
+    (["goals", "--tasks", "FetchReach", "--jobs", "0", "--dry-run"], "--jobs must be >= 1, got 0"),
+    (["goals", "--tasks", "FetchReach", "--ray-retries", "-1", "--dry-run"], "--ray-retries must be >= 0"),
+    (["goals", "--tasks", "FetchReach", "--seeds", "3", "3", "--dry-run"], "--seeds must be distinct"),
+    (["tasks", "--seeds", "-1", "--dry-run"], "--seeds must be distinct non-negative integers, got [-1]"),
+    # two refusals at once: the counts are checked first, then the seeds, then the name
+    (["goals", "--tasks", "FetchReach", "--seeds", "1", "1", "--jobs", "0", "--dry-run"], "--jobs must be"),
+    (["goals", "--tasks", "FetchReach", "--seeds", "1", "1", "--name", "a/b", "--dry-run"], "--seeds must be"),
+    (["status", "no-such-sweep"], "no-such-sweep: neither a sweep directory (manifest.yaml) nor a results folder"),
     (["plot", "results/goals-fair", "--reps", "0"], "--reps must be >= 1"),
     (["evaluate", "results/goals-fair", "--episodes", "0"], "--episodes and --reps must be >= 1")])
 def test_bad_sweep_arguments_are_one_error_line(children, tmp_path, args, needle):
     """Refused before anything is trained or written: exit 2, one short `error:` line."""
     rc, out = run_experiment(children, *args, "--sweep-dir", str(tmp_path / "w"), "--results-dir",
-                          str(tmp_path / "r")) if args[0] == "goals" else run_experiment(children, *args)
+                          str(tmp_path / "r")) if args[0] in ("goals", "tasks") else run_experiment(children, *args)
     lines = out.strip().splitlines()
     assert rc == 2 and len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], out
     assert len(lines[0]) < 200 and not (tmp_path / "w").exists() and not (tmp_path / "r").exists()

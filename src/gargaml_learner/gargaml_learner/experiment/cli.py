@@ -35,7 +35,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
     sub = p.add_subparsers(dest="experiment_command", metavar="SUBCOMMAND")
+    _add_goals(sub)
+    _add_tasks(sub)
+    from .evaluate import register as register_evaluate
+    register_evaluate(sub)
+    _add_plot(sub)
+    _add_status(sub)
+    _add_video(sub)
+    _add_tensorboard(sub)
 
+
+def _add_goals(sub: argparse._SubParsersAction) -> None:
     g = sub.add_parser("goals", help="experiment 1: sac_her and gargaml per task, train zones A-C, test zone D",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     g.add_argument("--tasks", nargs="+", default=list(TRAIN_TASKS), metavar="TASK")
@@ -44,6 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _sweep_args(g, "goals")
     g.set_defaults(func=cmd_goals)
 
+
+def _add_tasks(sub: argparse._SubParsersAction) -> None:
     t = sub.add_parser("tasks", help="experiment 2: pre-train gargaml / mtl, fine-tune sac_her from each init",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     t.add_argument("--train-tasks", nargs="+", default=list(TRAIN_TASKS), metavar="TASK")
@@ -61,19 +73,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _sweep_args(t, "tasks")
     t.set_defaults(func=cmd_tasks)
 
-    from .evaluate import register as register_evaluate
-    register_evaluate(sub)
 
+def _add_plot(sub: argparse._SubParsersAction) -> None:
     pl = sub.add_parser("plot", help="statistics and figures of a sweep from its results folder (or sweep dir)")
     pl.add_argument("dir", help="results/<sweep> (or experiments/<sweep>)")
     pl.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
     pl.add_argument("--no-plots", action="store_true", help="tables only")
     pl.set_defaults(func=cmd_plot)
 
+
+def _add_status(sub: argparse._SubParsersAction) -> None:
     st = sub.add_parser("status", help="what a sweep has run, is running and has left")
     st.add_argument("dir", help="experiments/<sweep> (or results/<sweep>)")
     st.set_defaults(func=cmd_status)
 
+
+def _add_video(sub: argparse._SubParsersAction) -> None:
     v = sub.add_parser("video", help="evaluation episodes of a checkpoint (or of each method of a sweep) to GIF/MP4")
     v.add_argument("source", help="a checkpoint (checkpoints/last.pt), a run directory, or experiments/<sweep>")
     v.add_argument("--task", help="task (default: the checkpoint's evaluation task)")
@@ -86,6 +101,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v.add_argument("--height", type=int, default=240)
     v.set_defaults(func=cmd_video)
 
+
+def _add_tensorboard(sub: argparse._SubParsersAction) -> None:
     tb = sub.add_parser("tensorboard", help="write TensorBoard scalars next to metrics.csv of run directories")
     tb.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
     tb.add_argument("--rewrite", action="store_true", help="write every epoch again (hides earlier events)")
@@ -188,75 +205,138 @@ def _error(msg: str) -> int:
     return 2
 
 
-def _run_sweep(args, experiment: str, runs) -> int:
-    from ..core.config import ConfigError
-    from .pin import CODE_ENV, settle_pin
-    from .runner import log
-    from .sweep import Sweep, SweepError, utc_now
+class _Refused(Exception):
+    """An argument or a setup the sweep refuses before it writes anything (`error: ...`, exit 2)."""
 
-    if args.jobs is not None and args.jobs < 1:
-        return _error(f"--jobs must be >= 1, got {args.jobs}")
-    if args.reps < 1:
-        return _error(f"--reps must be >= 1 (bootstrap resamples), got {args.reps}")
-    if args.ray_retries < 0:
-        return _error(f"--ray-retries must be >= 0, got {args.ray_retries}")
-    ray_engine, ray_address = None, None
-    if args.ray is not None:      # before anything is written, and before the re-exec from the pinned code
-        ray_address = None if args.ray == LOCAL_RAY else args.ray
-        try:
-            from . import ray_engine
-        except ImportError as e:
-            if (getattr(e, "name", None) or "").split(".")[0] != "ray":
-                raise
-            return _error("--ray needs Ray, which is not installed here: scripts/setup.sh installs the version "
-                          "pinned in requirements.txt (or pip install 'ray==2.40.0')")
-        if not args.dry_run and not os.environ.get(CODE_ENV):
-            try:
-                ray_engine.probe(ray_address)
-            except ray_engine.RayUnavailable as e:
-                return _error(str(e))
-    if not args.seeds or any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
-        return _error(f"--seeds must be distinct non-negative integers, got {args.seeds}")
-    preset_tag = Path(args.preset).stem
-    name = args.name or f"{experiment}-{preset_tag}"
-    if not name.replace("-", "").replace("_", "").replace(".", "").isalnum():
-        return _error(f"--name {short(name)}: use letters, digits, '-', '_' and '.' only")
-    if len(name) > MAX_NAME:
-        return _error(f"--name is {len(name)} characters long; at most {MAX_NAME} (it names directories and "
-                      "ROS namespaces)")
+
+def _run_sweep(args, experiment: str, runs) -> int:
+    """Check the arguments, choose the engine, pin the code (this may re-exec the command from the
+    pinned worktree), then print the plan (--dry-run) or run the sweep and its summary."""
+    from ..core.config import ConfigError
+    from .sweep import Sweep, SweepError
+
+    err = _check_counts(args)
+    if err:
+        return _error(err)
+    try:          # before anything is written, and before the re-exec from the pinned code
+        ray_engine = _ray_engine(args)
+    except _Refused as e:
+        return _error(str(e))
+    name = args.name or f"{experiment}-{Path(args.preset).stem}"
+    err = _check_seeds(args.seeds) or _check_name(name)
+    if err:
+        return _error(err)
     work = Path(args.sweep_dir or Path("experiments") / name)
     results = Path(args.results_dir or Path("results") / name)
-    try:   # before the plan is resolved: it re-execs this command from the pinned code (its presets)
-        code_commit = settle_pin(name, work, results, repin=args.repin, allow_dirty=args.allow_dirty,
-                                 dry_run=args.dry_run, log=log)
-        for spec in runs:
-            spec.resolve()
+    try:
+        code_commit = _pin_and_resolve(args, name, work, results, runs)
     except (ConfigError, SweepError) as e:
         return _error(str(e))
+    sweep = Sweep(name, experiment, work, results, runs, _sweep_options(args), code_commit=code_commit)
+    if args.dry_run:
+        return _dry_run(sweep)
+    if ray_engine is None:
+        return _locked_sweep(args, sweep, name, work, None)
+    return _ray_sweep(args, sweep, name, work, ray_engine)
+
+
+def _check_counts(args) -> str | None:
+    if args.jobs is not None and args.jobs < 1:
+        return f"--jobs must be >= 1, got {args.jobs}"
+    if args.reps < 1:
+        return f"--reps must be >= 1 (bootstrap resamples), got {args.reps}"
+    if args.ray_retries < 0:
+        return f"--ray-retries must be >= 0, got {args.ray_retries}"
+    return None
+
+
+def _check_seeds(seeds: list[int]) -> str | None:
+    if not seeds or any(s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
+        return f"--seeds must be distinct non-negative integers, got {seeds}"
+    return None
+
+
+def _check_name(name: str) -> str | None:
+    if not name.replace("-", "").replace("_", "").replace(".", "").isalnum():
+        return f"--name {short(name)}: use letters, digits, '-', '_' and '.' only"
+    if len(name) > MAX_NAME:
+        return (f"--name is {len(name)} characters long; at most {MAX_NAME} (it names directories and "
+                "ROS namespaces)")
+    return None
+
+
+def _ray_address(args) -> str | None:
+    """The --ray address for ray.init; None: a local cluster."""
+    return None if args.ray == LOCAL_RAY else args.ray
+
+
+def _ray_engine(args):
+    """The ray_engine module with --ray, None without; _Refused where Ray is not installed or the
+    cluster cannot take a run. A dry run and the re-exec'd driver (its parent probed) do not probe."""
+    from .pin import CODE_ENV
+    if args.ray is None:
+        return None
+    try:
+        from . import ray_engine   # imports ray: only here, so that local sweeps never need it
+    except ImportError as e:
+        if (getattr(e, "name", None) or "").split(".")[0] != "ray":
+            raise
+        raise _Refused("--ray needs Ray, which is not installed here: scripts/setup.sh installs the version "
+                       "pinned in requirements.txt (or pip install 'ray==2.40.0')") from None
+    if not args.dry_run and not os.environ.get(CODE_ENV):
+        try:
+            ray_engine.probe(_ray_address(args))
+        except ray_engine.RayUnavailable as e:
+            raise _Refused(str(e)) from None
+    return ray_engine
+
+
+def _pin_and_resolve(args, name: str, work: Path, results: Path, runs) -> str:
+    """The sweep's code commit, then each run's config resolved. Before the plan is resolved:
+    settle_pin re-execs this command from the pinned code (its presets) where this process runs
+    other code, and then does not return. ConfigError / SweepError."""
+    from .pin import settle_pin
+    from .runner import log
+    code_commit = settle_pin(name, work, results, repin=args.repin, allow_dirty=args.allow_dirty,
+                             dry_run=args.dry_run, log=log)
+    for spec in runs:
+        spec.resolve()
+    return code_commit
+
+
+def _sweep_options(args) -> dict:
+    """How this invocation runs the sweep, for its manifest."""
+    from .sweep import utc_now
     options = {"command": shlex.join(["gargaml", *sys.argv[1:]]) if sys.argv[1:2] == ["experiment"] else None,
                "in_process": bool(args.in_process), "bags": bool(args.bags),
                "jobs": args.jobs or (os.cpu_count() if args.ray is None else None),
                "updated": utc_now()}
     if args.ray is not None:
         options["engine"] = f"ray {args.ray}"
-    sweep = Sweep(name, experiment, work, results, runs, options, code_commit=code_commit)
-    if args.dry_run:              # nothing written
-        try:
-            sweep.open(write=False)
-        except SweepError as e:
-            return _error(str(e))
-        print_plan(sweep)
-        return 0
-    if ray_engine is not None:    # the pinned code's driver: connect (a local cluster starts here)
-        try:
-            ray_engine.connect(ray_address, ray_engine.runtime_env())
-        except ray_engine.RayUnavailable as e:
-            return _error(str(e))
-        try:
-            return _locked_sweep(args, sweep, name, work, ray_engine)
-        finally:
-            ray_engine.disconnect()
-    return _locked_sweep(args, sweep, name, work, None)
+    return options
+
+
+def _dry_run(sweep) -> int:
+    """Print the plan and what is finished; nothing written."""
+    from .sweep import SweepError
+    try:
+        sweep.open(write=False)
+    except SweepError as e:
+        return _error(str(e))
+    print_plan(sweep)
+    return 0
+
+
+def _ray_sweep(args, sweep, name: str, work: Path, ray_engine) -> int:
+    """The sweep as Ray tasks: the pinned code's driver connects (a local cluster starts here)."""
+    try:
+        ray_engine.connect(_ray_address(args), ray_engine.runtime_env())
+    except ray_engine.RayUnavailable as e:
+        return _error(str(e))
+    try:
+        return _locked_sweep(args, sweep, name, work, ray_engine)
+    finally:
+        ray_engine.disconnect()
 
 
 def _locked_sweep(args, sweep, name: str, work: Path, ray_engine) -> int:
@@ -375,17 +455,14 @@ def cmd_plot(args) -> int:
 
 def cmd_status(args) -> int:
     from ..core.config import ConfigError
-    from .spec import RunSpec
-    from .sweep import DEFINITION, MANIFEST, Sweep, SweepError, completed_epochs, load_yaml, short_commit
-    path = Path(args.dir)
-    manifest = load_yaml(path / MANIFEST)
-    if manifest:
-        work, results = path, Path(manifest.get("results_dir") or path)
-    elif (path / DEFINITION).is_file():
-        manifest, work, results = load_yaml(path / DEFINITION), None, path
-    else:
-        return _error(f"{path}: neither a sweep directory ({MANIFEST}) nor a results folder ({DEFINITION})")
     from .pin import from_pinned_code
+    from .spec import RunSpec
+    from .sweep import DEFINITION, MANIFEST, Sweep, SweepError, short_commit
+    path = Path(args.dir)
+    located = _status_source(path)
+    if located is None:
+        return _error(f"{path}: neither a sweep directory ({MANIFEST}) nor a results folder ({DEFINITION})")
+    manifest, work, results = located
     pin = manifest.get("code_commit")
     try:   # stale or not: the plan is resolved with the pinned presets where they are here
         pinned = from_pinned_code(work or Path("experiments") / manifest.get("name", ""), pin)
@@ -400,27 +477,52 @@ def cmd_status(args) -> int:
     print(f"sweep {sweep.name} ({sweep.experiment}): {len(specs)} runs, code {short_commit(pin)}"
           + ("" if pinned else " (its worktree is not here: configs not compared, only the code)"))
     for spec in specs:
-        st = sweep.state.get(spec.name, {})
         try:
-            finished, stale = sweep.is_finished(spec.name), sweep.is_stale(spec.name)
+            status = _run_status(sweep, spec.name)
         except ConfigError as e:
             return _error(f"{spec.name}: {e}")
-        if finished:
-            status = "finished"
-        elif stale:
-            status = "stale"
-        else:
-            status = st.get("status", "pending")
-        if status == "running" and not _still_running(sweep, spec.name):
-            status = "interrupted"  # its runner was killed: the manifest could not say so
         counts[status] = counts.get(status, 0) + 1
-        metrics = (work / "runs" / spec.name if work else results / spec.name) / "metrics.csv"
-        done = max(completed_epochs(metrics), completed_epochs(results / spec.name / "metrics.csv"))
-        walls = [a.get("wall_s") or 0 for a in st.get("attempts", [])]
-        print(f"  {spec.name:<40} {status:<12} {done:>4}/{spec.planned_epochs} epochs  "
-              f"{len(walls)} attempt(s) {sum(walls):.0f} s" + (f"  {st['error']}" if st.get("error") else ""))
+        print(_status_line(sweep, spec, status, work, results))
     print("  " + ", ".join(f"{v} {k}" for k, v in counts.items()))
     return 0
+
+
+def _status_source(path: Path) -> tuple[dict, Path | None, Path] | None:
+    """(manifest or definition, sweep directory or None, results folder) of `path`: a sweep
+    directory or a results folder; None where it is neither."""
+    from .sweep import DEFINITION, MANIFEST, load_yaml
+    manifest = load_yaml(path / MANIFEST)
+    if manifest:
+        return manifest, path, Path(manifest.get("results_dir") or path)
+    if (path / DEFINITION).is_file():
+        return load_yaml(path / DEFINITION), None, path
+    return None
+
+
+def _run_status(sweep, name: str) -> str:
+    """finished, stale, interrupted, or the status the manifest records (pending where none);
+    ConfigError where the run's config cannot be compared."""
+    finished, stale = sweep.is_finished(name), sweep.is_stale(name)
+    if finished:
+        status = "finished"
+    elif stale:
+        status = "stale"
+    else:
+        status = sweep.state.get(name, {}).get("status", "pending")
+    if status == "running" and not _still_running(sweep, name):
+        status = "interrupted"  # its runner was killed: the manifest could not say so
+    return status
+
+
+def _status_line(sweep, spec, status: str, work: Path | None, results: Path) -> str:
+    """One run's line of `status`: epochs done (in its run directory or its copied results), attempts."""
+    from .sweep import completed_epochs
+    st = sweep.state.get(spec.name, {})
+    metrics = (work / "runs" / spec.name if work else results / spec.name) / "metrics.csv"
+    done = max(completed_epochs(metrics), completed_epochs(results / spec.name / "metrics.csv"))
+    walls = [a.get("wall_s") or 0 for a in st.get("attempts", [])]
+    return (f"  {spec.name:<40} {status:<12} {done:>4}/{spec.planned_epochs} epochs  "
+            f"{len(walls)} attempt(s) {sum(walls):.0f} s" + (f"  {st['error']}" if st.get("error") else ""))
 
 
 def _still_running(sweep, name: str) -> bool:

@@ -191,52 +191,20 @@ def _wait_lock(path: Path, timeout: float):
 def execute(job: dict) -> dict:
     """One attempt of one run on this node (the body of the Ray task)."""
     host = socket.gethostname()
-    here = Path(__file__).resolve()
-    if not any(here.is_relative_to(Path(c)) for c in job["code"]):
-        raise NotShared(f"node {host} imports {here}, not the sweep's pinned code {job['code'][0]}: put the "
-                        "sweep directory (its code/ worktree) on storage every node mounts at the same path")
-    run_dir, bag_dir = Path(job["run_dir"]), Path(job["bag_dir"])
-    if not Path(job["work_dir"]).is_dir():
-        raise NotShared(f"node {host} does not see the sweep directory {job['work_dir']}: it must be on "
-                        "storage every node mounts at the same path")
+    _check_shared(job, host)
+    run_dir = Path(job["run_dir"])
     node = ray.get_runtime_context().get_node_id()
     lock = _wait_lock(Path(job["lock"]), job.get("lock_wait_s", LOCK_WAIT_S))
     domain_fd = None
     try:
         domain, domain_fd = DomainPool().acquire()
-        if (run_dir / "checkpoints" / "last.pt").is_file():
-            mode, cmd = "resume", job["resume_cmd"]
-        else:             # first attempt of a new run, or a retry of one that died in its first epoch
-            mode, cmd = "new", job["new_cmd"]
-            for d in (run_dir, bag_dir):
-                if d.exists():
-                    shutil.rmtree(d)
+        mode, cmd = _attempt_command(job)
         before = completed_epochs(run_dir / "metrics.csv") if mode == "resume" else 0
         env = run_env(domain, job.get("extra_env"))
         env["PYTHONPATH"] = os.pathsep.join([*job["code"], *filter(None, [os.environ.get("PYTHONPATH")])])
-        log_path = Path(job["log"])
-        log_path.parent.mkdir(parents=True, exist_ok=True)
         attempt = {"id": uuid.uuid4().hex[:12], "engine": "ray", "start": utc_now(), "mode": mode,
                    "from_epoch": before, "domain": domain, "node": node, "host": host, "command": cmd[2:]}
-        with open(log_path, "ab") as log_file:
-            log_file.write((f"=== {utc_now()} {mode} ({'epoch ' + str(before) + ' -> ' if mode == 'resume' else ''}"
-                            f"{job['epochs']} epochs) Ray node {node[:12]} on {host} ROS_DOMAIN_ID={domain}: "
-                            f"{' '.join(cmd)}\n").encode())
-            log_file.flush()
-            t0 = time.monotonic()
-            proc = subprocess.Popen(cmd, stdout=log_file, stderr=subprocess.STDOUT, env=env, start_new_session=True,
-                                    pass_fds=(lock, domain_fd), preexec_fn=_die_with_parent)
-            _append(Path(job["attempts"]), {**attempt, "pid": proc.pid})
-            try:
-                rc = proc.wait()
-            except BaseException:        # ray.cancel (KeyboardInterrupt): stop at a safe point
-                from ..ros.sim_processes import stop_process_groups
-                rc = stop_process_groups([proc], job.get("stop_timeout", 60.0))[0]
-                _append(Path(job["attempts"]), {"id": attempt["id"], "end": utc_now(), "exit": rc,
-                                                "wall_s": round(time.monotonic() - t0, 2)})
-                raise
-        _append(Path(job["attempts"]), {"id": attempt["id"], "end": utc_now(), "exit": rc,
-                                        "wall_s": round(time.monotonic() - t0, 2)})
+        rc = _run_train(job, cmd, env, attempt, pass_fds=(lock, domain_fd))
     finally:
         for fd in (lock, domain_fd):
             if fd is not None:
@@ -244,6 +212,61 @@ def execute(job: dict) -> dict:
     if rc < 0:
         raise RunKilled(f"the train process of {run_dir.name} was killed by signal {-rc} on {host}")
     return {"rc": rc, "node": node, "host": host, "epochs": completed_epochs(run_dir / "metrics.csv")}
+
+
+def _check_shared(job: dict, host: str) -> None:
+    """NotShared unless this node imports the sweep's pinned code and sees its sweep directory."""
+    here = Path(__file__).resolve()
+    if not any(here.is_relative_to(Path(c)) for c in job["code"]):
+        raise NotShared(f"node {host} imports {here}, not the sweep's pinned code {job['code'][0]}: put the "
+                        "sweep directory (its code/ worktree) on storage every node mounts at the same path")
+    if not Path(job["work_dir"]).is_dir():
+        raise NotShared(f"node {host} does not see the sweep directory {job['work_dir']}: it must be on "
+                        "storage every node mounts at the same path")
+
+
+def _attempt_command(job: dict) -> tuple[str, list[str]]:
+    """("resume", its command) where the run has a checkpoint; else ("new", its command) with the
+    run and bag directories removed (a retry of an attempt that died in its first epoch starts over)."""
+    run_dir = Path(job["run_dir"])
+    if (run_dir / "checkpoints" / "last.pt").is_file():
+        return "resume", job["resume_cmd"]
+    for d in (run_dir, Path(job["bag_dir"])):
+        if d.exists():
+            shutil.rmtree(d)
+    return "new", job["new_cmd"]
+
+
+def _run_train(job: dict, cmd: list[str], env: dict, attempt: dict, pass_fds: tuple[int, int]) -> int:
+    """Start the train process, its output appended to the run's log, and wait for its exit code;
+    the attempt's start and end go to the attempts file. Cancelled (ray.cancel raises
+    KeyboardInterrupt in the wait), it stops the process at a safe point and re-raises."""
+    log_path, attempts = Path(job["log"]), Path(job["attempts"])
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    mode, before = attempt["mode"], attempt["from_epoch"]
+    with open(log_path, "ab") as log_file:
+        log_file.write((f"=== {utc_now()} {mode} ({'epoch ' + str(before) + ' -> ' if mode == 'resume' else ''}"
+                        f"{job['epochs']} epochs) Ray node {attempt['node'][:12]} on {attempt['host']} "
+                        f"ROS_DOMAIN_ID={attempt['domain']}: {' '.join(cmd)}\n").encode())
+        log_file.flush()
+        t0 = time.monotonic()
+        proc = subprocess.Popen(cmd, stdout=log_file, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                pass_fds=pass_fds, preexec_fn=_die_with_parent)
+        _append(attempts, {**attempt, "pid": proc.pid})
+        try:
+            rc = proc.wait()
+        except BaseException:        # ray.cancel (KeyboardInterrupt): stop at a safe point
+            from ..ros.sim_processes import stop_process_groups
+            rc = stop_process_groups([proc], job.get("stop_timeout", 60.0))[0]
+            _append_end(attempts, attempt["id"], rc, t0)
+            raise
+    _append_end(attempts, attempt["id"], rc, t0)
+    return rc
+
+
+def _append_end(attempts: Path, attempt_id: str, rc: int, t0: float) -> None:
+    """The attempt's end record: exit code and wall time since `t0` (time.monotonic)."""
+    _append(attempts, {"id": attempt_id, "end": utc_now(), "exit": rc, "wall_s": round(time.monotonic() - t0, 2)})
 
 
 run_task = ray.remote(num_cpus=RUN_CPUS)(execute)

@@ -57,40 +57,52 @@ def render_episodes(checkpoint: str | Path, out: str | Path, task: str | None = 
     default_task, policy = load_policy(checkpoint, FetchEnv.goal_size, FetchEnv.action_size)
     task = task or default_task
     env = FetchEnv(task, goal_split=goal_split)
-    frames, successes = [], []
     t0 = time.perf_counter()
-    render_s = 0.0
     try:
         renderer = TableRenderer(env, width, height)
     except Exception as e:  # noqa: BLE001 - the probe passed, yet this process cannot render
         raise VideoOff(f"videos are off: MUJOCO_GL={backend} failed in this process ({e!r})") from None
     with renderer:
-        for k in range(episodes):
-            obs = env.reset(seed=seed + k)
-            success = False
-            for _ in range(env.max_episode_steps):
-                t = time.perf_counter()
-                frames.append(renderer.render(env))
-                render_s += time.perf_counter() - t
-                action = policy(np.asarray(obs["observation"], np.float32), obs["desired_goal"])
-                obs, _, success = env.step(action)
-            t = time.perf_counter()
-            last = renderer.render(env)
-            render_s += time.perf_counter() - t
-            frames += [last] * int(fps // 2)          # hold the last frame for half a second
-            successes.append(bool(success))
+        frames, successes, render_s = _play_episodes(env, policy, renderer, episodes, seed, hold=int(fps // 2))
     out = Path(out)
+    _write_video(out, frames, fps)
+    n_rendered = episodes * (env.max_episode_steps + 1)
+    return {"path": str(out), "task": task, "checkpoint": str(checkpoint), "episodes": episodes,
+            "frames": len(frames), "success": successes, "seconds": round(time.perf_counter() - t0, 2),
+            "render_fps": round(n_rendered / render_s, 1) if render_s > 0 else None, "backend": backend,
+            "size": [width, height], "bytes": out.stat().st_size}
+
+
+def _play_episodes(env, policy, renderer, episodes: int, seed: int, hold: int) -> tuple[list, list[bool], float]:
+    """Episodes seeded seed, seed+1, ...: every step's frame (height, width, 3) and the last one
+    `hold` times more; returns (frames, success of each episode, seconds spent rendering)."""
+    frames, successes = [], []
+    render_s = 0.0
+    for k in range(episodes):
+        obs = env.reset(seed=seed + k)
+        success = False
+        for _ in range(env.max_episode_steps):
+            t = time.perf_counter()
+            frames.append(renderer.render(env))
+            render_s += time.perf_counter() - t
+            action = policy(np.asarray(obs["observation"], np.float32), obs["desired_goal"])
+            obs, _, success = env.step(action)
+        t = time.perf_counter()
+        last = renderer.render(env)
+        render_s += time.perf_counter() - t
+        frames += [last] * hold
+        successes.append(bool(success))
+    return frames, successes, render_s
+
+
+def _write_video(out: Path, frames: list, fps: float) -> None:
+    """GIF or, by the suffix, a video ffmpeg writes (MP4: H.264)."""
     out.parent.mkdir(parents=True, exist_ok=True)
     import imageio.v3 as iio
     if out.suffix.lower() == ".gif":
         iio.imwrite(out, np.stack(frames), duration=1000.0 / fps, loop=0)
     else:  # H.264 (yuv420p) needs even sizes; ffmpeg's default 16-pixel blocks would rescale 120 -> 128
         iio.imwrite(out, np.stack(frames), fps=fps, macro_block_size=2)
-    n_rendered = episodes * (env.max_episode_steps + 1)
-    return {"path": str(out), "task": task, "checkpoint": str(checkpoint), "episodes": episodes,
-            "frames": len(frames), "success": successes, "seconds": round(time.perf_counter() - t0, 2),
-            "render_fps": round(n_rendered / render_s, 1) if render_s > 0 else None, "backend": backend,
-            "size": [width, height], "bytes": out.stat().st_size}
 
 
 def sweep_videos(sweep, out_dir: Path, episodes: int = 2, seed: int = 0) -> list[dict]:
