@@ -42,7 +42,14 @@ def register(subparsers) -> None:
         description=__doc__.splitlines()[0])
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
     sub = parser.add_subparsers(dest="bag_command", metavar="SUBCOMMAND")
+    _add_record(sub)
+    _add_info(sub)
+    _add_play(sub)
+    _add_repair(sub)
+    _add_episodes(sub)
 
+
+def _add_record(sub) -> None:
     p = sub.add_parser("record", help="record topics into a bag directory (like `ros2 bag record`)")
     p.add_argument("topics", nargs="*", metavar="TOPIC", help="topics to record")
     p.add_argument("-a", "--all", action="store_true", help="record every topic of the graph")
@@ -58,12 +65,16 @@ def register(subparsers) -> None:
     p.add_argument("--depth", type=int, default=1000, help="subscription queue depth (default 1000)")
     p.set_defaults(func=cmd_record)
 
+
+def _add_info(sub) -> None:
     p = sub.add_parser("info", help="summarise a bag, with a recovery report for damaged ones")
     p.add_argument("bag", metavar="DIR", help="bag directory or .mcap file")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--strict", action="store_true", help="exit 3 when the bag is damaged")
     p.set_defaults(func=cmd_info)
 
+
+def _add_play(sub) -> None:
     p = sub.add_parser("play", help="republish a bag with its timing and QoS (like `ros2 bag play`)")
     p.add_argument("bag", metavar="DIR", help="bag directory or .mcap file")
     p.add_argument("-r", "--rate", type=_positive_float, default=1.0, help="playback rate (default 1)")
@@ -81,12 +92,16 @@ def register(subparsers) -> None:
                    "a subscriber before starting")
     p.set_defaults(func=cmd_play)
 
+
+def _add_repair(sub) -> None:
     p = sub.add_parser("repair", help="rewrite metadata.yaml and truncated files (like reindex)")
     p.add_argument("bag", metavar="DIR", help="bag directory")
     p.add_argument("--no-keep-damaged", action="store_true",
                    help="delete truncated originals instead of keeping them as *.mcap.damaged")
     p.set_defaults(func=cmd_repair)
 
+
+def _add_episodes(sub) -> None:
     p = sub.add_parser("episodes", help="count the complete episodes of the Transition topic")
     p.add_argument("bags", nargs="+", metavar="DIR")
     p.set_defaults(func=cmd_episodes)

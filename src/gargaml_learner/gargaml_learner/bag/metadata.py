@@ -158,32 +158,9 @@ def read_metadata(directory: Path) -> BagInfo:
         raise BagError(f"{path}: cannot read: {one_line(exc)}") from None
     try:
         info = data["rosbag2_bagfile_information"]
-        files = []
-        if info.get("files"):
-            for f in info["files"]:
-                files.append(FileInfo(
-                    path=str(f["path"]),
-                    starting_time_ns=int(f["starting_time"]["nanoseconds_since_epoch"]),
-                    duration_ns=int(f["duration"]["nanoseconds"]),
-                    message_count=int(f["message_count"]),
-                ))
-        else:
-            for rel in info.get("relative_file_paths") or []:
-                files.append(FileInfo(str(rel), 0, 0, 0))
-        topics = []
-        for t in info.get("topics_with_message_count") or []:
-            meta = t["topic_metadata"]
-            topics.append(TopicMeta(
-                name=str(meta["name"]),
-                type=str(meta["type"]),
-                qos=parse_qos_yaml(meta.get("offered_qos_profiles")),
-                type_description_hash=str(meta.get("type_description_hash", "")),
-                message_count=int(t.get("message_count", 0)),
-                serialization_format=str(meta.get("serialization_format", "cdr")),
-            ))
         return BagInfo(
-            files=files,
-            topics=topics,
+            files=_file_infos(info),
+            topics=_topic_metas(info),
             custom_data={str(k): str(v) for k, v in (info.get("custom_data") or {}).items()},
             storage_identifier=str(info.get("storage_identifier", "")),
             compression_format=str(info.get("compression_format") or ""),
@@ -193,3 +170,31 @@ def read_metadata(directory: Path) -> BagInfo:
         )
     except (KeyError, TypeError, ValueError, AttributeError, BagError) as exc:  # BagError: its QoS strings
         raise BagError(f"{path}: not a rosbag2 metadata file ({type(exc).__name__}: {one_line(exc)})") from None
+
+
+def _file_infos(info: dict) -> list[FileInfo]:
+    """The `files` entries; where there are none, `relative_file_paths` (older metadata
+    versions: no times or counts, zeros)."""
+    if info.get("files"):
+        return [FileInfo(path=str(f["path"]),
+                         starting_time_ns=int(f["starting_time"]["nanoseconds_since_epoch"]),
+                         duration_ns=int(f["duration"]["nanoseconds"]),
+                         message_count=int(f["message_count"]))
+                for f in info["files"]]
+    return [FileInfo(str(rel), 0, 0, 0) for rel in info.get("relative_file_paths") or []]
+
+
+def _topic_metas(info: dict) -> list[TopicMeta]:
+    """The `topics_with_message_count` entries; BagError on a QoS string it cannot parse."""
+    topics = []
+    for t in info.get("topics_with_message_count") or []:
+        meta = t["topic_metadata"]
+        topics.append(TopicMeta(
+            name=str(meta["name"]),
+            type=str(meta["type"]),
+            qos=parse_qos_yaml(meta.get("offered_qos_profiles")),
+            type_description_hash=str(meta.get("type_description_hash", "")),
+            message_count=int(t.get("message_count", 0)),
+            serialization_format=str(meta.get("serialization_format", "cdr")),
+        ))
+    return topics
