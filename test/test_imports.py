@@ -188,6 +188,14 @@ def test_importing_the_interface_loads_neither_rclpy_nor_mujoco():
     assert _loaded_after("import fetch_sim_node.interface", ("rclpy", "mujoco", "gargaml_msgs", "numpy")) == []
 
 
+def test_the_node_logic_loads_no_ros():
+    """host.py, commands.py and ownership.py are the node's logic without ROS (tested without a
+    graph); only node.py and observation_messages.py know rclpy and the message types."""
+    imports = "import fetch_sim_node.host, fetch_sim_node.commands, fetch_sim_node.ownership"
+    assert _loaded_after(imports, ("rclpy", "gargaml_msgs", "gargaml_common", "geometry_msgs")) == []
+    assert _loaded_after("import fetch_sim_node.node", ("rclpy", "gargaml_msgs"))   # the check can fail
+
+
 def test_learner_ros_client_uses_only_mujoco_free_simulator_modules():
     """Every fetch_sim_node import of the learner's ROS code, also inside functions (the
     client once imported fetch_sim_node.node for a QoS constant and pulled in MuJoCo)."""

@@ -57,6 +57,13 @@ def test_the_error_codes_are_the_same_numbers_in_every_interface_file():
     for response in (SetTask.Response, Reset.Response):
         codes = {n: getattr(response, n) for n in dir(response) if n.startswith("ERROR_")}
         assert codes and all(reply[n] == v for n, v in codes.items()), (response, codes)
+    # ... and the plain ints the node's ROS-free logic (commands.py) uses
+    from gargaml_msgs.msg import GripperCommandArray
+    from fetch_sim_node import interface as iface
+    assert {n: getattr(iface, n) for n in reply} == reply
+    assert [getattr(GripperCommandArray, n) for n in ("STEP", "RESET", "QUERY")] == [
+        iface.OP_STEP, iface.OP_RESET, iface.OP_QUERY]
+    assert iface.OP_SET_TASK not in (iface.OP_STEP, iface.OP_RESET, iface.OP_QUERY)
 
 
 def test_refusals_are_typed_by_their_error_code_not_their_wording(children):

@@ -57,9 +57,15 @@ GOAL_FRAMES = ("", WORLD_FRAME, "map")
 # travels in `header.frame_id` of every message the client sends (the messages have no other
 # free string field), as a session frame: "gargaml_session=<id>;node=<client node>[;key=value]".
 SESSION_KEY = "gargaml_session"
-#: GripperCommandArray.op of a session's set_task (the .msg names STEP=0, RESET=1, QUERY=2; this
-#: travels in the same uint8): task and goal split in the session frame, `seed` as for RESET
+#: GripperCommandArray.op values: the .msg names STEP, RESET and QUERY (the same numbers, checked by
+#: test/test_node_error_codes_ros.py; plain ints here so the node's ROS-free logic needs no messages)
+OP_STEP, OP_RESET, OP_QUERY = 0, 1, 2
+#: op of a session's set_task (travels in the same uint8): task and goal split in the session
+#: frame, `seed` as for RESET
 OP_SET_TASK = 3
+#: the `error` of an ObservationArray reply, SetTask and Reset response (the .msg/.srv ERROR_*
+#: numbers, checked by test/test_node_error_codes_ros.py)
+ERROR_NONE, ERROR_BAD_REQUEST, ERROR_OWNED, ERROR_UNKNOWN_TASK, ERROR_UNKNOWN_GOAL_SPLIT, ERROR_INTERNAL = range(6)
 #: how a refusal's `message` starts when another session owns the node: text for people; a client
 #: tells that refusal by its code (ERROR_OWNED of ObservationArray, SetTask and Reset)
 OWNED_REFUSAL = "simulator owned by another learner"

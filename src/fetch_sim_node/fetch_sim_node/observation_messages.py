@@ -1,14 +1,17 @@
-"""The simulator host's state into Observation / ObservationArray messages (the node's replies).
+"""The simulator host's state into the node's messages: Observation / ObservationArray (its
+replies), SimStatus, and the refusal fields of an ObservationArray / SetTask / Reset response.
 
 The packers and the reading side are shared with the learner (`gargaml_common.ros_convert`);
-these two fill functions know the `SimHost` and are the node's own.
+these fill functions know the `SimHost` and are the node's own.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from gargaml_common.ros_convert import f32, f64, u32
-from gargaml_msgs.msg import Observation, ObservationArray
+from gargaml_msgs.msg import Observation, ObservationArray, SimStatus
+
+from .commands import error_code, refusal_text
 
 
 def fill_observation_array(msg: ObservationArray, host, idx: np.ndarray) -> ObservationArray:
@@ -59,4 +62,35 @@ def fill_observation(msg: Observation, host, i: int) -> Observation:
     msg.episode = int(max(host.episode[i], 0))
     msg.step = int(host.step_count[i])
     msg.command_seq = int(host.command_seq[i])
+    return msg
+
+
+def fill_refusal(msg, refusal: BaseException | None):
+    """The outcome fields of an ObservationArray reply (accepted) or a SetTask / Reset response
+    (success): ERROR_NONE when `refusal` is None, else its error code and text."""
+    ok = refusal is None
+    if isinstance(msg, ObservationArray):
+        msg.accepted = ok
+    else:
+        msg.success = ok
+    msg.error = ObservationArray.ERROR_NONE if ok else error_code(refusal)
+    msg.message = "" if ok else refusal_text(refusal)
+    return msg
+
+
+def fill_sim_status(msg: SimStatus, host, mode: str, images_enabled: bool, last_warning: str) -> SimStatus:
+    """The health counters of `host` (a SimHost) into `msg` (header set by the caller)."""
+    c = host.counters
+    msg.task = host.task
+    msg.goal_split = host.goal_split
+    msg.mode = mode
+    msg.num_envs = host.num_envs
+    msg.env_steps = c.env_steps
+    msg.resets = c.resets
+    msg.commands_rejected = c.commands_rejected
+    msg.commands_clipped = c.commands_clipped
+    msg.goals_refused = c.goals_refused
+    msg.callback_errors = c.callback_errors
+    msg.images_enabled = images_enabled
+    msg.last_warning = last_warning
     return msg
