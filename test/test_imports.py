@@ -192,11 +192,24 @@ def test_learner_ros_client_uses_only_mujoco_free_simulator_modules():
     """Every fetch_sim_node import of the learner's ROS code, also inside functions (the
     client once imported fetch_sim_node.node for a QoS constant and pulled in MuJoCo)."""
     # not run_cli / train_cli: they start simulators and list the tasks in their --help
-    for name in ("sim_client.py", "learner_node.py", "goal_cli.py", "__init__.py"):
+    for name in ("sim_client.py", "lockstep.py", "task_groups.py", "learner_node.py", "goal_cli.py",
+                 "__init__.py"):
         f = LEARNER_ROS / name
         for n in imported_modules(f):
             if n.startswith("fetch_sim_node") or n.startswith("mujoco"):
                 assert n in MUJOCO_FREE, f"{f.name} imports {n}"
+
+
+def test_the_lockstep_channel_knows_nothing_of_the_env_above_it():
+    """The client's layers import one way (issue 24): sim_client (the VecGoalEnv) -> task_groups
+    -> lockstep (the protocol). The channel imports neither of the others, nor numpy or the
+    simulator's action and reward code: observation arrays and actions are the env's."""
+    learner = "gargaml_learner.ros"
+    channel = package_imports(LEARNER_ROS / "lockstep.py", f"{learner}.lockstep")
+    assert not {f"{learner}.sim_client", f"{learner}.task_groups", "numpy"} & channel, channel
+    assert not {n for n in channel if n.startswith("fetch_sim_node.sim.")} - {"fetch_sim_node.sim.errors"}, channel
+    groups = package_imports(LEARNER_ROS / "task_groups.py", f"{learner}.task_groups")
+    assert f"{learner}.lockstep" in groups and f"{learner}.sim_client" not in groups, groups
 
 
 def test_importing_the_learner_ros_client_loads_no_mujoco():

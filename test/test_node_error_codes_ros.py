@@ -112,10 +112,10 @@ def test_refusals_are_typed_by_their_error_code_not_their_wording(children):
 def test_an_error_code_this_learner_does_not_know_is_a_simulator_error():
     """A newer node's code: a SimulatorError that names it, not a guess from the text."""
     from gargaml_msgs.msg import ObservationArray
-    from gargaml_learner.ros.sim_client import _Link, _rejection
+    from gargaml_learner.ros.lockstep import NodeLink, _rejection
     reply = ObservationArray(accepted=False, error=200, message="unknown task, but code 200")
-    exc = _rejection(_Link("/sim"), reply)
+    exc = _rejection(NodeLink("/sim"), reply)
     assert type(exc) is SimulatorError and "error code 200" in str(exc)
-    internal = _rejection(_Link("/sim"), ObservationArray(accepted=False, error=ObservationArray.ERROR_INTERNAL,
+    internal = _rejection(NodeLink("/sim"), ObservationArray(accepted=False, error=ObservationArray.ERROR_INTERNAL,
                                                           message="internal error: ZeroDivisionError()"))
     assert type(internal) is SimulatorError

@@ -57,11 +57,12 @@ def test_process_management_lives_here_and_the_client_is_the_protocol():
     client module neither defines nor imports any of it, nor the process modules it needs."""
     from import_scan import imported_modules
 
-    from gargaml_learner.ros import sim_client
+    from gargaml_learner.ros import lockstep, sim_client, task_groups
     for name in ("sim_command", "start_sim_process", "stop_sim_process", "stop_process_groups"):
         assert callable(getattr(sim_processes, name))
         assert not hasattr(sim_client, name), name
-    assert not {"subprocess", "signal"} & set(imported_modules(Path(sim_client.__file__)))
+    for module in (sim_client, lockstep, task_groups):  # the client and the protocol under it
+        assert not {"subprocess", "signal"} & set(imported_modules(Path(module.__file__))), module.__name__
 
 
 def test_stop_process_groups_stops_a_child_that_ignores_sigint(tmp_path):
