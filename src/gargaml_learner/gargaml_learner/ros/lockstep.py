@@ -138,15 +138,9 @@ class LockstepChannel:
         from rclpy.context import Context
 
         from gargaml_common.ros_session import RosSession
-        from gargaml_msgs.msg import GripperCommandArray, ObservationArray
+        from gargaml_msgs.msg import GripperCommandArray
 
-        if isinstance(namespaces, str):
-            namespaces = [namespaces]
-        names = [iface.normalize_namespace(ns) for ns in namespaces]
-        if not names:
-            raise ValueError("at least one simulator namespace is needed")
-        if len(set(names)) != len(names):
-            raise ValueError(f"duplicate simulator namespaces: {names}")
+        names = _normalized_namespaces(namespaces)
         if spin not in ("inline", "thread"):
             raise ValueError(f"spin must be 'inline' or 'thread', got {spin!r}")
         self.timeout = float(timeout)
@@ -170,17 +164,9 @@ class LockstepChannel:
         try:
             _CLIENTS[0] += 1
             self._node = self._ros.create_node(node_name or f"sim_client_{os.getpid()}_{_CLIENTS[0]}")
-            self.links = [NodeLink(ns) for ns in names]
-            reliable = iface.RELIABLE_10.to_rclpy()
             self._node_name = self._node.get_fully_qualified_name()   # the node checks it is alive
             self._frame = iface.session_frame(self.session, self._node_name)
-            for link in self.links:
-                link.frame = self._frame
-                link.cmd = GripperCommandArray()
-                link.pub = self._node.create_publisher(GripperCommandArray, link.topic(iface.SIM_COMMAND_BATCH),
-                                                       reliable)
-                self._node.create_subscription(ObservationArray, link.topic(iface.SIM_OBSERVATION_BATCH),
-                                               self._make_callback(link), reliable)
+            self.links = [self._open_link(ns) for ns in names]
             self._goal_pubs = None
             self._thread = None
             if spin == "thread":
@@ -190,6 +176,18 @@ class LockstepChannel:
         except BaseException:
             self.close()
             raise
+
+    def _open_link(self, ns: str) -> NodeLink:
+        """The link to node `ns`: its command publisher and reply subscription on our node."""
+        from gargaml_msgs.msg import GripperCommandArray, ObservationArray
+        reliable = iface.RELIABLE_10.to_rclpy()
+        link = NodeLink(ns)
+        link.frame = self._frame
+        link.cmd = GripperCommandArray()
+        link.pub = self._node.create_publisher(GripperCommandArray, link.topic(iface.SIM_COMMAND_BATCH), reliable)
+        self._node.create_subscription(ObservationArray, link.topic(iface.SIM_OBSERVATION_BATCH),
+                                       self._make_callback(link), reliable)
+        return link
 
     # ------------------------------------------------------------ requests
     def send(self, links: list[NodeLink], make_msg: Callable[[NodeLink], object]) -> list:
@@ -406,6 +404,18 @@ class LockstepChannel:
             self._thread.join(timeout=2.0)
         if getattr(self, "_ros", None) is not None:
             self._ros.close()   # the node out of the executor, then destroyed; the context shut down
+
+
+def _normalized_namespaces(namespaces: str | Iterable[str]) -> list[str]:
+    """One namespace or several, normalised; none or a duplicate: ValueError."""
+    if isinstance(namespaces, str):
+        namespaces = [namespaces]
+    names = [iface.normalize_namespace(ns) for ns in namespaces]
+    if not names:
+        raise ValueError("at least one simulator namespace is needed")
+    if len(set(names)) != len(names):
+        raise ValueError(f"duplicate simulator namespaces: {names}")
+    return names
 
 
 def _changed_the_node(msg) -> bool:
