@@ -193,7 +193,7 @@ class CommandHandler:
         reply_to = self.reply_frame(frame_id)
         if seq and self._last_reply == (reply_to, seq):
             # the learner asks again for a reply it lost (stalled past its DDS lease, see
-            # RosSimClient._wait): answer again, do not step twice
+            # LockstepChannel.wait in gargaml_learner.ros.lockstep): answer again, do not step twice
             return Reply(everyone, seq, reply_to=reply_to, repeat=True)
         try:
             idx = self._apply_batch(op, self.admit(frame_id), env_indices, actions, seq, seed)
