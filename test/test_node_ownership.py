@@ -46,6 +46,33 @@ def test_ownership_claim_refuse_and_lapse():
     alive["/a"] = False                 # the owner's node left the graph: the next sender gets it
     check(_frame("B", "/b"))
     assert own.session == "B" and "left the ROS graph" in logged[-2]
+    with pytest.raises(NotOwner):       # B's node is seen in the graph ...
+        check("world")
     alive["/b"] = False
-    check("world")                      # ... an anonymous one frees it without claiming
+    check("world")                      # ... then leaves it: an anonymous sender frees it without claiming
     assert own.session is None
+
+
+def test_an_owner_not_yet_discovered_keeps_the_node_while_it_speaks():
+    """Discovery lags: the sim node may get a learner's messages before its name is in the graph.
+    A knock then must not free the node (CI failure of 2026-12-18: an intruder's set_task got in);
+    an owner never seen that falls silent past the grace frees it."""
+    now = [100.0]
+    own = Ownership(discovery_grace_s=15.0, clock=lambda: now[0])
+    in_graph = {"/a": False}
+
+    def check(frame):
+        own.admit(frame, own.sender(frame), in_graph.__getitem__)
+
+    check(_frame("A", "/a"))
+    for _ in range(3):                  # the owner keeps stepping, its name not yet discovered
+        now[0] += 10.0
+        check(_frame("A", "/a"))
+        with pytest.raises(NotOwner):
+            check(_frame("B", "/b"))
+    now[0] += 14.0                      # silent, but within the grace
+    with pytest.raises(NotOwner):
+        check("world")
+    now[0] += 2.0                       # silent past the grace, never seen: gone (killed at start)
+    check(_frame("B", "/b"))
+    assert own.session == "B"

@@ -7,10 +7,13 @@ node, every other sender (another session, or an anonymous one: `ros2 topic pub`
 `interface.OWNED_REFUSAL`. Ownership lapses when the owner's client node is no longer in
 the ROS graph (it exited, or its DDS lease expired after a kill or a freeze, ~20 s): the
 node asks `alive(node_name)` only when somebody else knocks, so serving the owner costs
-one string comparison per command.
+one string comparison per command. A node's name reaches the graph through discovery,
+which under load can lag its first messages by seconds: an owner not yet seen in the graph
+stays the owner while it was heard from within `discovery_grace_s`.
 """
 from __future__ import annotations
 
+import time
 from typing import Callable
 
 from .host import CommandRejected
@@ -24,11 +27,15 @@ class NotOwner(CommandRejected):
 class Ownership:
     """The session a node serves, and the foreign requests it refused."""
 
-    def __init__(self, log: Callable[[str], None] = lambda _text: None):
+    def __init__(self, log: Callable[[str], None] = lambda _text: None, discovery_grace_s: float = 15.0,
+                 clock: Callable[[], float] = time.monotonic):
         self.session: str | None = None     # the owning session's id
         self.node: str | None = None        # its client's fully qualified node name
         self.refused = 0                    # foreign requests refused so far
-        self._log = log
+        self.discovery_grace_s = float(discovery_grace_s)
+        self._log, self._clock = log, clock
+        self._seen_in_graph = False         # the owner's node has been in the ROS graph
+        self._heard_at = 0.0                # clock() of the owner's last request
         self._frame = None                  # the owner's last frame_id (fast path)
         self._fields: dict | None = None
 
@@ -43,7 +50,7 @@ class Ownership:
         for a session; raises NotOwner for anybody but the owner while its node is alive."""
         session = fields[SESSION_KEY] if fields else None
         if self.session is not None and session != self.session:
-            if alive(self.node):
+            if self._owner_alive(alive):
                 self.refused += 1
                 raise NotOwner(self.refusal(fields))
             self._log(f"owner session {self.session} ({self.node}) left the ROS graph: simulator free")
@@ -51,9 +58,19 @@ class Ownership:
         if session is not None:
             if self.session is None:
                 self._log(f"claimed by learner session {session} ({fields['node']})")
+                self._seen_in_graph = False
             self.session, self.node = session, fields["node"]
+            self._heard_at = self._clock()
             if "task" not in fields:        # SET_TASK frames vary; the usual one is cached
                 self._frame, self._fields = frame_id, fields
+
+    def _owner_alive(self, alive: Callable[[str], bool]) -> bool:
+        """The owner's node is in the graph, or has not been seen there yet but spoke within the
+        grace (discovery lags the first messages). Once seen, leaving the graph frees the node at once."""
+        if alive(self.node):
+            self._seen_in_graph = True
+            return True
+        return not self._seen_in_graph and self._clock() - self._heard_at < self.discovery_grace_s
 
     def refusal(self, fields: dict | None) -> str:
         who = f"session {fields[SESSION_KEY]} ({fields['node']})" if fields else "an anonymous sender"
@@ -63,3 +80,4 @@ class Ownership:
 
     def release(self) -> None:
         self.session = self.node = self._frame = self._fields = None
+        self._seen_in_graph = False
