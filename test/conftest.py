@@ -1,19 +1,25 @@
 """Test-session isolation for ROS traffic.
 
-A random ROS_DOMAIN_ID per test session and localhost-only discovery, set
-before anything imports rclpy, so tests never see (or disturb) other ROS
-graphs on the machine or network. Child processes inherit the environment.
+A ROS_DOMAIN_ID of its own per test session (each pytest-xdist worker is one)
+and localhost-only discovery, set before anything imports rclpy, so tests never
+see (or disturb) other ROS graphs on the machine or network. The id is drawn at
+random and claimed with the experiment runner's machine-wide lock file, held
+for the session: two workers, two test sessions, or a sweep's runs never share
+one. Child processes inherit the environment.
 """
 from __future__ import annotations
 
 import os
-import random
 import subprocess
 import sys
 
 import pytest
 
-os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 100))
+from gargaml_learner.experiment.runner import DomainPool
+
+os.environ.pop("ROS_DOMAIN_ID", None)
+_SESSION_DOMAIN, _SESSION_DOMAIN_LOCK = DomainPool().acquire()  # the lock lives as long as the session
+os.environ["ROS_DOMAIN_ID"] = str(_SESSION_DOMAIN)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
