@@ -76,3 +76,8 @@ def test_an_owner_not_yet_discovered_keeps_the_node_while_it_speaks():
     now[0] += 2.0                       # silent past the grace, never seen: gone (killed at start)
     check(_frame("B", "/b"))
     assert own.session == "B"
+    in_graph["/b"] = True               # the node's timer sees B in the graph (no knock needed) ...
+    own.watch(in_graph.__getitem__)
+    in_graph["/b"] = False              # ... so when B exits, the next learner gets the node at once
+    check(_frame("C", "/c"))
+    assert own.session == "C"

@@ -155,6 +155,10 @@ class CommandHandler:
         self.owner.admit(frame_id, fields, self._alive)
         return fields
 
+    def watch_owner(self) -> None:
+        """Called a few times a second: a new owner's node is looked for in the ROS graph (Ownership.watch)."""
+        self.owner.watch(self._alive)
+
     def reply_frame(self, frame_id: str) -> str:
         """header.frame_id of what answers a message: the sender's session id (world: anonymous)."""
         fields = self.owner.sender(frame_id)

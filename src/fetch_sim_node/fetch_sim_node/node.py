@@ -270,6 +270,7 @@ class FetchSimNode(Node):
     def on_status_timer(self) -> None:
         try:
             now = time.monotonic()
+            self.commands.watch_owner()
             if self.commands.status_due(now):
                 msg = SimStatus()
                 self._stamp(msg.header)

@@ -22,28 +22,19 @@ def fill_observation_array(msg: ObservationArray, host, idx: np.ndarray) -> Obse
     msg.num_envs = host.num_envs
     msg.observation_size = host.observation_size
     msg.max_episode_steps = host.max_episode_steps
-    # fast path only for the identity order: a permutation of all rows must be reordered
+    # every row in order is a view (no fancy-index copy); any other order or subset is gathered
     all_rows = len(idx) == host.num_envs and bool(np.all(idx == np.arange(host.num_envs)))
+    rows = slice(None) if all_rows else idx
     o = host.obs
     msg.env_index = u32(idx)
-    if all_rows:
-        msg.observation = f64(o["observation"])
-        msg.achieved_goal = f64(o["achieved_goal"])
-        msg.desired_goal = f64(o["desired_goal"])
-        msg.reward = f64(host.reward)
-        msg.success = host.success.tolist()
-        msg.is_first = host.is_first.tolist()
-        msg.episode = u32(host.episode)
-        msg.step = u32(host.step_count)
-    else:
-        msg.observation = f64(o["observation"][idx])
-        msg.achieved_goal = f64(o["achieved_goal"][idx])
-        msg.desired_goal = f64(o["desired_goal"][idx])
-        msg.reward = f64(host.reward[idx])
-        msg.success = host.success[idx].tolist()
-        msg.is_first = host.is_first[idx].tolist()
-        msg.episode = u32(host.episode[idx])
-        msg.step = u32(host.step_count[idx])
+    msg.observation = f64(o["observation"][rows])
+    msg.achieved_goal = f64(o["achieved_goal"][rows])
+    msg.desired_goal = f64(o["desired_goal"][rows])
+    msg.reward = f64(host.reward[rows])
+    msg.success = host.success[rows].tolist()
+    msg.is_first = host.is_first[rows].tolist()
+    msg.episode = u32(host.episode[rows])
+    msg.step = u32(host.step_count[rows])
     msg.rejected_commands = host.counters.commands_rejected
     return msg
 

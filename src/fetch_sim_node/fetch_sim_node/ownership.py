@@ -9,7 +9,9 @@ the ROS graph (it exited, or its DDS lease expired after a kill or a freeze, ~20
 node asks `alive(node_name)` only when somebody else knocks, so serving the owner costs
 one string comparison per command. A node's name reaches the graph through discovery,
 which under load can lag its first messages by seconds: an owner not yet seen in the graph
-stays the owner while it was heard from within `discovery_grace_s`.
+stays the owner while it was heard from within `discovery_grace_s`. The node looks for a new
+owner in the graph a few times a second (`watch`) until it is seen, so a learner that has
+run for a moment and exits frees the node at once.
 """
 from __future__ import annotations
 
@@ -63,6 +65,11 @@ class Ownership:
             self._heard_at = self._clock()
             if "task" not in fields:        # SET_TASK frames vary; the usual one is cached
                 self._frame, self._fields = frame_id, fields
+
+    def watch(self, alive: Callable[[str], bool]) -> None:
+        """Look for the owner's node in the ROS graph until it is seen there once (then no more)."""
+        if self.session is not None and not self._seen_in_graph and alive(self.node):
+            self._seen_in_graph = True
 
     def _owner_alive(self, alive: Callable[[str], bool]) -> bool:
         """The owner's node is in the graph, or has not been seen there yet but spoke within the
