@@ -173,6 +173,23 @@ def test_round_trip_rosbags_mcap_and_metadata(tmp_path):
     assert "bag is complete" in b.report()
 
 
+def test_layout_mismatch_ignores_comments_and_names_the_changed_fields():
+    """A bag's definition differing only in comments plays; one without a field names it."""
+    reg = default_registry()
+    typ = "gargaml_msgs/msg/ObservationArray"
+    text = reg.definition(typ)[1]
+    without_comments = "\n".join(line.split("#")[0].rstrip() for line in text.splitlines())
+    assert without_comments != text and reg.layout_mismatch(typ, without_comments) is None
+    before_error_codes = "\n".join(line for line in text.splitlines() if not line.startswith("uint8 error "))
+    why = reg.layout_mismatch(typ, before_error_codes)
+    assert why.startswith(typ) and "fields only installed: error" in why
+    retyped = text.replace("uint32 num_envs", "uint16 num_envs", 1)
+    assert "fields of another type: num_envs" in reg.layout_mismatch(typ, retyped)
+    nested = text.replace("string frame_id", "string frame", 1)   # in std_msgs/Header, held by the type
+    assert reg.layout_mismatch(typ, nested).startswith("std_msgs/msg/Header")
+    assert reg.layout_mismatch(typ, "this is not ) a definition [") is not None   # never "matches"
+
+
 def test_definition_embedded_like_rosbag2():
     reg = default_registry()
     enc, text = reg.definition(TRANSITION_TYPE)

@@ -218,6 +218,31 @@ def test_play_in_order_with_types_and_clock(tmp_path, children):
     assert bad.wait(timeout=30) == 1 and "no topic /nope" in bad.stdout.read()
 
 
+def test_play_refuses_a_topic_recorded_with_an_older_message_layout(tmp_path, children):
+    """A bag recorded before ObservationArray gained `error`: its bytes are not published as the
+    installed type (a subscriber would misread them); one clear line, and --topics plays the rest."""
+    from mcap.writer import Writer
+    obs_type = "gargaml_msgs/msg/ObservationArray"
+    text = default_registry().definition(obs_type)[1]
+    old = "\n".join(line for line in text.splitlines() if not line.startswith("uint8 error "))
+    bag = tmp_path / "old" / "old_0.mcap"
+    bag.parent.mkdir()
+    with open(bag, "wb") as fh:
+        w = Writer(fh)
+        w.start(profile="ros2", library="test")
+        obs = w.register_channel("/sim/observation_batch", "cdr", w.register_schema(obs_type, "ros2msg", old.encode()))
+        chat = w.register_channel("/chatter", "cdr", w.register_schema(STRING, "ros2msg", b"string data"))
+        w.add_message(obs, 1, b"\x00\x01\x00\x00" + bytes(64), 1)
+        w.add_message(chat, 2, b"\x00\x01\x00\x00\x03\x00\x00\x00hi\x00", 2)
+        w.finish()
+    proc = gargaml(children, "bag", "play", str(bag.parent))
+    out = proc.communicate(timeout=60)[0]
+    assert proc.returncode == 1, out
+    assert "topic /sim/observation_batch: gargaml_msgs/msg/ObservationArray was recorded with another layout " \
+           "(fields only installed: error)" in out and "--topics" in out and "Traceback" not in out
+    assert _play(children, bag.parent, "--topics", "/chatter")[0] == 1
+
+
 def _play(children, bag: Path, *args: str) -> tuple[int, float]:
     proc = gargaml(children, "bag", "play", str(bag), *args)
     out = proc.communicate(timeout=60)[0]

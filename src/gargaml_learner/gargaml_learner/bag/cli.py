@@ -363,6 +363,21 @@ def _play(bag, topics, pubs, clock: _Clock | None, args, stop: StopSignals) -> t
     return played, t_play, stop.requested
 
 
+def _stale_layouts(bag, topics) -> list[str]:
+    """'topic: why' for each topic whose recorded definition lays its messages out otherwise than
+    the installed type (play publishes the recorded bytes as they are)."""
+    from .definitions import default_registry
+    registry = default_registry()
+    stale = []
+    for t in topics:
+        info = bag.topics[t]
+        if info.schema_encoding == "ros2msg" and info.definition:
+            why = registry.layout_mismatch(info.type, info.definition)
+            if why:
+                stale.append(f"topic {t}: {why}")
+    return stale
+
+
 def cmd_play(args) -> int:
     from .qos import to_rclpy_qos
     from .reader import open_bag
@@ -389,6 +404,12 @@ def cmd_play(args) -> int:
         return _error(str(exc))
     if bag.message_count == 0:
         return _error(f"{bag.path}: the bag holds no messages")
+    stale = _stale_layouts(bag, topics)
+    if stale:
+        return _error(f"{bag.path}: not played: " + "; ".join(stale) + ". Its bytes would not decode as the "
+                      "installed types (this bag is from an older version of the messages). Leave those topics "
+                      "out with --topics; `gargaml bag info` and `gargaml train --from-bag` read them with the "
+                      "bag's own definitions")
 
     from gargaml_common.ros_session import RosSession
 

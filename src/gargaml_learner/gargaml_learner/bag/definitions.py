@@ -199,6 +199,30 @@ class TypeRegistry:
     def deserialize(self, data: bytes, msgtype: str) -> Any:
         return self.typestore.deserialize_cdr(data, msgtype)
 
+    # -- layouts -------------------------------------------------------------------
+    def layout_mismatch(self, msgtype: str, recorded: str) -> str | None:
+        """Why CDR bytes written with the definition text `recorded` (rosbag2's full text, as a
+        bag embeds it) do not decode as the installed `msgtype`; None when every field of the
+        type and of each type it holds matches in name, type and order (comments, constants and
+        whitespace do not count: they change no byte)."""
+        try:
+            was = get_types_from_msg(recorded, msgtype)
+        except Exception as exc:  # noqa: BLE001 - rosbags raises its own parse errors
+            return f"its recorded definition of {msgtype} does not parse ({exc})"
+        now = get_types_from_msg(self.definition(msgtype)[1], msgtype)
+        for typ in sorted(set(was) & set(now)):
+            old_fields, new_fields = dict(was[typ][1]), dict(now[typ][1])
+            if list(was[typ][1]) == list(now[typ][1]):
+                continue
+            only_new = [f for f in new_fields if f not in old_fields]
+            only_old = [f for f in old_fields if f not in new_fields]
+            retyped = [f for f in new_fields if f in old_fields and new_fields[f] != old_fields[f]]
+            parts = [f"fields only installed: {', '.join(only_new)}" if only_new else "",
+                     f"fields only recorded: {', '.join(only_old)}" if only_old else "",
+                     f"fields of another type: {', '.join(retyped)}" if retyped else ""]
+            return f"{typ} was recorded with another layout ({'; '.join(p for p in parts if p) or 'fields reordered'})"
+        return None
+
 
 _DEFAULT: TypeRegistry | None = None
 
