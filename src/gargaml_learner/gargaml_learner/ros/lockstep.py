@@ -285,7 +285,8 @@ class LockstepChannel:
             now = time.monotonic()
             if now - last > LEARNER_STALL_S:
                 # this process did not run (SIGSTOP, a suspended laptop, swapping): its own pause
-                # is not the simulator's silence, so it does not count against the timeout
+                # is not the simulator's silence, so it does not count against the timeout; seen
+                # here too because the watcher thread may not have run yet since the resume
                 deadline += now - last
                 _STALL_ENDED[0] = max(_STALL_ENDED[0], now)
             last = now
