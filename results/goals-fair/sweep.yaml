@@ -7,7 +7,7 @@ options:
   in_process: true
   bags: false
   jobs: 1
-  updated: '2026-12-21T23:23:12Z'
+  updated: '2026-12-22T01:02:09Z'
 runs:
 - name: sac_her-Reach-s101
   algo: sac_her
