@@ -3,11 +3,11 @@ name: goals-fair
 code_commit: 57aa4b315f552595624798cf7731dbccf6d978c1
 options:
   command: gargaml experiment goals --tasks FetchReach FetchPush FetchPickAndPlace
-    --in-process --commit --jobs 1 --name goals-fair
+    --in-process --commit --jobs 2 --name goals-fair
   in_process: true
   bags: false
-  jobs: 1
-  updated: '2026-12-22T01:02:09Z'
+  jobs: 2
+  updated: '2026-12-22T01:09:59Z'
 runs:
 - name: sac_her-Reach-s101
   algo: sac_her
