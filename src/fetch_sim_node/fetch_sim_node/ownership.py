@@ -7,7 +7,7 @@ node, every other sender (another session, or an anonymous one: `ros2 topic pub`
 `interface.OWNED_REFUSAL`. Ownership lapses when the owner's client node is no longer in
 the ROS graph (it exited, or its DDS lease expired after a kill or a freeze, ~20 s): the
 node asks `alive(node_name)` only when somebody else knocks, so serving the owner costs
-one string comparison per command. A node's name reaches the graph through discovery,
+one string comparison per command (and a clock read until the owner is seen in the graph). A node's name reaches the graph through discovery,
 which under load can lag its first messages by seconds: an owner not yet seen in the graph
 stays the owner while it was heard from within `discovery_grace_s`. The node looks for a new
 owner in the graph a few times a second (`watch`) until it is seen, so a learner that has
@@ -58,11 +58,11 @@ class Ownership:
             self._log(f"owner session {self.session} ({self.node}) left the ROS graph: simulator free")
             self.release()
         if session is not None:
-            if self.session is None:
+            if self.session is None:       # free (never claimed, or released): _seen_in_graph is False
                 self._log(f"claimed by learner session {session} ({fields['node']})")
-                self._seen_in_graph = False
             self.session, self.node = session, fields["node"]
-            self._heard_at = self._clock()
+            if not self._seen_in_graph:     # only the grace needs it: no clock read once seen
+                self._heard_at = self._clock()
             if "task" not in fields:        # SET_TASK frames vary; the usual one is cached
                 self._frame, self._fields = frame_id, fields
 
