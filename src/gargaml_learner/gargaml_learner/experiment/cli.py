@@ -149,6 +149,13 @@ def _sweep_args(p: argparse.ArgumentParser, experiment: str) -> None:
     p.add_argument("--allow-dirty", action="store_true",
                    help="run the working tree as is, uncommitted changes under src/ included "
                         "(recorded as <HEAD>-dirty), instead of the pinned commit's worktree")
+    p.add_argument("--pin", metavar="COMMIT",
+                   help="pin a new sweep (or, with --repin, move one) to this commit instead of HEAD: for "
+                        "example the commit of a sweep whose runs --reuse takes")
+    p.add_argument("--reuse", action="append", default=[], metavar="RESULTS_DIR",
+                   help="take the finished runs of another sweep (results/<sweep>) that are the same run as one "
+                        "planned here (same train arguments, same pinned commit, same simulator mode) instead of "
+                        "running them again: their results are copied here, naming the source (repeatable)")
 
 
 # ---------------------------------------------------------------------------- commands
@@ -229,7 +236,7 @@ def _run_sweep(args, experiment: str, runs) -> int:
     work = Path(args.sweep_dir or Path("experiments") / name)
     results = Path(args.results_dir or Path("results") / name)
     try:
-        code_commit = _pin_and_resolve(args, name, work, results, runs)
+        code_commit = _pin_and_resolve(args, experiment, name, work, results, runs)
     except (ConfigError, SweepError) as e:
         return _error(str(e))
     sweep = Sweep(name, experiment, work, results, runs, _sweep_options(args), code_commit=code_commit)
@@ -291,17 +298,72 @@ def _ray_engine(args):
     return ray_engine
 
 
-def _pin_and_resolve(args, name: str, work: Path, results: Path, runs) -> str:
+def _pin_and_resolve(args, experiment: str, name: str, work: Path, results: Path, runs) -> str:
     """The sweep's code commit, then each run's config resolved. Before the plan is resolved:
     settle_pin re-execs this command from the pinned code (its presets) where this process runs
     other code, and then does not return. ConfigError / SweepError."""
     from .pin import settle_pin
     from .runner import log
+    sources = _reuse_sources(args.reuse, results)
     code_commit = settle_pin(name, work, results, repin=args.repin, allow_dirty=args.allow_dirty,
-                             dry_run=args.dry_run, log=log)
+                             dry_run=args.dry_run, log=log, pin_to=args.pin,
+                             on_pin=lambda pin: _reuse(args, experiment, name, work, results, runs, sources, pin))
     for spec in runs:
         spec.resolve()
     return code_commit
+
+
+def _reuse_sources(dirs: list[str], results: Path) -> list[Path]:
+    """--reuse's folders, checked; SweepError for one that is not a sweep's results folder."""
+    from .sweep import DEFINITION, SweepError
+    sources = []
+    for d in dirs:
+        path = Path(d)
+        if not path.is_dir():
+            raise SweepError(f"--reuse {short(d)}: no such directory")
+        if not (path / DEFINITION).is_file():
+            raise SweepError(f"--reuse {short(d)}: not a sweep's results folder (no {DEFINITION})")
+        if path.resolve() != results.resolve():
+            sources.append(path)
+    return sources
+
+
+def _reuse(args, experiment: str, name: str, work: Path, results: Path, runs, sources: list[Path],
+           code_commit: str) -> None:
+    """Copy the runs of ``sources`` that are runs of this plan into ``results`` (reuse.py), committed
+    with --commit; a dry run only says which. SweepError while a driver runs this sweep."""
+    from .reuse import copy_reused, describe, find_reusable
+    from .runner import log, try_lock
+    from .sweep import DEFINITION, SweepError, git_commit, load_yaml, short_commit
+    if not sources:
+        return
+    found = find_reusable(runs, results, sources, code_commit, args.in_process)
+    if not found:
+        other = [f"{s.name} ran {short_commit(c)}; --pin {short_commit(c)} to reuse its runs" for s in sources
+                 if (c := load_yaml(s / DEFINITION).get("code_commit")) and c != code_commit]
+        log(f"--reuse: no run of {', '.join(s.name for s in sources)} is the same run as one planned here"
+            + (f" ({'; '.join(other)})" if other else ""))
+        return
+    if args.dry_run:
+        for r in found:
+            log(f"would reuse {describe(r)}")
+        return
+    lock = try_lock(work / "locks" / "sweep.lock")
+    if lock is None:
+        raise SweepError(f"sweep {work} is being run by another process; --reuse copies results only while "
+                         "none runs: stop it (Ctrl-C), then run this again")
+    try:
+        specs = {spec.name: spec for spec in runs}
+        for r in found:
+            written = copy_reused(r, specs[r.name], results, name, experiment)
+            log(f"reuse {describe(r)}")
+            if args.commit:
+                why = git_commit(written, f"results: {name}/{r.name} reused from {r.source.parent.name}/"
+                                          f"{r.source.name} (the same run)")
+                if why:
+                    log(f"{r.name}: not committed: {why}")
+    finally:
+        os.close(lock)
 
 
 def _sweep_options(args) -> dict:

@@ -13,7 +13,13 @@ driver still runs cannot change the code under its train processes.
 
 `--allow-dirty` runs the working tree as is instead, recorded as `<HEAD>-dirty`
 (nothing protects it from edits while the sweep runs, so it is never taken for
-the clean commit).
+the clean commit). `--pin COMMIT` pins a new sweep to an earlier commit instead of
+HEAD, for example the commit another sweep ran, so that its runs can be reused
+(reuse.py).
+
+The driver that settles the pin handles `--pin` and `--reuse` itself, before the
+re-exec, and leaves them out of the re-exec'd command: the pinned commit's driver
+may predate them.
 """
 from __future__ import annotations
 
@@ -21,6 +27,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Callable
 
 from .sweep import DEFINITION, DIRTY, MANIFEST, SweepError, load_yaml
 from .sweep import short_commit as short
@@ -30,6 +37,8 @@ from .sweep import short_commit as short
 CODE_ENV = "GARGAML_EXPERIMENT_CODE"
 PACKAGES = ("gargaml_learner", "fetch_sim_node", "gargaml_common")   # src/<package>: the Python code a run imports
 PACKAGE_DIR = Path(__file__).resolve().parents[1]  # the running gargaml_learner package
+# options (each with one value) of the driver that settles the pin only: not passed to the re-exec
+SETTLING_OPTIONS = ("--pin", "--reuse")
 
 
 def git(repo: Path, *args: str) -> str:
@@ -67,6 +76,15 @@ def working_tree_version(repo: Path, allow_dirty: bool) -> str:
                          f"commit: commit them, or give --allow-dirty to run the working tree as is "
                          f"(recorded as {short(head + DIRTY)})")
     return head
+
+
+def resolve_commit(repo: Path, ref: str) -> str:
+    """The full hash of commit `ref` (a hash, a prefix, a tag or a branch); SweepError if it names none."""
+    r = subprocess.run(["git", "-C", str(repo), "rev-parse", "--verify", "--quiet", f"{ref}^{{commit}}"],
+                       capture_output=True, text=True)
+    if r.returncode != 0 or not r.stdout.strip():
+        raise SweepError(f"--pin {ref}: not a commit of {repo}")
+    return r.stdout.strip()
 
 
 def checkout_is(repo: Path, commit: str) -> bool:
@@ -124,8 +142,21 @@ def runs_from(tree: Path) -> bool:
     return all(d.resolve().is_relative_to(tree.resolve()) for d in dirs)
 
 
+def child_argv(argv: list[str]) -> list[str]:
+    """`argv` without SETTLING_OPTIONS and their values (`--pin X` and `--pin=X` alike)."""
+    out, skip = [], False
+    for arg in argv:
+        if skip:
+            skip = False
+        elif arg in SETTLING_OPTIONS:
+            skip = True
+        elif not any(arg.startswith(option + "=") for option in SETTLING_OPTIONS):
+            out.append(arg)
+    return out
+
+
 def reexec(tree: Path, commit: str) -> None:
-    """Run this `gargaml experiment` command again from `tree` (does not return)."""
+    """Run this `gargaml experiment` command again from `tree`, without SETTLING_OPTIONS (does not return)."""
     if sys.argv[1:2] != ["experiment"]:     # called in-process (a test): never replace the caller
         raise SweepError("the pinned code can only be run from the command line (`gargaml experiment ...`); "
                          "in-process, give --allow-dirty")
@@ -134,7 +165,7 @@ def reexec(tree: Path, commit: str) -> None:
     env["PYTHONPATH"] = path + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     sys.stdout.flush()
     sys.stderr.flush()
-    os.execve(sys.executable, [sys.executable, "-m", "gargaml_learner.cli", *sys.argv[1:]], env)
+    os.execve(sys.executable, [sys.executable, "-m", "gargaml_learner.cli", *child_argv(sys.argv[1:])], env)
 
 
 def from_pinned_code(work_dir: Path, pin: str | None) -> bool:
@@ -155,10 +186,15 @@ def from_pinned_code(work_dir: Path, pin: str | None) -> bool:
 
 
 def settle_pin(name: str, work_dir: Path, results_dir: Path, repin: bool = False, allow_dirty: bool = False,
-               dry_run: bool = False, log=print) -> str:
+               dry_run: bool = False, log=print, pin_to: str | None = None,
+               on_pin: Callable[[str], None] | None = None) -> str:
     """The commit sweep `name` runs. Re-execs the driver from the pinned worktree when this
     process does not run that code already (then it does not return); SweepError on a dirty
-    src/ (without --allow-dirty) or a pin that cannot be honoured."""
+    src/ (without --allow-dirty) or a pin that cannot be honoured.
+
+    ``pin_to``: the commit a new sweep (or one moved with ``repin``) is pinned to instead of
+    HEAD. ``on_pin(commit)``: called once the pin is settled and its code is here, in this
+    process, before any re-exec (the re-exec'd driver does not call it again)."""
     inherited = os.environ.get(CODE_ENV)
     if inherited:                              # the re-exec'd driver: its parent settled the pin
         if not runs_from(code_dir(work_dir, inherited)):
@@ -166,13 +202,8 @@ def settle_pin(name: str, work_dir: Path, results_dir: Path, repin: bool = False
                              f"{PACKAGE_DIR}: is PYTHONPATH overridden?")
         return inherited
     repo = code_checkout()
-    earlier = recorded_pin(work_dir, results_dir)
-    pin = earlier
-    if earlier is None or repin:
-        pin = working_tree_version(repo, allow_dirty)
-        if earlier and earlier != pin:
-            log(f"sweep {name}: --repin moves its code from {short(earlier)} to {short(pin)} "
-                f"(runs finished at {short(earlier)} become stale)")
+    pin = _chosen_pin(name, repo, recorded_pin(work_dir, results_dir), repin, allow_dirty, pin_to, log)
+    on_pin = on_pin or (lambda commit: None)
     head = git(repo, "rev-parse", "HEAD")
     if pin.endswith(DIRTY):                    # the working tree as is: only where it was pinned
         if not allow_dirty or pin != head + DIRTY:
@@ -180,14 +211,33 @@ def settle_pin(name: str, work_dir: Path, results_dir: Path, repin: bool = False
                              f"checkout is at {short(head)}): give --allow-dirty to go on with it as is (same "
                              "HEAD only), or --repin to pin the current code (its finished runs become stale)")
         log(f"sweep {name} runs the working tree as is ({short(pin)}, --allow-dirty)")
+        on_pin(pin)
         return pin
     log(f"sweep {name} is pinned to {short(pin)}"
         + (f" (this checkout is at {short(head)})" if head != pin else ""))
     tree = code_dir(work_dir, pin)
-    if runs_from(tree):
+    if runs_from(tree) or (dry_run and not tree.exists() and checkout_is(repo, pin)):
+        on_pin(pin)                            # (a dry run writes nothing: this checkout is the pin right now)
         return pin
-    if dry_run and not tree.exists() and checkout_is(repo, pin):
-        return pin                             # a dry run writes nothing: this checkout is the pin right now
     ensure_worktree(repo, tree, pin)
+    on_pin(pin)
     reexec(tree, pin)
     raise AssertionError("unreachable: exec returned")
+
+
+def _chosen_pin(name: str, repo: Path, earlier: str | None, repin: bool, allow_dirty: bool, pin_to: str | None,
+                log) -> str:
+    """The recorded pin, or the new one: ``pin_to`` (--pin) or the working tree's version."""
+    if pin_to and allow_dirty:
+        raise SweepError("--pin names a commit to run and --allow-dirty the working tree: give one of them")
+    requested = resolve_commit(repo, pin_to) if pin_to else None
+    if requested and earlier and requested != earlier and not repin:
+        raise SweepError(f"sweep {name} is pinned to {short(earlier)}, not {short(requested)} (--pin): give "
+                         f"--repin as well to move it (its runs finished at {short(earlier)} become stale)")
+    if earlier is not None and not repin:
+        return earlier
+    pin = requested or working_tree_version(repo, allow_dirty)
+    if earlier and earlier != pin:
+        log(f"sweep {name}: --repin moves its code from {short(earlier)} to {short(pin)} "
+            f"(runs finished at {short(earlier)} become stale)")
+    return pin
