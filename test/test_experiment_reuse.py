@@ -135,3 +135,4 @@ def test_pin_to_an_earlier_commit_and_reuse_its_sweeps_run(tmp_path, children, c
     assert rc == 2 and f"error: sweep tasks-tiny is pinned to {a[:12]}, not {b[:12]} (--pin)" in out, out
     rc, out = _run(children, code_repo, *args, "--pin", "no-such-ref")
     assert rc == 2 and "error: --pin no-such-ref: not a commit of" in out, out
+

@@ -235,6 +235,9 @@ def _run_sweep(args, experiment: str, runs) -> int:
         return _error(err)
     work = Path(args.sweep_dir or Path("experiments") / name)
     results = Path(args.results_dir or Path("results") / name)
+    err = _precision_check(args, name, work, results)
+    if err:
+        return _error(err)
     try:
         code_commit = _pin_and_resolve(args, experiment, name, work, results, runs)
     except (ConfigError, SweepError) as e:
@@ -245,6 +248,18 @@ def _run_sweep(args, experiment: str, runs) -> int:
     if ray_engine is None:
         return _locked_sweep(args, sweep, name, work, None)
     return _ray_sweep(args, sweep, name, work, ray_engine)
+
+
+def _precision_check(args, name: str, work: Path, results: Path) -> str | None:
+    """Refuse to go on where `precision: auto` resolves otherwise than for the sweep's runs (and the
+    runs --reuse would copy): precision.py. A dry run only warns."""
+    from .precision import precision_conflict
+    from .runner import log
+    conflict = precision_conflict(name, [results, work / "runs", *map(Path, args.reuse)])
+    if conflict and args.dry_run:
+        log(f"warning: {conflict}")
+        return None
+    return conflict
 
 
 def _check_counts(args) -> str | None:
