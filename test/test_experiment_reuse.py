@@ -13,7 +13,7 @@ from gargaml_learner.experiment.reuse import copy_reused, find_reusable, simulat
 from gargaml_learner.experiment.spec import goals_runs, tasks_runs
 from gargaml_learner.experiment.sweep import Sweep
 
-from test_experiment_pin import CLI, TINY, TINY_SETS, _git, _run, code_repo  # noqa: F401 (fixture)
+from test_experiment_pin import TINY, TINY_SETS, _git, _rows, _run, code_repo  # noqa: F401 (fixture)
 
 COMMIT = "a" * 40
 IN_PROCESS = ["gargaml_learner.cli", "train", "--algo", "sac_her", "--in-process", "--no-progress"]
@@ -114,7 +114,7 @@ def test_pin_to_an_earlier_commit_and_reuse_its_sweeps_run(tmp_path, children, c
     b = _git(repo, "rev-parse", "HEAD")
     second = repo / "results" / "tasks-tiny"
     args = ["tasks", "--train-tasks", "FetchReach", "--test-task", "FetchReach", "--finetune-tasks", "none",
-            "--inits", "scratch", "--seeds", "1", "2", *TINY, "--no-report", "--commit", "--name", "tasks-tiny",
+            "--inits", "scratch", "--seeds", "1", "2", *TINY, "--commit", "--name", "tasks-tiny",
             "--sweep-dir", str(tmp_path / "w2"), "--results-dir", str(second), "--reuse", str(first)]
     rc, out = _run(children, code_repo, *args, "--dry-run")        # pinned to HEAD, B: not sweep 1's code
     assert rc == 0 and f"pinned to {b[:12]}" in out, out
@@ -128,6 +128,11 @@ def test_pin_to_an_earlier_commit_and_reuse_its_sweeps_run(tmp_path, children, c
     for f in ("metrics.csv", "config.yaml", "policy.pt"):
         assert (second / "finetune-Reach-scratch-s1" / f).read_bytes() == (first / "sac_her-Reach-s1" / f).read_bytes()
     assert json.loads((second / "finetune-Reach-scratch-s2" / "run.json").read_text())["code_commit"] == a
+    runs = {r["run"]: r for r in _rows(second / "runs.csv")}       # the report names the copy's source
+    assert runs["finetune-Reach-scratch-s1"]["reused_from"] == "goals-tiny/sac_her-Reach-s1"
+    assert runs["finetune-Reach-scratch-s2"]["reused_from"] == "" and runs["finetune-Reach-scratch-s2"]["status"] == "finished"
+    assert "| finetune-Reach-scratch-s1 | finished (reused: goals-tiny/sac_her-Reach-s1) |" in \
+        (second / "summary.md").read_text()
     log = _git(repo, "log", "--format=%s")
     assert "results: tasks-tiny/finetune-Reach-scratch-s1 reused from goals-tiny/sac_her-Reach-s1 (the same run)" in log
     # the pin stays A: a later --pin of another commit without --repin is refused, nothing written

@@ -9,7 +9,8 @@ Reads `results/<sweep>/sweep.yaml` and each finished run's `<run>/metrics.csv`
                                (over the panel's env-step grid, up to `auc_env_steps`), IQM with 95%
                                stratified-bootstrap CI, the mean, and the runs' mean final env steps
     improvement.csv, .json     probability of improvement between the methods of each panel
-    runs.csv                   every run: labels, epochs, final env steps, final success, AUC, wall times
+    runs.csv                   every run: labels, epochs, final env steps, final success, AUC, wall times,
+                               the sweep and run it was reused from (reuse.py)
     <figure>.png               success against training env steps: mean and 95% CI band per method,
                                one panel per task
     <figure>_iqm.png           IQM of final success and AUC with their CIs
@@ -179,7 +180,9 @@ def _runs_table(res: Results, run_auc: dict) -> list[dict]:
                     "final_test_success": test[-1] if finished and test and test[-1] is not None else None,
                     "auc_test_success": first and run_auc.get((first.figure, first.panel, first.method, spec.name)),
                     "train_wall_time_s": info.get("train_wall_time_s"),
-                    "process_wall_time_s": info.get("process_wall_time_s")})
+                    "process_wall_time_s": info.get("process_wall_time_s"),
+                    # a run of another sweep copied as the same run (reuse.py): its wall times are that run's
+                    "reused_from": info.get("reused_from") or ""})
     return out
 
 
@@ -256,7 +259,8 @@ def summary_markdown(res: Results, out: dict) -> str:
     lines += ["## Runs", "", "| run | status | epochs | final env steps | final | AUC | train s | process s |",
               "|---|---|---|---|---|---|---|---|"]
     for r in out["runs"]:
-        lines.append(f"| {r['run']} | {r['status']} | {r['epochs']}/{r['planned_epochs']} | {r['env_steps']} | "
+        status = f"{r['status']} (reused: {r['reused_from']})" if r["reused_from"] else r["status"]
+        lines.append(f"| {r['run']} | {status} | {r['epochs']}/{r['planned_epochs']} | {r['env_steps']} | "
                      f"{_pct(r['final_test_success'])} | {_pct(r['auc_test_success'])} | "
                      f"{_secs(r['train_wall_time_s'])} | {_secs(r['process_wall_time_s'])} |")
     return "\n".join(lines) + "\n"
