@@ -130,7 +130,8 @@ def test_pin_to_an_earlier_commit_and_reuse_its_sweeps_run(tmp_path, children, c
     assert json.loads((second / "finetune-Reach-scratch-s2" / "run.json").read_text())["code_commit"] == a
     runs = {r["run"]: r for r in _rows(second / "runs.csv")}       # the report names the copy's source
     assert runs["finetune-Reach-scratch-s1"]["reused_from"] == "goals-tiny/sac_her-Reach-s1"
-    assert runs["finetune-Reach-scratch-s2"]["reused_from"] == "" and runs["finetune-Reach-scratch-s2"]["status"] == "finished"
+    trained = runs["finetune-Reach-scratch-s2"]
+    assert trained["reused_from"] == "" and trained["status"] == "finished"
     assert "| finetune-Reach-scratch-s1 | finished (reused: goals-tiny/sac_her-Reach-s1) |" in \
         (second / "summary.md").read_text()
     log = _git(repo, "log", "--format=%s")
