@@ -251,8 +251,8 @@ def _run_sweep(args, experiment: str, runs) -> int:
 
 
 def _precision_check(args, name: str, work: Path, results: Path) -> str | None:
-    """Refuse to go on where `precision: auto` resolves otherwise than for the sweep's runs (and the
-    runs --reuse would copy): precision.py. A dry run only warns."""
+    """Refuse to go on where `precision: auto` resolves otherwise than for the sweep's runs and those of
+    the sweeps --reuse names (precision.py). A dry run only warns."""
     from .precision import precision_conflict
     from .runner import log
     conflict = precision_conflict(name, [results, work / "runs", *map(Path, args.reuse)])
