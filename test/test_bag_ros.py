@@ -271,10 +271,17 @@ def test_play_start_offset_and_loop(tmp_path, children):
     start = stamps[0]
     n, t = _play(children, bag, "--start-offset", "0.5", "--rate", "4")
     assert n == sum(1 for s in stamps if s >= start + 500_000_000)
+    # stopped once a subscriber has had more than one pass (a fixed sleep raced the player's start-up
+    # under load: CI once stopped it before its first message)
+    want = len(stamps) + 8
+    sub = children.python("-c", SUBSCRIBER, str(want), env=child_env())
+    sub_lines = Lines(sub)
+    sub_lines.wait_for("READY", 30)
     loop = gargaml(children, "bag", "play", str(bag), "--loop", "--rate", "4")
-    time.sleep(2.0)
+    done = sub_lines.wait_for(r"^DONE \d+", 90)
+    assert int(done.split()[1]) >= want, "\n".join(sub_lines.all[-5:])
     os.killpg(loop.pid, signal.SIGINT)
     out = loop.communicate(timeout=30)[0]
     assert loop.returncode == 130, out
     played = int(re.search(r"Played (\d+) messages", out).group(1))
-    assert played > len(stamps)  # went round at least once
+    assert played >= want > len(stamps)  # went round at least once
