@@ -9,24 +9,16 @@ before it starts anything (the pinned commit's train processes cannot be told ot
 """
 from __future__ import annotations
 
-import json
 from collections import defaultdict
 from pathlib import Path
 
-from .sweep import load_yaml
+from .sweep import load_yaml, read_json
 
 RECORDS = (("run.json", "results"), ("run.yaml", "run directory"))
 
 
 def _record(folder: Path, name: str) -> dict:
-    path = folder / name
-    if name.endswith(".json"):
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, ValueError):
-            return {}
-        return data if isinstance(data, dict) else {}
-    return load_yaml(path)
+    return read_json(folder / name) if name.endswith(".json") else load_yaml(folder / name)
 
 
 def auto_precisions(folders: list[Path]) -> dict[str, set[str]]:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .spec import RunSpec
-from .sweep import DIRTY, RESULT_FILES, completed_epochs, short_commit, utc_now
+from .sweep import DIRTY, RESULT_FILES, completed_epochs, read_json, short_commit, utc_now
 from ..files import write_atomic
 
 IN_PROCESS_FLAG = "--in-process"
@@ -43,14 +43,6 @@ class Reuse:
     source: Path
     info: dict          # the source's run.json
     planned_epochs: int
-
-
-def _run_json(folder: Path) -> dict:
-    try:
-        info = json.loads((folder / "run.json").read_text())
-    except (OSError, ValueError):
-        return {}
-    return info if isinstance(info, dict) else {}
 
 
 def _spec(info: dict) -> RunSpec | None:
@@ -71,7 +63,7 @@ def finished_runs(source: Path) -> list[tuple[Path, dict, RunSpec]]:
     """The source folder's runs with a run.json, a spec and complete results, finished as they planned."""
     out = []
     for folder in sorted(p for p in Path(source).iterdir() if p.is_dir()):
-        info = _run_json(folder)
+        info = read_json(folder / "run.json")
         spec = _spec(info)
         if spec is None or not all((folder / f).is_file() for f in RESULT_FILES):
             continue

@@ -245,7 +245,7 @@ class Sweep:
             config = config_differences(saved, self.planned_config(name), self.runs[name].init_from)
         else:
             config = [f"no config.yaml in {folder}"]
-        ran = (_read_json(folder / "run.json").get("code_commit") if place == RESULTS
+        ran = (read_json(folder / "run.json").get("code_commit") if place == RESULTS
                else self.state.get(name, {}).get("code_commit"))
         code = None if self.code_commit is None or ran == self.code_commit else (ran, self.code_commit)
         return Mismatch(config, code)
@@ -358,7 +358,7 @@ def load_yaml(path: Path) -> dict:
     return doc if isinstance(doc, dict) else {}
 
 
-def _read_json(path: Path) -> dict:
+def read_json(path: Path) -> dict:
     try:
         doc = json.loads(Path(path).read_text())
     except (OSError, ValueError):
