@@ -1,0 +1,71 @@
+experiment: goals
+name: ablation-budget
+code_commit: 57aa4b315f552595624798cf7731dbccf6d978c1
+options:
+  command: gargaml experiment goals --tasks FetchPush --algos gargaml --seeds 101
+    102 103 --in-process --commit --name ablation-budget
+  in_process: true
+  bags: false
+  jobs: 2
+  updated: '2026-12-22T05:39:31Z'
+runs:
+- name: gargaml-Push-s101
+  algo: gargaml
+  seed: 101
+  task: null
+  tasks:
+  - FetchPush
+  eval_task: FetchPush
+  train_split: train
+  eval_split: test
+  init_from: null
+  epochs: null
+  preset: budget
+  sets: []
+  curves:
+  - figure: fig2
+    panel: FetchPush
+    method: gargaml
+    column: test_success
+  role: train
+  planned_epochs: 65
+- name: gargaml-Push-s102
+  algo: gargaml
+  seed: 102
+  task: null
+  tasks:
+  - FetchPush
+  eval_task: FetchPush
+  train_split: train
+  eval_split: test
+  init_from: null
+  epochs: null
+  preset: budget
+  sets: []
+  curves:
+  - figure: fig2
+    panel: FetchPush
+    method: gargaml
+    column: test_success
+  role: train
+  planned_epochs: 65
+- name: gargaml-Push-s103
+  algo: gargaml
+  seed: 103
+  task: null
+  tasks:
+  - FetchPush
+  eval_task: FetchPush
+  train_split: train
+  eval_split: test
+  init_from: null
+  epochs: null
+  preset: budget
+  sets: []
+  curves:
+  - figure: fig2
+    panel: FetchPush
+    method: gargaml
+    column: test_success
+  role: train
+  planned_epochs: 65
