@@ -11,6 +11,7 @@ import torch
 from gargaml_learner.core import (METRIC_COLUMNS, CheckpointError, ConfigError, Trainer, load_checkpoint,
                                   load_config)
 from toy_env import PointMassVecEnv, toy_goal_reward
+from gargaml_learner.core.checkpoint import save_init
 from gargaml_learner.core.run_dir import metric_columns
 from gargaml_learner.envs import from_policy, make_env, resume_in_process
 
@@ -178,6 +179,28 @@ def test_fine_tune_from_init_checkpoint(tmp_path):
     assert ft.algo.grad_updates == ft.cfg.cycles * ft.cfg.gradient_updates
     assert set(ft.algo.buffers["main"].task_names) == {"PointSlow"}
     assert any(not torch.equal(v, actor0[k]) for k, v in ft.algo.sac.actor.state_dict().items())
+
+
+@pytest.mark.parametrize("algorithm", ["mtl", "gargaml"])
+def test_fine_tuning_from_the_init_file_is_fine_tuning_from_the_checkpoint(tmp_path, algorithm):
+    """save_init keeps what a fine-tuning run reads of its init's checkpoint and nothing else: the run
+    from init.pt (what a fresh machine has, results/<sweep>/<run>/init.pt) equals the run from last.pt."""
+    src = trainer(tmp_path, "init", f"algorithm={algorithm}", "epochs=2")
+    src.train()
+    ckpt = tmp_path / "init" / "checkpoints" / "last.pt"
+    init = save_init(ckpt, tmp_path / "init.pt", results_finished="2026-12-22T06:00:00Z")
+    state = load_checkpoint(init)
+    assert "buffers" not in state["algorithm"] and "rng" not in state and state["results_finished"]
+    assert init.stat().st_size < ckpt.stat().st_size / 2
+    runs = {}
+    for name, path in (("from-checkpoint", ckpt), ("from-init", init)):
+        trainer(tmp_path, name, "task=PointSlow", f"init_checkpoint={path}", "epochs=2").train()
+        runs[name] = read_csv(tmp_path / name / "metrics.csv")
+    assert len(runs["from-init"]) == 2 and runs["from-init"] == runs["from-checkpoint"]
+    # it starts fine-tuning runs; resuming its own run from it is refused, naming why
+    with pytest.raises(CheckpointError, match="only a fine-tuning init"):
+        Trainer.resume(tmp_path / "init", PointMassVecEnv(2, max_episode_steps=10), checkpoint=init,
+                       write_metrics=False, reward_fn=toy_goal_reward)
 
 
 def test_fill_buffer_from_transitions_and_offline_epoch(tmp_path):

@@ -237,19 +237,34 @@ def test_tasks_sweep_fine_tunes_from_each_init_and_commits(tmp_path, children):
     tracked = _git(repo, "ls-files").split()
     assert "other.txt" not in tracked and all(t.startswith("results/tasks-tiny/") for t in tracked)
     assert "results/tasks-tiny/finetune-Slide-scratch-s1/metrics.csv" in tracked
-    # each run's small policy is committed with its metrics; no training checkpoint ever is
+    # each run's small policy is committed with its metrics, and the init's init.pt (what its
+    # fine-tuning runs start from); no training checkpoint ever is
     assert "results/tasks-tiny/finetune-Slide-scratch-s1/policy.pt" in tracked
-    assert all(t.endswith("/policy.pt") for t in tracked if t.endswith(".pt"))
+    assert [t for t in tracked if t.endswith("/init.pt")] == ["results/tasks-tiny/pretrain-gargaml-s1/init.pt"]
+    assert all(t.endswith(("/policy.pt", "/init.pt")) for t in tracked if t.endswith(".pt"))
 
-    # another session (only the committed results) asks for fine-tuning on Reach too: the
-    # GARGAML init is finished but its checkpoint is gone, so it is run again first
+    # another session on a fresh machine (only the committed results) asks for fine-tuning on Reach
+    # too: the GARGAML init's checkpoint comes back from its init.pt, and it is not run again
     shutil.rmtree(work)
     rc, out = run_experiment(children, *base, "--finetune-tasks", "FetchReach", "--no-report")
     assert rc == 0, out
     assert "skip finetune-Slide-scratch-s1 (finished)" in out and "start finetune-Slide" not in out
+    assert "restored pretrain-gargaml-s1's checkpoint from" in out
+    assert "start pretrain-gargaml-s1" not in out and "done finetune-Reach-from-gargaml-s1" in out
+    assert "done finetune-Reach-scratch-s1" in out
+    restored = work / "runs" / "pretrain-gargaml-s1" / "checkpoints" / "last.pt"
+    assert restored.read_bytes() == (results / "pretrain-gargaml-s1" / "init.pt").read_bytes()
+    ft = yaml.safe_load((results / "finetune-Reach-from-gargaml-s1" / "config.yaml").read_text())
+    assert ft["init_checkpoint"] == str(restored.resolve())
+
+    # results from before init.pt existed (none committed): the init is run again first
+    shutil.rmtree(work)
+    (results / "pretrain-gargaml-s1" / "init.pt").unlink()
+    shutil.rmtree(results / "finetune-Reach-from-gargaml-s1")
+    rc, out = run_experiment(children, *base, "--finetune-tasks", "FetchReach", "--no-report")
+    assert rc == 0, out
     assert "pretrain-gargaml-s1 is finished but its checkpoint is not here" in out
     assert "done pretrain-gargaml-s1" in out and "done finetune-Reach-from-gargaml-s1" in out
-    assert "done finetune-Reach-scratch-s1" in out
 
 
 # ---------------------------------------------------------------------------- over ROS

@@ -93,3 +93,33 @@ def read_policy(path: str | os.PathLike) -> PolicyState:
     except (KeyError, TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: not a usable gargaml policy (missing or damaged {e})") from None
     return policy
+
+
+# what a fine-tuning run reads of its init's checkpoint (Trainer: obs_dim; load_initialisation: the
+# SAC networks and temperature, weights only, and the normaliser); the rest (replay buffers, optimiser
+# states, RNG) is only needed to resume the run itself, and is about 94 % of the file
+INIT_ALGORITHM_KEYS = ("sac", "normalizer", "obs_dim", "grad_updates")
+INIT_SAC_KEYS = ("actor", "critic", "critic_target", "log_alpha")
+INIT_ONLY = "init_only"   # the tag of such a file: a fine-tuning init that cannot resume training
+
+
+def init_state(state: dict[str, Any], path: str | os.PathLike = "checkpoint") -> dict[str, Any]:
+    """The fine-tuning init of a training checkpoint's ``state``: its config, trainer counters and
+    history, and of its algorithm only INIT_ALGORITHM_KEYS (SAC weights without optimisers), tagged
+    INIT_ONLY. A fine-tuning run started from it is the run started from the whole checkpoint.
+    CheckpointError when ``state`` is not a training checkpoint."""
+    try:
+        algorithm = state["algorithm"]
+        sac = {k: algorithm["sac"][k] for k in INIT_SAC_KEYS}
+        slim = {k: algorithm[k] for k in INIT_ALGORITHM_KEYS if k != "sac"}
+        info = {"config": state["config"], "algorithm_name": state["algorithm_name"], "trainer": state["trainer"],
+                "history": state.get("history", [])}
+    except (KeyError, TypeError) as e:
+        raise CheckpointError(f"{path}: not a training checkpoint with SAC networks (missing {e})") from None
+    return {**info, "algorithm": {"sac": sac, **slim}, INIT_ONLY: True}
+
+
+def save_init(checkpoint: str | os.PathLike, dst: str | os.PathLike, **tags: Any) -> Path:
+    """Write the fine-tuning init of the training checkpoint ``checkpoint`` to ``dst`` (atomically),
+    with ``tags`` (plain data, e.g. which results it belongs to) beside it."""
+    return save_checkpoint(dst, {**init_state(load_checkpoint(checkpoint), checkpoint), **tags})

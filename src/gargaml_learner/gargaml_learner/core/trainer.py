@@ -26,7 +26,7 @@ import torch
 
 from .algorithms import OffPolicyAlgorithm
 from .buffer import RewardFn
-from .checkpoint import CheckpointError, load_checkpoint, read_policy, save_checkpoint
+from .checkpoint import INIT_ONLY, CheckpointError, load_checkpoint, read_policy, save_checkpoint
 from .collector import Collector, chain_callbacks, pad_obs, probe_obs_dims
 from .config import Config, load_run_config
 from .env import VecGoalEnv
@@ -212,6 +212,9 @@ class Trainer:
         self._restore(load_checkpoint(path), path)
 
     def _restore(self, state: dict, path: str | os.PathLike) -> None:
+        if state.get(INIT_ONLY):
+            raise CheckpointError(f"{path} holds only a fine-tuning init (networks and normaliser, no replay buffers "
+                                  "or optimiser states): it starts fine-tuning runs, it cannot resume its own run")
         if state.get("algorithm_name") != self.cfg.algorithm:
             raise CheckpointError(f"{path} holds a {state.get('algorithm_name')!r} run, not {self.cfg.algorithm!r}")
         if int(state["trainer"]["obs_dim"]) != self.obs_dim:

@@ -322,7 +322,8 @@ def _pin_and_resolve(args, experiment: str, name: str, work: Path, results: Path
     sources = _reuse_sources(args.reuse, results)
     code_commit = settle_pin(name, work, results, repin=args.repin, allow_dirty=args.allow_dirty,
                              dry_run=args.dry_run, log=log, pin_to=args.pin,
-                             on_pin=lambda pin: _reuse(args, experiment, name, work, results, runs, sources, pin))
+                             on_pin=lambda pin: (_reuse(args, experiment, name, work, results, runs, sources, pin),
+                                                 _inits(args, work, results, runs, pin)))
     for spec in runs:
         spec.resolve()
     return code_commit
@@ -379,6 +380,41 @@ def _reuse(args, experiment: str, name: str, work: Path, results: Path, runs, so
                     log(f"{r.name}: not committed: {why}")
     finally:
         os.close(lock)
+
+
+def _inits(args, work: Path, results: Path, runs, code_commit: str) -> None:
+    """Before the sweep runs (inits.py): write and commit the init.pt of inits that landed without one,
+    give finished inits whose checkpoint is gone it back from their init.pt, and where the pinned code
+    writes no init.pt itself, start the watcher that does beside its driver. Nothing while another
+    driver runs the sweep (it refuses to start then)."""
+    import subprocess
+
+    from .inits import restore_inits, save_inits, watcher_command
+    from .pin import code_dir
+    from .runner import _die_with_parent, log, try_lock
+    from .sweep import DIRTY, INIT_FILE, short_commit
+    names = list(dict.fromkeys(spec.init_from for spec in runs if spec.init_from))
+    if not names:
+        return
+    if args.dry_run:
+        restore_inits(names, work, results, code_commit, dry_run=True, log=log)
+        return
+    lock = try_lock(work / "locks" / "sweep.lock")
+    if lock is None:
+        return
+    try:
+        save_inits(names, work, results, code_commit, args.commit, log)
+        restore_inits(names, work, results, code_commit, log=log)
+    finally:
+        os.close(lock)
+    tree = code_dir(work, code_commit)
+    if not code_commit.endswith(DIRTY) and tree.is_dir() and \
+            not (tree / "src" / "gargaml_learner" / "gargaml_learner" / "experiment" / "inits.py").is_file():
+        # dies with the pinned driver this process is about to become (same pid: exec)
+        subprocess.Popen(watcher_command(names, work, results, code_commit, args.commit), stdin=subprocess.DEVNULL,
+                         preexec_fn=_die_with_parent)
+        log(f"{short_commit(code_commit)} writes no {INIT_FILE} itself: a watcher writes and commits those of "
+            f"{len(names)} init run(s) as they land")
 
 
 def _sweep_options(args) -> dict:

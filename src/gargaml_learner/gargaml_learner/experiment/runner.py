@@ -4,9 +4,11 @@
   own ROS_DOMAIN_ID (claimed with a lock file, so concurrent sweeps and runs on
   the machine do not share one) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, and
   its simulator its own namespace (/exp_<run>): no run sees another's simulator.
-- A run whose init (`init_from`) is not finished waits for it; if the init is
-  finished but its checkpoint is gone (a fresh checkout: only the metrics were
-  committed), the init is run again first.
+- A run whose init (`init_from`) is not finished waits for it. An init's results
+  carry init.pt (what a fine-tuning run reads of its checkpoint), from which the
+  driver gives a fresh machine the checkpoint back before the runner starts
+  (inits.py); if the init is finished but neither is here (results from before
+  init.pt), the init is run again first.
 - Finished runs are skipped; a run with a checkpoint continues with
   `gargaml train --resume` (after a killed sweep, a crash, a reboot); one without
   starts again in a clean directory. Results and checkpoints of another

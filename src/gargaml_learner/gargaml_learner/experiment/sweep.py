@@ -12,6 +12,7 @@
     results/<name>/<run>/metrics.csv        a copy of the finished run's per-epoch metrics (committed)
     results/<name>/<run>/config.yaml        its effective config
     results/<name>/<run>/run.json           code_commit, command, attempts, wall time, machine
+    results/<name>/<run>/init.pt            of a pre-training run: what its fine-tuning runs start from (inits.py)
     results/<name>/superseded/<run>-<UTC>/  results of another configuration or code, moved aside
     results/<name>/{stats,curves,...}       statistics and figures (experiment/report.py)
 
@@ -46,6 +47,7 @@ from .spec import RunSpec
 MANIFEST = "manifest.yaml"
 DEFINITION = "sweep.yaml"
 RESULT_FILES = ("metrics.csv", "config.yaml", "policy.pt", "run.json")   # policy.pt: the actor and normaliser
+INIT_FILE = "init.pt"   # of a run that others fine-tune from: its networks and normaliser (inits.py)
 RESULTS, RUN_DIR = "results", "run directory"   # the two places a run's config and code are read from
 SUPERSEDED = "superseded"
 DIRTY = "-dirty"   # a code_commit suffix: the run imported a working tree with uncommitted changes
@@ -345,7 +347,18 @@ class Sweep:
                 "execution": load_yaml(src / "run.yaml").get("execution"),
                 "finished": utc_now(), "attempts": attempts, "machine": machine_info()}
         write_atomic(dst / "run.json", json.dumps(info, indent=1))
-        return [dst / f for f in RESULT_FILES if (dst / f).is_file()]
+        written = [dst / f for f in RESULT_FILES if (dst / f).is_file()]
+        if self.is_init(name):   # what its fine-tuning runs start from, where a fresh machine finds it
+            from ..core.checkpoint import CheckpointError, save_init   # torch: only where a run lands
+            try:
+                written.append(save_init(self.checkpoint(name), dst / INIT_FILE, results_finished=info["finished"]))
+            except CheckpointError as e:   # its fine-tuning runs still start from the checkpoint while it is here
+                print(f"[experiment] warning: {name}: no {INIT_FILE} ({e})", file=sys.stderr, flush=True)
+        return written
+
+    def is_init(self, name: str) -> bool:
+        """Whether a run of the plan fine-tunes from run ``name``."""
+        return any(spec.init_from == name for spec in self.runs.values())
 
 
 def load_yaml(path: Path) -> dict:
