@@ -104,7 +104,7 @@ def save_inits(names: Iterable[str], work_dir: Path, results_dir: Path, code_com
     """For each init in ``names`` whose results have landed (at ``code_commit``) without an init.pt of
     them, while its checkpoint is here and at their final epoch: write init.pt, and with ``commit``
     commit it. Returns the files written."""
-    from ..core.checkpoint import CheckpointError, load_checkpoint, save_init
+    from ..core.checkpoint import CheckpointError, init_state, load_checkpoint, save_checkpoint
     written = []
     for name in names:
         dst, ckpt = results_dir / name / INIT_FILE, work_dir / "runs" / name / CHECKPOINT
@@ -112,9 +112,10 @@ def save_inits(names: Iterable[str], work_dir: Path, results_dir: Path, code_com
         if run_json is None or not ckpt.is_file() or (dst.is_file() and _init_file_matches(dst, run_json)):
             continue
         try:
-            if int(load_checkpoint(ckpt)["trainer"]["epoch"]) != int(run_json["epochs"]):
+            state = load_checkpoint(ckpt)   # 25 MB: read once, for the epoch check and the init
+            if int(state["trainer"]["epoch"]) != int(run_json["epochs"]):
                 continue   # a checkpoint of another attempt (a rerun in progress): not these results'
-            save_init(ckpt, dst, results_finished=run_json.get("finished"))
+            save_checkpoint(dst, {**init_state(state, ckpt), "results_finished": run_json.get("finished")})
         except (CheckpointError, KeyError, TypeError, ValueError) as e:
             log(f"warning: {name}: no {INIT_FILE} from {ckpt}: {e}")
             continue
