@@ -1,5 +1,6 @@
-"""docs/results.md says what the committed data says: every final-success table there is the one that
-`gargaml experiment evaluate` prints from the sweep's committed `final_eval.csv`.
+"""docs/results.md and the README say what the committed data says: every final-success table in
+docs/results.md is the one that `gargaml experiment evaluate` prints from the sweep's committed
+`final_eval.csv`, and the README's results table gives the same per-seed figures and IQMs.
 
 A reviewer recomputes a table with `gargaml experiment evaluate results/<sweep>` (which rewrites
 final_eval.csv from the committed policies) and compares it with the docs; this test keeps the docs
@@ -74,3 +75,36 @@ def test_docs_final_success_table_equals_the_committed_final_eval(path: Path):
     for key, cells in data.items():
         assert docs[key] == cells, f"{path.parent.name} {key}: docs/results.md says {docs[key]}, final_eval.csv {cells}"
 
+
+
+README = REPO / "README.md"
+README_SWEEP = "goals-fair"  # the sweep whose final success the README's results table gives
+
+
+def _readme_results() -> tuple[list[str], dict[str, list[str]]]:
+    """The README's `## Results` table: its header cells and {task cell: cells} of each `| Fetch... |` row."""
+    section = README.read_text().split("\n## Results\n", 1)[1].split("\n## ", 1)[0]
+    header, rows = [], {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not header and cells[0] == "task":
+            header = cells
+        elif header and re.fullmatch(r"Fetch\w+", cells[0]):
+            rows[cells[0]] = cells
+    return header, rows
+
+
+def test_readme_results_table_equals_the_committed_final_eval():
+    """Each fair-sweep row of the README gives every seed and the IQM [CI] that final_eval.csv gives
+    (`<per seed>; IQM <iqm [ci]>`), in the column of its method, and nothing else claims a column."""
+    header, readme = _readme_results()
+    data = _rows(summary_table(_csv_rows(REPO / "results" / README_SWEEP / "final_eval.csv"), reps=2000))
+    assert header, "README.md's ## Results section has no table with a `task` column"
+    tasks = {f"Fetch{task}" for _, task, _ in data}
+    assert tasks <= set(readme), f"README.md's results table lacks rows for {sorted(tasks - set(readme))}"
+    for (_, task, method), cells in data.items():
+        column = next(i for i, h in enumerate(header) if h.startswith(method + ":"))
+        row = readme[f"Fetch{task}"]
+        assert row[1] == cells[3], f"README {task}: env steps {row[1]}, final_eval.csv {cells[3]}"
+        want = f"{cells[4]}; IQM {cells[6]}"
+        assert row[column] == want, f"README {task} {method}: says {row[column]!r}, final_eval.csv {want!r}"
