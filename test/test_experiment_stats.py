@@ -316,9 +316,9 @@ def test_plot_command_redraws_from_the_results_folder(tmp_path):
     assert bad.returncode == 2 and "not a sweep results folder" in bad.stderr and "Traceback" not in bad.stderr
 
 
-def test_stats_report_and_plots_import_neither_ros_nor_torch():
+def test_stats_report_plots_and_compare_import_neither_ros_nor_torch():
     code = ("import sys, gargaml_learner.experiment.stats, gargaml_learner.experiment.report, "
-            "gargaml_learner.experiment.plots; "
+            "gargaml_learner.experiment.plots, gargaml_learner.experiment.compare; "
             "bad = [m for m in sys.modules if m.split('.')[0] in ('rclpy', 'gargaml_msgs', 'torch', 'mujoco')]; "
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

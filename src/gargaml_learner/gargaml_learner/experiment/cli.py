@@ -3,6 +3,7 @@
     gargaml experiment goals --tasks FetchReach             # experiment 1 (Figure 2): sac_her vs gargaml
     gargaml experiment tasks                                # experiment 2 (Figure 3): pre-train, fine-tune
     gargaml experiment plot results/<sweep>                 # tables, statistics, figures from committed data
+    gargaml experiment compare results/<a> results/<b> --out results/<name>   # sweeps side by side (ablations)
     gargaml experiment status experiments/<sweep>
     gargaml experiment video runs/<run>/checkpoints/last.pt --out run.gif
     gargaml experiment tensorboard runs/<run> ...           # TensorBoard events from metrics.csv
@@ -40,6 +41,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     from .evaluate import register as register_evaluate
     register_evaluate(sub)
     _add_plot(sub)
+    from .compare import register as register_compare
+    register_compare(sub)
     _add_status(sub)
     _add_video(sub)
     _add_tensorboard(sub)

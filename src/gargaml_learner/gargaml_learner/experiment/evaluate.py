@@ -50,8 +50,9 @@ def evaluate_runs(results: Results, episodes: int, seed: int, log=print) -> tupl
     return rows, missing
 
 
-def summary_table(rows: list[dict], reps: int) -> str:
-    """Markdown: one line per (figure, panel, method) with each seed's success, median, IQM [CI]."""
+def summary_table(rows: list[dict], reps: int, label=figure_method_label) -> str:
+    """Markdown: one line per (figure, panel, method) with each seed's success, median, IQM [CI];
+    label(figure, method) names the method."""
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
         groups[(r["figure"], r["panel"], r["method"])].append(r)
@@ -65,7 +66,7 @@ def summary_table(rows: list[dict], reps: int) -> str:
         steps = sorted({r["env_steps"] for r in group})
         span = str(steps[0]) if len(steps) == 1 else f"{steps[0]}-{steps[-1]}"
         per_seed = ", ".join(f"s{r['seed']} {r['success']:.2f}" for r in group)
-        lines.append(f"| {figure} | {short(panel)} | {figure_method_label(figure, method)} | {span} | {per_seed} | "
+        lines.append(f"| {figure} | {short(panel)} | {label(figure, method)} | {span} | {per_seed} | "
                      f"{median:.2f} | {ci['iqm']:.2f} [{ci['ci_low']:.2f}, {ci['ci_high']:.2f}] |")
     return "\n".join(lines)
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .spec import FIGURES, figure_method_label, short
+from .spec import FIGURES, short
 
 COLOURS = {"gargaml": "tab:red", "mtl": "tab:blue", "sac_her": "tab:green", "scratch": "tab:gray"}
 
@@ -22,6 +22,13 @@ def _pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def colours(methods) -> dict:
+    """One colour per method of a figure, the same in every panel: the paper's methods their own, any
+    other (a comparison's arms) the next of matplotlib's cycle."""
+    others = iter(("tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"))  # not in COLOURS
+    return {m: COLOURS.get(m) or next(others, "black") for m in methods}
 
 
 def draw_all(res, out: dict) -> list[Path]:
@@ -35,18 +42,18 @@ def draw_all(res, out: dict) -> list[Path]:
 def draw_curves(res, out: dict, figure: str, path: Path) -> Path:
     plt = _pyplot()
     panels = res.panels(figure)
+    colour = colours(res.methods(figure))
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False, sharey=True)
     for ax, panel in zip(axes[0], panels):
         for method in res.methods(figure, panel):
             rows = [r for r in out["curves"] if r["figure"] == figure and r["panel"] == panel
                     and r["method"] == method]
             x = [r["env_steps"] for r in rows]
-            colour = COLOURS.get(method)
             n = rows[0]["n_runs"] if rows else 0
-            ax.plot(x, [100 * r["mean"] for r in rows], color=colour, lw=1.8,
-                    label=f"{figure_method_label(figure, method)} (n={n})")
+            ax.plot(x, [100 * r["mean"] for r in rows], color=colour[method], lw=1.8,
+                    label=f"{res.label(figure, method)} (n={n})")
             ax.fill_between(x, [100 * r["ci_low"] for r in rows], [100 * r["ci_high"] for r in rows],
-                            color=colour, alpha=0.2, lw=0)
+                            color=colour[method], alpha=0.2, lw=0)
         ax.set_title(short(panel))
         ax.set_xlabel("env steps")
         ax.set_ylim(-3, 103)
@@ -65,11 +72,12 @@ def draw_curves(res, out: dict, figure: str, path: Path) -> Path:
 def draw_iqm(res, out: dict, figure: str, path: Path) -> Path:
     plt = _pyplot()
     rows = [r for r in out["stats"] if r["figure"] == figure]
+    colour = colours(res.methods(figure))
     fig, axes = plt.subplots(1, 2, figsize=(9, 0.45 * max(3, len(rows)) + 1.2), squeeze=False, sharey=True)
-    labels = [f"{short(r['panel'])}: {figure_method_label(figure, r['method'])}" for r in rows]
+    labels = [f"{short(r['panel'])}: {res.label(figure, r['method'])}" for r in rows]
     for ax, metric, title in ((axes[0][0], "final", "final success, IQM"), (axes[0][1], "auc", "AUC, IQM")):
         for i, r in enumerate(rows):
-            c = COLOURS.get(r["method"])
+            c = colour[r["method"]]
             lo, hi, mid = 100 * r[f"{metric}_ci_low"], 100 * r[f"{metric}_ci_high"], 100 * r[f"{metric}_iqm"]
             ax.barh(i, hi - lo, left=lo, height=0.6, color=c, alpha=0.35)
             ax.plot([mid, mid], [i - 0.3, i + 0.3], color=c, lw=2)

@@ -89,9 +89,17 @@ class Results:
         g = self.groups[(figure, panel, method)]
         return stats.interpolate_curves(g["steps"], g["curves"], self.grid(figure, panel))
 
+    def label(self, figure: str, method: str) -> str:
+        """How tables and figures name a method of a figure."""
+        return figure_method_label(figure, method)
+
+    def run_path(self, name: str) -> Path:
+        """The folder of a run's committed metrics.csv and run.json."""
+        return self.dir / name
+
     def run_info(self, name: str) -> dict:
         try:
-            return json.loads((self.dir / name / "run.json").read_text())
+            return json.loads((self.run_path(name) / "run.json").read_text())
         except (OSError, ValueError):
             return {}
 
@@ -167,7 +175,7 @@ def _runs_table(res: Results, run_auc: dict) -> list[dict]:
     (a single-task run's test success) on that panel's env-step grid."""
     out = []
     for spec in res.specs:
-        rows = read_metrics(res.dir / spec.name / "metrics.csv")
+        rows = read_metrics(res.run_path(spec.name) / "metrics.csv")
         info = res.run_info(spec.name)
         finished = spec in res.finished
         test = [_num(r.get("test_success")) for r in rows[:spec.planned_epochs]]
@@ -243,7 +251,7 @@ def summary_markdown(res: Results, out: dict) -> str:
                   "| AUC IQM [95% CI] | AUC mean |",
                   "|---|---|---|---|---|---|---|---|---|---|"]
         for r in [r for r in out["stats"] if r["figure"] == figure]:
-            lines.append(f"| {r['panel']} | {figure_method_label(figure, r['method'])} | {r['n_runs']} | "
+            lines.append(f"| {r['panel']} | {res.label(figure, r['method'])} | {r['n_runs']} | "
                          f"{r['epochs'] or '-'} | {_steps(r['final_env_steps'])} | {_steps(r['auc_env_steps'])} | "
                          f"{_pct(r['final_iqm'])} [{_pct(r['final_ci_low'])}, "
                          f"{_pct(r['final_ci_high'])}] | {_pct(r['final_mean'])} | {_pct(r['auc_iqm'])} "
@@ -252,8 +260,8 @@ def summary_markdown(res: Results, out: dict) -> str:
         if imp:
             lines += ["", "| task | metric | P(X > Y) | [95% CI] |", "|---|---|---|---|"]
             for r in imp:
-                lines.append(f"| {r['panel']} | {r['metric']} | P({figure_method_label(figure, r['x'])} > "
-                             f"{figure_method_label(figure, r['y'])}) = {r['p']:.2f} | "
+                lines.append(f"| {r['panel']} | {r['metric']} | P({res.label(figure, r['x'])} > "
+                             f"{res.label(figure, r['y'])}) = {r['p']:.2f} | "
                              f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}] |")
         lines.append("")
     lines += ["## Runs", "", "| run | status | epochs | final env steps | final | AUC | train s | process s |",
