@@ -7,7 +7,7 @@ options:
   in_process: true
   bags: false
   jobs: 1
-  updated: '2026-12-22T09:34:43Z'
+  updated: '2026-12-22T10:29:17Z'
 runs:
 - name: gargaml-Push-s101
   algo: gargaml

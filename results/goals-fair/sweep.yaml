@@ -7,7 +7,7 @@ options:
   in_process: true
   bags: false
   jobs: 2
-  updated: '2026-12-22T08:45:57Z'
+  updated: '2026-12-22T10:29:11Z'
 runs:
 - name: sac_her-Reach-s101
   algo: sac_her
