@@ -57,7 +57,28 @@ def reach_sweep(tmp_path_factory):
     return {"args": args, "work": work, "results": results, "rc": rc, "out": out, "wall": wall}
 
 
+def _p_of_improvement(x: list[float], y: list[float]) -> float:
+    """P(X > Y) by its definition: over every pair, 1 where x wins, 1/2 where they tie."""
+    return sum((a > b) + 0.5 * (a == b) for a in x for b in y) / (len(x) * len(y))
+
+
 # ---------------------------------------------------------------------------- experiment 1
+def test_evaluate_gives_gargamls_probability_of_improvement_on_the_finals():
+    """P(GARGAML > SAC+HER) on the 100-episode finals, the way improvement.csv orders the pair, whatever
+    order the sweep lists its runs in (goals-fair's PickAndPlace finals: P = 17.5 / 25)."""
+    from gargaml_learner.experiment.evaluate import final_eval_improvement, improvement_table
+    finals = {"sac_her": [0.88, 0.85, 0.92, 0.93, 0.94], "gargaml": [0.99, 0.99, 0.75, 0.92, 0.97]}
+    rows = [{"figure": "fig2", "panel": "FetchPickAndPlace", "method": m, "seed": 101 + i, "success": v}
+            for i in range(5) for m in ("sac_her", "gargaml") for v in [finals[m][i]]]
+    (imp,) = final_eval_improvement(rows, reps=200)
+    assert (imp["x"], imp["y"], imp["n_x"], imp["n_y"]) == ("gargaml", "sac_her", 5, 5)
+    assert imp["p"] == pytest.approx(_p_of_improvement(finals["gargaml"], finals["sac_her"])) == pytest.approx(0.70)
+    assert imp["ci_low"] <= imp["p"] <= imp["ci_high"]
+    assert "| fig2 | PickAndPlace | P(GARGAML > SAC+HER) = 0.70 | [" in improvement_table([imp])
+    (kept,) = final_eval_improvement(rows, reps=200, order=None)       # compare's arms: the rows' order
+    assert (kept["x"], kept["y"], kept["p"]) == ("sac_her", "gargaml", pytest.approx(0.30))
+
+
 def test_evaluate_recomputes_the_final_table_from_the_committed_policies(reach_sweep, children):
     """`gargaml experiment evaluate results/<sweep>` restores each run's committed policy.pt (no
     checkpoint needed) and gives the same success on fresh episodes as the run's own training
@@ -78,6 +99,11 @@ def test_evaluate_recomputes_the_final_table_from_the_committed_policies(reach_s
         assert float(r["success"]) == full.evaluate(task="FetchReach", episodes=4, seed=int(r["eval_seed"]))
         assert int(r["env_steps"]) == full.env_steps and r["episodes"] == "4"
     assert "| fig2 | Reach | SAC+HER |" in outs[0][0] and "s1 " in outs[0][0] and "s2 " in outs[0][0]
+    (imp,) = json.loads((results / "final_eval_improvement.json").read_text())["improvement"]
+    finals = {m: [float(r["success"]) for r in rows if r["run"].startswith(m)] for m in ("gargaml", "sac_her")}
+    assert (imp["x"], imp["y"]) == ("gargaml", "sac_her")
+    assert imp["p"] == pytest.approx(_p_of_improvement(finals["gargaml"], finals["sac_her"]))
+    assert f"| fig2 | Reach | P(GARGAML > SAC+HER) = {imp['p']:.2f} |" in outs[0][0]
     rc, out = run_experiment(children, "evaluate", str(work / "nothing"))
     assert rc == 2 and out.strip().startswith("error:") and "Traceback" not in out
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from gargaml_learner.experiment.evaluate import summary_table
+from gargaml_learner.experiment.evaluate import final_eval_improvement, improvement_table, summary_table
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs" / "results.md"
@@ -35,13 +35,23 @@ def _rows(table: str) -> dict[tuple[str, str, str], list[str]]:
     return out
 
 
-def _docs_tables() -> dict[str, dict]:
-    """{sweep: its final-success rows} for each `###` section whose heading names `results/<sweep>/`."""
+def _improvement_rows(table: str) -> dict[tuple[str, str, str], list[str]]:
+    """Markdown lines `| fig2 | Push | P(GARGAML > SAC+HER) = 0.28 | [0.00, 0.68] |` -> {(figure, task, pair): cells}."""
+    out = {}
+    for line in table.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and re.fullmatch(r"fig\d\w*", cells[0]) and cells[2].startswith("P("):
+            out[(cells[0], cells[1], cells[2].split(" = ")[0])] = cells
+    return out
+
+
+def _docs_tables(parse=_rows) -> dict[str, dict]:
+    """{sweep: its rows, as `parse` finds them} for each `###` section whose heading names `results/<sweep>/`."""
     tables: dict[str, dict] = {}
     for section in re.split(r"^#{2,3} ", DOCS.read_text(), flags=re.M)[1:]:
         heading, _, body = section.partition("\n")
         named = re.search(r"results/([\w.-]+)/", heading)
-        rows = _rows(body)
+        rows = parse(body)
         if named and rows:
             tables.setdefault(named.group(1), {}).update(rows)
     return tables
@@ -60,8 +70,9 @@ def _csv_rows(path: Path) -> list[dict]:
 
 
 def test_every_evaluated_sweep_with_a_docs_table_is_found():
-    """The parser finds the fair sweep's table (if it found nothing, the test below would pass vacuously)."""
+    """The parser finds the fair sweep's tables (if it found nothing, the tests below would pass vacuously)."""
     assert "goals-fair" in _docs_tables()
+    assert len(_docs_tables(_improvement_rows)["goals-fair"]) == 3       # one pair per task
     assert REPO / "results" / "goals-fair" / "final_eval.csv" in _evaluated()
 
 
@@ -72,6 +83,18 @@ def test_docs_final_success_table_equals_the_committed_final_eval(path: Path):
         pytest.skip(f"docs/results.md gives no final-success table for results/{path.parent.name}/")
     data = _rows(summary_table(_csv_rows(path), reps=2000))
     assert sorted(docs) == sorted(data), "docs/results.md and final_eval.csv cover other (figure, task, method)s"
+    for key, cells in data.items():
+        assert docs[key] == cells, f"{path.parent.name} {key}: docs/results.md says {docs[key]}, final_eval.csv {cells}"
+
+
+@pytest.mark.parametrize("path", _evaluated(), ids=lambda p: p.parent.name)
+def test_docs_improvement_on_the_finals_equals_the_committed_final_eval(path: Path):
+    """The P(X > Y) [CI] lines under a sweep's final-success table are `evaluate`'s, from final_eval.csv."""
+    docs = _docs_tables(_improvement_rows).get(path.parent.name)
+    if docs is None:
+        pytest.skip(f"docs/results.md gives no probability of improvement on results/{path.parent.name}/'s finals")
+    data = _improvement_rows(improvement_table(final_eval_improvement(_csv_rows(path), reps=2000)))
+    assert sorted(docs) == sorted(data), "docs/results.md and final_eval.csv give other pairs"
     for key, cells in data.items():
         assert docs[key] == cells, f"{path.parent.name} {key}: docs/results.md says {docs[key]}, final_eval.csv {cells}"
 

@@ -19,14 +19,13 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 from collections import defaultdict
 from pathlib import Path
 
 import yaml
 
 from . import stats
-from .evaluate import summary_table, write_csv
+from .evaluate import IMPROVEMENT_FILE, final_eval_improvement, improvement_table, summary_table, write_csv, write_improvement
 from .report import Results, compute, summary_markdown, write
 from .spec import figure_method_label, short
 
@@ -134,21 +133,6 @@ def mismatches(comp: Comparison) -> list[str]:
     return out
 
 
-def final_eval_improvement(rows: list[dict], reps: int) -> list[dict]:
-    """P(X > Y) with its CI on the 100-episode final success, for every two arms of a panel."""
-    by: dict[tuple, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
-    for r in rows:
-        by[(r["figure"], r["panel"])][r["method"]].append(r["success"])
-    out = []
-    for (figure, panel), arms in by.items():
-        names = list(arms)
-        for i, x in enumerate(names):
-            for y in names[i + 1:]:
-                p = stats.probability_of_improvement(arms[x], arms[y], reps)
-                out.append({"figure": figure, "panel": panel, "metric": "final_eval", "x": x, "y": y, **p})
-    return out
-
-
 def compare_markdown(comp: Comparison, out: dict) -> str:
     lines = [f"# Comparison `{comp.dir.name}`", "",
              "Each source folder is one arm; curves and AUCs on one env-step grid per panel shared by the arms.", "",
@@ -166,10 +150,7 @@ def compare_markdown(comp: Comparison, out: dict) -> str:
     if out.get("final_eval"):
         lines += ["", "## Final success on fresh test-zone episodes (the sources' final_eval.csv)", "",
                   summary_table(out["final_eval"], out["reps"], label=comp.label), "",
-                  "| task | P(X > Y) on it | [95% CI] |", "|---|---|---|"]
-        for r in out["final_eval_improvement"]:
-            lines.append(f"| {short(r['panel'])} | P({r['x']} > {r['y']}) = {r['p']:.2f} | "
-                         f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}] |")
+                  improvement_table(out["final_eval_improvement"], label=lambda figure, arm: arm)]
     body = summary_markdown(comp, out).split("\n", 1)[1]      # its tables, without its title line
     return "\n".join(lines) + "\n" + body
 
@@ -181,7 +162,8 @@ def make_comparison(sources: list[str | Path], out_dir: str | Path, labels: list
     out = compute(comp, reps) | {"reps": reps, "mismatches": mismatches(comp)}
     rows = comp.final_eval()
     if rows:
-        out["final_eval"], out["final_eval_improvement"] = rows, final_eval_improvement(rows, reps)
+        # the arms in the sources' order, not report.METHOD_ORDER's: they are labels, not methods
+        out["final_eval"], out["final_eval_improvement"] = rows, final_eval_improvement(rows, reps, order=None)
     comp.dir.mkdir(parents=True, exist_ok=True)
     written = write(comp, out)
     definition = comp.dir / DEFINITION
@@ -191,9 +173,8 @@ def make_comparison(sources: list[str | Path], out_dir: str | Path, labels: list
     written.append(definition)
     if rows:
         write_csv(comp.dir / "final_eval.csv", rows)
-        (comp.dir / "final_eval_improvement.json").write_text(
-            json.dumps({"reps": reps, "ci": stats.CI_SIZE, "improvement": out["final_eval_improvement"]}, indent=1))
-        written += [comp.dir / "final_eval.csv", comp.dir / "final_eval_improvement.json"]
+        write_improvement(comp.dir / IMPROVEMENT_FILE, out["final_eval_improvement"], reps)
+        written += [comp.dir / "final_eval.csv", comp.dir / IMPROVEMENT_FILE]
     (comp.dir / "summary.md").write_text(compare_markdown(comp, out))
     if plots:
         from .plots import draw_all

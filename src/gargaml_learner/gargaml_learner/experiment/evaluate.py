@@ -4,27 +4,32 @@ Every finished run of the results folder with a committed ``<run>/policy.pt`` (t
 normaliser, copied there as the run lands) is restored in-process and its deterministic policy
 runs ``episodes`` fresh episodes of each of its curves' tasks on its evaluation split (zone D),
 goals drawn from ``seed`` (by default :data:`~gargaml_learner.core.trainer.FRESH_EVAL_SEED`, a seed
-no per-epoch evaluation uses). Nothing but the results folder's ``final_eval.csv`` is written, so
-anyone can recompute the tables of docs/results.md from the repository:
+no per-epoch evaluation uses). Only these two files of the results folder are written, so anyone
+can recompute the tables of docs/results.md from the repository:
 
-    final_eval.csv     figure, panel, method, run, seed, epoch, env_steps, episodes, eval_seed, success
-    (printed)          per figure, panel and method: every seed's success, the median and the IQM
-                       with its 95% stratified-bootstrap CI, as a Markdown table
+    final_eval.csv               figure, panel, method, run, seed, epoch, env_steps, episodes, eval_seed, success
+    final_eval_improvement.json  {"reps", "ci", "improvement": [{figure, panel, metric: "final_eval", x, y,
+                                 p, ci_low, ci_high, n_x, n_y}]}: P(X > Y) on those successes, for every
+                                 two methods of a panel (X the one listed first in report.METHOD_ORDER)
+    (printed)                    both, as Markdown tables: per figure, panel and method every seed's
+                                 success, the median and the IQM with its 95% stratified-bootstrap CI
 """
 from __future__ import annotations
 
 import csv
 import io
+import json
 import statistics
 from collections import defaultdict
 from pathlib import Path
 
 from ..files import write_atomic
 from . import stats
-from .report import Results
+from .report import METHOD_ORDER, Results, _order
 from .spec import figure_method_label, short
 
 POLICY_FILE = "policy.pt"
+IMPROVEMENT_FILE = "final_eval_improvement.json"
 COLUMNS = ("figure", "panel", "method", "run", "seed", "epoch", "env_steps", "episodes", "eval_seed", "success")
 
 
@@ -71,6 +76,35 @@ def summary_table(rows: list[dict], reps: int, label=figure_method_label) -> str
     return "\n".join(lines)
 
 
+def final_eval_improvement(rows: list[dict], reps: int, order=METHOD_ORDER) -> list[dict]:
+    """P(X > Y) with its CI on the final success of `rows`, for every two methods of a panel; X is the
+    method first in `order` (unknown names after the known ones; None keeps the order of `rows`)."""
+    by: dict[tuple, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for r in rows:
+        by[(r["figure"], r["panel"])][r["method"]].append(float(r["success"]))
+    out = []
+    for (figure, panel), methods in by.items():
+        names = list(methods) if order is None else _order(methods, order)
+        for i, x in enumerate(names):
+            for y in names[i + 1:]:
+                p = stats.probability_of_improvement(methods[x], methods[y], reps)
+                out.append({"figure": figure, "panel": panel, "metric": "final_eval", "x": x, "y": y, **p})
+    return out
+
+
+def improvement_table(improvement: list[dict], label=figure_method_label) -> str:
+    """Markdown: one line per pair of `final_eval_improvement`; label(figure, method) names the method."""
+    lines = ["| figure | task | P(X > Y) on the final success | [95% CI] |", "|---|---|---|---|"]
+    for r in improvement:
+        lines.append(f"| {r['figure']} | {short(r['panel'])} | P({label(r['figure'], r['x'])} > "
+                     f"{label(r['figure'], r['y'])}) = {r['p']:.2f} | [{r['ci_low']:.2f}, {r['ci_high']:.2f}] |")
+    return "\n".join(lines)
+
+
+def write_improvement(path: Path, improvement: list[dict], reps: int) -> None:
+    write_atomic(path, json.dumps({"reps": reps, "ci": stats.CI_SIZE, "improvement": improvement}, indent=1) + "\n")
+
+
 def write_csv(path: Path, rows: list[dict]) -> None:
     out = io.StringIO()
     w = csv.DictWriter(out, COLUMNS)
@@ -108,8 +142,13 @@ def cmd_evaluate(args) -> int:
     if not rows:
         print(f"error: no finished run of {results.dir} has a {POLICY_FILE}", file=sys.stderr)
         return 2
+    improvement = final_eval_improvement(rows, args.reps)
     write_csv(results.dir / "final_eval.csv", rows)
+    write_improvement(results.dir / IMPROVEMENT_FILE, improvement, args.reps)
     print(f"\nFinal success on {args.episodes} fresh evaluation-split episodes per run and task (goal seed "
           f"{args.seed}; {results.dir / 'final_eval.csv'}):\n")
     print(summary_table(rows, args.reps))
+    if improvement:
+        print(f"\nProbability of improvement on that final success ({results.dir / IMPROVEMENT_FILE}):\n")
+        print(improvement_table(improvement))
     return 0
