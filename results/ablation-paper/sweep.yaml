@@ -3,12 +3,12 @@ name: ablation-paper
 code_commit: 57aa4b315f552595624798cf7731dbccf6d978c1
 options:
   command: gargaml experiment goals --tasks FetchPush --algos gargaml --seeds 101
-    102 103 --in-process --commit --jobs 1 --name ablation-paper --set meta_lr=0.005
+    102 103 --in-process --commit --jobs 2 --name ablation-paper --set meta_lr=0.005
     --set inner_grad_clip=null
   in_process: true
   bags: false
-  jobs: 1
-  updated: '2026-12-22T11:33:51Z'
+  jobs: 2
+  updated: '2026-12-22T12:56:55Z'
 runs:
 - name: gargaml-Push-s101
   algo: gargaml
