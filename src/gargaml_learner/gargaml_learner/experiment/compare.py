@@ -25,7 +25,8 @@ from pathlib import Path
 import yaml
 
 from . import stats
-from .evaluate import IMPROVEMENT_FILE, final_eval_improvement, improvement_table, summary_table, write_csv, write_improvement
+from .evaluate import (IMPROVEMENT_FILE, final_eval_improvement, improvement_table, summary_table, write_csv,
+                       write_improvement)
 from .report import Results, compute, summary_markdown, write
 from .spec import figure_method_label, short
 
