@@ -94,6 +94,21 @@ def test_dry_run_does_not_call_results_of_another_config_or_code_finished(tmp_pa
     assert not (tmp_path / "work").exists()                                     # a dry run writes nothing
 
 
+def test_runs_finished_from_committed_results_are_done_in_a_fresh_machines_manifest(tmp_path, capsys):
+    """A fresh clone has the committed results but no work dir: the runner skips those runs
+    and its manifest says they are done (not pending), with where that came from."""
+    results, pin = tmp_path / "results", _dirty_pin()
+    for seed in (1, 2):
+        _fake_results(results / f"sac_her-Reach-s{seed}", _planned(seed), pin)
+    rc, out = _in_process(capsys, *_sweep_args(tmp_path, 1, 2), "--allow-dirty", "--no-report")
+    assert rc == 0, out
+    assert "skip sac_her-Reach-s1 (finished)" in out and "start sac_her" not in out, out
+    state = yaml.safe_load((tmp_path / "work" / "manifest.yaml").read_text())["state"]
+    for seed in (1, 2):
+        run = state[f"sac_her-Reach-s{seed}"]
+        assert (run["status"], run["epochs"], run["done_from"], run["attempts"]) == ("done", 1, "results", []), state
+
+
 def test_status_shows_runs_of_another_code_commit_as_stale(tmp_path, capsys):
     from gargaml_learner.experiment.spec import goals_runs
     from gargaml_learner.experiment.sweep import Sweep

@@ -305,6 +305,11 @@ class Runner:
             f"{len(todo)} to run; {self.concurrency()}; work dir {sweep.work_dir}, results {sweep.results_dir}")
         for n in finished:
             log(f"skip {n} (finished)")
+            if sweep.state.get(n, {}).get("status") != "done":
+                # finished from its results alone (a fresh machine, or another machine's commit):
+                # say so in the manifest, as `status` does
+                sweep.record(n, status="done", epochs=completed_epochs(sweep.result_dir(n) / "metrics.csv"),
+                             done_from="results")
         for n in todo:
             for note in sweep.stale_notes(n):
                 log(note)
