@@ -98,6 +98,8 @@ def test_final_eval_tables_and_their_improvement(tmp_path):
     assert table == {"inner off": [0.8, 0.9, 1.0], "budget": [0.4, 0.5, 0.6]}
     (imp,) = out["final_eval_improvement"]
     assert (imp["x"], imp["y"], imp["p"]) == ("inner off", "budget", pytest.approx(1.0))
+    # the per-epoch tables give the pair the same way round (the sources' order, not the labels' alphabet)
+    assert {(r["x"], r["y"]) for r in _rows(tmp_path / "cmp" / "improvement.csv")} == {("inner off", "budget")}
     summary = (tmp_path / "cmp" / "summary.md").read_text()
     assert "| fig2 | Reach | inner off | 3200 | s1 0.90, s2 0.80, s3 1.00 | 0.90 | 0.90 [" in summary
     assert "P(inner off > budget) = 1.00" in summary
@@ -132,7 +134,7 @@ def test_a_sweep_with_two_methods_gives_an_arm_per_method(tmp_path):
             "epoch,env_steps,test_success\n" + "".join(f"{e},{400 * e},0.5\n" for e in range(1, spec.planned_epochs + 1)))
     comp = Comparison([fair, _sweep(tmp_path, "abl", reach_at=1600, epochs=runs[0].planned_epochs, seeds=(1,))],
                       tmp_path / "cmp")
-    assert comp.methods("fig2", "FetchReach") == ["abl", "fair: GARGAML", "fair: SAC+HER"]
+    assert comp.methods("fig2", "FetchReach") == ["fair: GARGAML", "fair: SAC+HER", "abl"]   # the sources' order
 
 
 def test_compare_command_writes_the_folder_and_refuses_bad_input(tmp_path, capsys):

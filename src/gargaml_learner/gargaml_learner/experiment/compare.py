@@ -63,8 +63,10 @@ class Comparison(Results):
         self.specs, self.finished, self.pending, self._paths = [], [], [], {}
         self._arm: dict[tuple, str] = {}
         for label, src in zip(self.labels, self.sources):
-            for (figure, panel, method), g in src.groups.items():
-                arm = self.arm(label, src, figure, panel, method)
+            # in the source's own order (its methods by report.METHOD_ORDER): methods() keeps this order
+            for figure, panel, method in [(f, p, m) for f in src.figures() for p in src.panels(f)
+                                          for m in src.methods(f, p)]:
+                g, arm = src.groups[(figure, panel, method)], self.arm(label, src, figure, panel, method)
                 self.groups[(figure, panel, arm)] = {"runs": [f"{label}/{r}" for r in g["runs"]],
                                                      "steps": g["steps"], "curves": g["curves"]}
             for spec in src.specs:
@@ -82,6 +84,11 @@ class Comparison(Results):
         if len(src.methods(figure, panel)) > 1:
             return f"{label}: {figure_method_label(figure, method)}"
         return label
+
+    def methods(self, figure: str, panel: str | None = None) -> list[str]:
+        """The arms in the sources' order (labels, not methods: report.METHOD_ORDER does not apply), so
+        improvement.csv and final_eval_improvement.json give each pair the same way round."""
+        return list(dict.fromkeys(arm for (f, p, arm) in self.groups if f == figure and panel in (None, p)))
 
     def label(self, figure: str, method: str) -> str:
         return method  # already the arm's name
