@@ -25,7 +25,7 @@ from pathlib import Path
 
 from ..files import write_atomic
 from . import stats
-from .report import METHOD_ORDER, Results, _order
+from .report import METHOD_ORDER, Results, in_order
 from .spec import figure_method_label, short
 
 POLICY_FILE = "policy.pt"
@@ -84,7 +84,7 @@ def final_eval_improvement(rows: list[dict], reps: int, order=METHOD_ORDER) -> l
         by[(r["figure"], r["panel"])][r["method"]].append(float(r["success"]))
     out = []
     for (figure, panel), methods in by.items():
-        names = list(methods) if order is None else _order(methods, order)
+        names = list(methods) if order is None else in_order(methods, order)
         for i, x in enumerate(names):
             for y in names[i + 1:]:
                 p = stats.probability_of_improvement(methods[x], methods[y], reps)

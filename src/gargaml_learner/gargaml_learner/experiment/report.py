@@ -36,7 +36,8 @@ TASK_ORDER = ("FetchReach", "FetchPush", "FetchPickAndPlace", "FetchSlide")
 METHOD_ORDER = ("gargaml", "mtl", "sac_her", "scratch")
 
 
-def _order(values, order):
+def in_order(values, order):
+    """`values` sorted by their place in `order`; those not in it after, alphabetically."""
     return sorted(values, key=lambda v: (order.index(v) if v in order else len(order), v))
 
 
@@ -70,13 +71,13 @@ class Results:
                 g["curves"].append(values)
 
     def figures(self) -> list[str]:
-        return _order({k[0] for k in self.groups}, list(FIGURES))
+        return in_order({k[0] for k in self.groups}, list(FIGURES))
 
     def panels(self, figure: str) -> list[str]:
-        return _order({k[1] for k in self.groups if k[0] == figure}, TASK_ORDER)
+        return in_order({k[1] for k in self.groups if k[0] == figure}, TASK_ORDER)
 
     def methods(self, figure: str, panel: str | None = None) -> list[str]:
-        return _order({k[2] for k in self.groups if k[0] == figure and (panel is None or k[1] == panel)},
+        return in_order({k[2] for k in self.groups if k[0] == figure and (panel is None or k[1] == panel)},
                       METHOD_ORDER)
 
     def grid(self, figure: str, panel: str) -> np.ndarray:
