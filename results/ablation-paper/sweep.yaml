@@ -8,7 +8,7 @@ options:
   in_process: true
   bags: false
   jobs: 2
-  updated: '2026-12-22T12:56:55Z'
+  updated: '2026-12-22T13:29:08Z'
 runs:
 - name: gargaml-Push-s101
   algo: gargaml
