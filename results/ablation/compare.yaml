@@ -24,7 +24,7 @@ sources:
   command: gargaml experiment goals --tasks FetchPush --algos gargaml --seeds 101
     102 103 --in-process --commit --jobs 2 --name ablation-paper --set meta_lr=0.005
     --set inner_grad_clip=null
-  finished: 1
+  finished: 3
   runs: 3
 arms:
 - figure: fig2
@@ -50,5 +50,7 @@ arms:
   arm: paper rates
   seeds:
   - 101
+  - 102
+  - 103
   final_env_steps:
   - 260000
