@@ -16,7 +16,9 @@ from pathlib import Path
 
 import pytest
 
+from gargaml_learner.experiment.compare import DEFINITION as COMPARE_DEFINITION
 from gargaml_learner.experiment.evaluate import final_eval_improvement, improvement_table, summary_table
+from gargaml_learner.experiment.report import METHOD_ORDER
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs" / "results.md"
@@ -93,7 +95,9 @@ def test_docs_improvement_on_the_finals_equals_the_committed_final_eval(path: Pa
     docs = _docs_tables(_improvement_rows).get(path.parent.name)
     if docs is None:
         pytest.skip(f"docs/results.md gives no probability of improvement on results/{path.parent.name}/'s finals")
-    data = _improvement_rows(improvement_table(final_eval_improvement(_csv_rows(path), reps=2000)))
+    # a `compare` folder keeps its arms in the sources' order (its final_eval.csv's), a sweep METHOD_ORDER's
+    order = None if (path.parent / COMPARE_DEFINITION).is_file() else METHOD_ORDER
+    data = _improvement_rows(improvement_table(final_eval_improvement(_csv_rows(path), reps=2000, order=order)))
     assert sorted(docs) == sorted(data), "docs/results.md and final_eval.csv give other pairs"
     for key, cells in data.items():
         assert docs[key] == cells, f"{path.parent.name} {key}: docs/results.md says {docs[key]}, final_eval.csv {cells}"
