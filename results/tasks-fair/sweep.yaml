@@ -2,11 +2,11 @@ experiment: tasks
 name: tasks-fair
 code_commit: 57aa4b315f552595624798cf7731dbccf6d978c1
 options:
-  command: gargaml experiment tasks --in-process --commit --jobs 1 --name tasks-fair
+  command: gargaml experiment tasks --in-process --commit --jobs 2 --name tasks-fair
   in_process: true
   bags: false
-  jobs: 1
-  updated: '2026-12-22T13:48:58Z'
+  jobs: 2
+  updated: '2026-12-22T14:17:23Z'
 runs:
 - name: pretrain-gargaml-s101
   algo: gargaml
