@@ -61,7 +61,6 @@ class Comparison(Results):
         self.definition = {"experiment": "compare", "name": self.dir.name, "options": {}}
         self.groups = defaultdict(lambda: {"runs": [], "steps": [], "curves": []})
         self.specs, self.finished, self.pending, self._paths = [], [], [], {}
-        self._arm: dict[tuple, str] = {}
         for label, src in zip(self.labels, self.sources):
             # in the source's own order (its methods by report.METHOD_ORDER): methods() keeps this order
             for figure, panel, method in [(f, p, m) for f in src.figures() for p in src.panels(f)
