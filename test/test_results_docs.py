@@ -1,6 +1,8 @@
 """docs/results.md and the README say what the committed data says: every final-success table in
 docs/results.md is the one that `gargaml experiment evaluate` prints from the sweep's committed
-`final_eval.csv`, and the README's results table gives the same per-seed figures and IQMs.
+`final_eval.csv`, each per-run table (`| run | env steps | ... | process wall time |`) is what the
+runs' committed run.json and metrics.csv say, and the README's results table gives the same
+per-seed figures and IQMs.
 
 A reviewer recomputes a table with `gargaml experiment evaluate results/<sweep>` (which rewrites
 final_eval.csv from the committed policies) and compares it with the docs; this test keeps the docs
@@ -11,6 +13,7 @@ env steps in the docs that the CSVs did not say). A table belongs to the sweep w
 from __future__ import annotations
 
 import csv
+import json
 import re
 from pathlib import Path
 
@@ -101,6 +104,48 @@ def test_docs_improvement_on_the_finals_equals_the_committed_final_eval(path: Pa
     assert sorted(docs) == sorted(data), "docs/results.md and final_eval.csv give other pairs"
     for key, cells in data.items():
         assert docs[key] == cells, f"{path.parent.name} {key}: docs/results.md says {docs[key]}, final_eval.csv {cells}"
+
+
+WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6}
+
+
+def _run_rows(table: str) -> dict[str, dict[str, str]]:
+    """Tables headed `| run | env steps | Reach | Push | ... | process wall time |` -> {run: {column: cell}}."""
+    out, header = {}, None
+    for line in table.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if cells[:2] == ["run", "env steps"] and cells[-1] == "process wall time":
+            header = cells
+        elif header and len(cells) == len(header) and re.fullmatch(r"[\w-]+-s\d+", cells[0]):
+            out[cells[0]] = dict(zip(header, cells))
+        elif not line.strip():
+            header = None
+    return out
+
+
+def test_docs_run_tables_find_the_pretraining_runs():
+    """The parser finds tasks-fair's pre-training table (else the test below would pass vacuously)."""
+    assert {"pretrain-mtl-s101", "pretrain-gargaml-s101"} <= set(_docs_tables(_run_rows)["tasks-fair"])
+
+
+@pytest.mark.parametrize("sweep", sorted(_docs_tables(_run_rows)))
+def test_docs_run_tables_equal_the_committed_runs(sweep: str):
+    """Each per-run row (env steps, last-epoch zone-D success per task, process wall time and the
+    number of attempts) is what the run's committed run.json and metrics.csv say."""
+    for run, cells in _docs_tables(_run_rows)[sweep].items():
+        folder = REPO / "results" / sweep / run
+        assert (folder / "run.json").is_file(), f"docs/results.md gives {run}, which results/{sweep}/ does not hold"
+        meta = json.loads((folder / "run.json").read_text())
+        with (folder / "metrics.csv").open(newline="") as f:
+            last = list(csv.DictReader(f))[-1]
+        assert cells["env steps"] == f"{meta['env_steps']:,}", f"{run}: env steps"
+        for column, cell in cells.items():
+            if f"test_success_Fetch{column}" in last:
+                assert cell == f"{float(last[f'test_success_Fetch{column}']):.2f}", f"{run}: {column}"
+        wall = cells["process wall time"]
+        assert wall.split(" s")[0] == f"{round(meta['process_wall_time_s']):,}", f"{run}: wall time"
+        attempts = re.search(r"\((\w+) attempts", wall)
+        assert len(meta["attempts"]) == (WORDS[attempts.group(1)] if attempts else 1), f"{run}: attempts"
 
 
 
