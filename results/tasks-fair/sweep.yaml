@@ -6,7 +6,7 @@ options:
   in_process: true
   bags: false
   jobs: 2
-  updated: '2026-12-22T14:17:23Z'
+  updated: '2026-12-22T16:25:18Z'
 runs:
 - name: pretrain-gargaml-s101
   algo: gargaml
