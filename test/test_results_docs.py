@@ -22,6 +22,7 @@ import pytest
 from gargaml_learner.experiment.compare import DEFINITION as COMPARE_DEFINITION
 from gargaml_learner.experiment.evaluate import final_eval_improvement, improvement_table, summary_table
 from gargaml_learner.experiment.report import METHOD_ORDER
+from gargaml_learner.metrics_csv import read_metrics
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs" / "results.md"
@@ -29,11 +30,16 @@ DOCS = REPO / "docs" / "results.md"
 SEED_NOTE = re.compile(r"\s*\([^)]*\)\s*$")
 
 
+def _cells(line: str) -> list[str]:
+    """A markdown table line `| a | b |` -> ["a", "b"]."""
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
 def _rows(table: str) -> dict[tuple[str, str, str], list[str]]:
     """Markdown table lines `| fig2 | Push | SAC+HER | ...` -> {(figure, task, method): cells}."""
     out = {}
     for line in table.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        cells = _cells(line)
         if len(cells) == 7 and re.fullmatch(r"fig\d\w*", cells[0]):
             cells[4] = SEED_NOTE.sub("", cells[4])
             out[tuple(cells[:3])] = cells
@@ -44,7 +50,7 @@ def _improvement_rows(table: str) -> dict[tuple[str, str, str], list[str]]:
     """Markdown lines `| fig2 | Push | P(GARGAML > SAC+HER) = 0.28 | [0.00, 0.68] |` -> {(figure, task, pair): cells}."""
     out = {}
     for line in table.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        cells = _cells(line)
         if len(cells) == 4 and re.fullmatch(r"fig\d\w*", cells[0]) and cells[2].startswith("P("):
             out[(cells[0], cells[1], cells[2].split(" = ")[0])] = cells
     return out
@@ -113,7 +119,7 @@ def _run_rows(table: str) -> dict[str, dict[str, str]]:
     """Tables headed `| run | env steps | Reach | Push | ... | process wall time |` -> {run: {column: cell}}."""
     out, header = {}, None
     for line in table.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        cells = _cells(line)
         if cells[:2] == ["run", "env steps"] and cells[-1] == "process wall time":
             header = cells
         elif header and len(cells) == len(header) and re.fullmatch(r"[\w-]+-s\d+", cells[0]):
@@ -136,8 +142,9 @@ def test_docs_run_tables_equal_the_committed_runs(sweep: str):
         folder = REPO / "results" / sweep / run
         assert (folder / "run.json").is_file(), f"docs/results.md gives {run}, which results/{sweep}/ does not hold"
         meta = json.loads((folder / "run.json").read_text())
-        with (folder / "metrics.csv").open(newline="") as f:
-            last = list(csv.DictReader(f))[-1]
+        rows = read_metrics(folder / "metrics.csv")
+        assert rows, f"results/{sweep}/{run}/metrics.csv is missing or empty"
+        last = rows[-1]
         assert cells["env steps"] == f"{meta['env_steps']:,}", f"{run}: env steps"
         for column, cell in cells.items():
             if f"test_success_Fetch{column}" in last:
@@ -158,7 +165,7 @@ def _readme_results() -> tuple[list[str], dict[str, list[str]]]:
     section = README.read_text().split("\n## Results\n", 1)[1].split("\n## ", 1)[0]
     header, rows = [], {}
     for line in section.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        cells = _cells(line)
         if not header and cells[0] == "task":
             header = cells
         elif header and re.fullmatch(r"Fetch\w+", cells[0]):
